@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.10)
+project(hfr_egomotion)
+
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+add_compile_options(-Wall -Wextra)
+
+find_package(catkin REQUIRED COMPONENTS roscpp rosbag sensor_msgs nav_msgs geometry_msgs tf2_msgs)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenMP REQUIRED)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES hfr_egomotion_core
+  CATKIN_DEPENDS roscpp rosbag sensor_msgs nav_msgs geometry_msgs tf2_msgs
+  DEPENDS EIGEN3 OpenCV
+)
+
+# ROS-free core library: Eigen and OpenCV only.
+add_library(hfr_egomotion_core
+  src/core/basis_flow.cpp
+  src/core/camera.cpp
+  src/core/estimator.cpp
+  src/core/evaluation.cpp
+  src/core/geometry.cpp
+  src/core/gradients.cpp
+  src/core/renderer.cpp
+  src/core/sequence_io.cpp
+)
+target_include_directories(hfr_egomotion_core PUBLIC include)
+target_include_directories(hfr_egomotion_core SYSTEM PUBLIC ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::OpenMP_CXX)
+
+# Command-line tools.
+add_executable(render_sequence src/tools/render_sequence.cpp src/tools/bag_writer.cpp)
+target_include_directories(render_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(render_sequence hfr_egomotion_core ${catkin_LIBRARIES})
+
+add_executable(make_basis src/tools/make_basis.cpp)
+target_link_libraries(make_basis hfr_egomotion_core)
+
+add_executable(run_sequence src/tools/run_sequence.cpp)
+target_link_libraries(run_sequence hfr_egomotion_core)
+
+install(TARGETS hfr_egomotion_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
+install(TARGETS render_sequence make_basis run_sequence
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/
+  DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY launch config rviz
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+if(CATKIN_ENABLE_TESTING)
+  catkin_add_gtest(test_core
+    test/test_geometry.cpp
+    test/test_gradients.cpp
+    test/test_basis_flow.cpp
+    test/test_renderer.cpp
+    test/test_estimator.cpp
+    test/test_sequence_io.cpp
+    test/test_main.cpp
+  )
+  target_link_libraries(test_core hfr_egomotion_core)
+endif()

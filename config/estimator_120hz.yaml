@@ -1,0 +1,26 @@
+%YAML:1.0
+# Estimator parameters for a 120 Hz camera (the package's default configuration; the values
+# below equal the built-in defaults). Read by `run_sequence --config`. Units and ranges:
+
+# σ_I: standard deviation of the temporal gradient's noise, intensity scaled to [0, 1];
+# range (0, 1). Sets the floor of every pixel's weight.
+sigma_intensity: 0.02
+# √Σu: flow uncertainty of the basis in full-resolution pixels (isotropic); range [0, 10].
+# A basis built from training data adds its own per-pixel uncertainty on top.
+sigma_flow_px: 1.0
+# Coarse-to-fine schedule "LEVEL:ITERATIONS,..." (level 0 = full resolution, each level halves
+# the size). Each iteration warps the current frame by the estimate (bilinear, floating point)
+# and solves for the increment. Levels 0..6, iterations 1..50, coarse first.
+schedule: "1:3,0:1"
+# Prior on the per-frame motion N(0, diag(σ²)): metres and radians per frame; > 0. Weak at
+# 120 Hz (10 cm and 0.1 rad per frame); it keeps texture-less frames finite.
+prior_sigma_translation: 0.1
+prior_sigma_rotation: 0.1
+# Pixels ignored at each border of every level; >= 1.
+border_px: 2
+# A frame with fewer than this share of textured pixels is flagged (estimate = prior); [0, 1].
+min_textured_fraction: 0.01
+# |∇I| counted as textured, intensity per pixel (1/255: one grey level per pixel); > 0.
+texture_gradient: 0.00392156862745098
+# Condition number of the Jacobi-scaled Hessian above which a frame is flagged; > 1.
+max_condition: 1.0e7

@@ -1,0 +1,89 @@
+/// @file gradients.h
+/// @brief Grey conversion, blurred image pyramid and spatio-temporal gradients.
+///
+/// Spatial gradients are 3×3 Sobel of the 3×3-Gaussian-blurred frame divided by 8 (intensity
+/// per pixel); the temporal gradient is the difference of adjacent blurred frames. Intensities
+/// are scaled to [0, 1].
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace hfr_egomotion
+{
+/// Pixel encodings accepted as input (sensor_msgs/image_encodings names).
+enum class PixelEncoding
+{
+  Mono8,
+  Mono16,
+  Bgr8,
+  Rgb8,
+  Bgra8,
+  Rgba8
+};
+
+/// Parses an encoding name; returns false for one not on the allow-list.
+bool parseEncoding(const std::string& name, PixelEncoding& out);
+
+/// Converts an image of the given encoding to single-channel float in [0, 1]. Returns false
+/// (and leaves `out` untouched) when the Mat's depth or channel count contradicts `enc`.
+bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out);
+
+/// One pyramid level: blurred image and its spatial gradients (intensity per pixel).
+struct PyramidLevel
+{
+  cv::Mat blurred;  ///< CV_32F, 3×3 Gaussian of this level's image
+  cv::Mat gx;       ///< CV_32F, Sobel x / 8 of blurred
+  cv::Mat gy;       ///< CV_32F, Sobel y / 8 of blurred
+};
+
+/// Blurred pyramid of one frame. Level l+1 is the 2×2 mean of level l's blurred image,
+/// blurred again, so pixel centres of level l sit at (i + 0.5)·2^l − 0.5 at full resolution.
+class FramePyramid
+{
+public:
+  /// Builds `levels` levels (≥ 1) from a CV_32F grey frame; reuses this object's buffers.
+  void build(const cv::Mat& gray, int levels);
+  int levels() const { return static_cast<int>(levels_.size()); }
+  const PyramidLevel& level(int l) const { return levels_.at(static_cast<size_t>(l)); }
+  bool empty() const { return levels_.empty(); }
+  /// True when two pyramids have the same full-resolution size and level count.
+  bool compatible(const FramePyramid& o) const;
+
+private:
+  std::vector<PyramidLevel> levels_;
+  cv::Mat scratch_;
+};
+
+/// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders.
+void blur3x3(const cv::Mat& in, cv::Mat& out);
+
+/// Exact 2×2 mean (odd trailing row or column dropped): level l+1 of the pyramid.
+void downsample2x2(const cv::Mat& in, cv::Mat& out);
+
+/// Sobel/8 gradients of `in` (intensity per pixel).
+void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy);
+
+/// Temporal gradient Dt = cur.blurred − prev.blurred at a level.
+void temporalGradient(const PyramidLevel& prev, const PyramidLevel& cur, cv::Mat& dt);
+
+/// Bilinear sample of a CV_32F image in floating point (no 1/32-pixel quantisation).
+/// Caller guarantees 0 ≤ x ≤ cols−1 and 0 ≤ y ≤ rows−1.
+inline float bilinear(const cv::Mat& img, float x, float y)
+{
+  int x0 = static_cast<int>(x);
+  int y0 = static_cast<int>(y);
+  if (x0 >= img.cols - 1)
+    x0 = img.cols - 2;
+  if (y0 >= img.rows - 1)
+    y0 = img.rows - 2;
+  const float a = x - x0;
+  const float b = y - y0;
+  const float* r0 = img.ptr<float>(y0) + x0;
+  const float* r1 = img.ptr<float>(y0 + 1) + x0;
+  return (1.f - b) * ((1.f - a) * r0[0] + a * r0[1]) + b * ((1.f - a) * r1[0] + a * r1[1]);
+}
+
+}  // namespace hfr_egomotion

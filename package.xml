@@ -1,0 +1,26 @@
+<?xml version="1.0"?>
+<package format="2">
+  <name>hfr_egomotion</name>
+  <version>0.1.0</version>
+  <description>
+    Egomotion at camera rate (120 Hz and up) directly from spatio-temporal image gradients with
+    learned basis flows, and dense depth from that motion. ROS-free core library, nodelets,
+    a synthetic scene renderer and evaluation tools.
+  </description>
+  <maintainer email="maintainers@hfr-egomotion.invalid">hfr_egomotion maintainers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <depend>roscpp</depend>
+  <depend>rosbag</depend>
+  <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>tf2_msgs</depend>
+  <depend>eigen</depend>
+  <depend>libopencv-dev</depend>
+
+  <test_depend>rosunit</test_depend>
+  <test_depend>gtest</test_depend>
+</package>

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# Shared set-up for every user-facing script: installs what is missing from Debian's packages,
+# lays out a catkin workspace under .ws/ whose src/ links to this repository, and builds it.
+# Source it (`source scripts/setup.sh`) or call its functions; it is idempotent.
+set -euo pipefail
+
+HFR_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+HFR_WS="${HFR_WS:-$HFR_ROOT/.ws}"
+export HFR_ROOT HFR_WS
+# Debian's python3 (with catkin_pkg, rospkg, numpy) must win over any pyenv or venv python3
+# earlier on PATH: catkin, ament's CMake helpers and rostest all call `python3`.
+case ":$PATH:" in
+  /usr/bin:*) ;;
+  *) export PATH="/usr/bin:/bin:$PATH" ;;
+esac
+
+# Debian bookworm packages and what they are for (the README repeats this list).
+HFR_PACKAGES=(
+  build-essential cmake pkg-config     # compilers and build
+  catkin catkin-lint                   # catkin build system, package linter
+  ros-base-dev                         # roscpp, rosbag, message runtime (ROS 1 Noetic from Debian)
+  librosbag-dev python3-rosbag         # writing and replaying bags
+  python3-rostest python3-roslaunch    # rostest, roslaunch
+  libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libstd-msgs-dev
+  libeigen3-dev                        # linear algebra in the core
+  libopencv-dev                        # images, blur, I/O in the core
+  googletest libgtest-dev              # gtest for catkin_add_gtest
+  python3-numpy python3-yaml           # Python readers of the basis and sequence files
+)
+
+hfr_install_missing() {
+  local missing=()
+  for p in "${HFR_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    return 0
+  fi
+  echo "[setup] installing ${#missing[@]} missing Debian packages: ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  if ! $sudo apt-get install -y --no-install-recommends "${missing[@]}"; then
+    $sudo apt-get update
+    $sudo apt-get install -y --no-install-recommends "${missing[@]}"
+  fi
+}
+
+hfr_layout_workspace() {
+  mkdir -p "$HFR_WS/src"
+  if [ ! -e "$HFR_WS/src/hfr_egomotion" ]; then
+    ln -s "$HFR_ROOT" "$HFR_WS/src/hfr_egomotion"
+  fi
+}
+
+hfr_build() {
+  hfr_layout_workspace
+  local jobs
+  jobs="$(nproc)"
+  # The pyenv python3 that may come first on PATH lacks catkin_pkg: build with Debian's.
+  (cd "$HFR_WS" && catkin_make -j"$jobs" \
+      -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+      -DCMAKE_BUILD_TYPE="${HFR_BUILD_TYPE:-RelWithDebInfo}" \
+      -DCATKIN_ENABLE_TESTING=ON "$@")
+}
+
+hfr_source_workspace() {
+  # setup.bash reads unset variables; relax -u while sourcing it.
+  set +u
+  # shellcheck disable=SC1091
+  source "$HFR_WS/devel/setup.bash"
+  set -u
+}
+
+hfr_setup() {
+  hfr_install_missing
+  hfr_build "$@"
+  hfr_source_workspace
+}

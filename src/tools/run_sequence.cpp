@@ -1,0 +1,164 @@
+// run_sequence: runs the estimator frame by frame over a sequence folder, writes the
+// estimates and, where the sequence has ground truth, a summary (documented JSON keys).
+#include <chrono>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+
+#include "cli.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/evaluation.h"
+#include "hfr_egomotion/sequence_io.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+const char* const kUsage = R"(usage: run_sequence SEQUENCE_DIR --basis FILE [options]
+  --config FILE        estimator parameters (YAML, see config/); default: built-in 120 Hz set
+  --schedule S         override the level schedule, e.g. 1:3,0:1
+  --frames A:B         frame range (inclusive; default all)
+  --csv FILE           per-frame estimates: velocity, standard deviation, flags
+  --tum FILE           integrated trajectory of base_link (TUM: stamp tx ty tz qx qy qz qw)
+  --json FILE          summary against ground truth
+  --calibrate-into F   fit the covariance model on this sequence and save the basis as F
+)";
+}
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    const cli::Args args(argc, argv, { "basis", "config", "schedule", "frames", "csv", "tum", "json", "calibrate-into" },
+                         {});
+    if (args.help() || args.positional().size() != 1 || !args.has("basis"))
+    {
+      std::cout << kUsage;
+      return args.help() ? 0 : 2;
+    }
+    const std::string dir = args.positional()[0];
+    const SequenceReader seq(dir);
+    BasisFlowField basis = BasisFlowField::load(args.str("basis"));
+    const PinholeCamera& sc = seq.info().camera;
+    if (basis.imageWidth() != sc.width || basis.imageHeight() != sc.height)
+      throw std::invalid_argument("basis is for " + std::to_string(basis.imageWidth()) + "x" +
+                                  std::to_string(basis.imageHeight()) + " images, the sequence has " +
+                                  std::to_string(sc.width) + "x" + std::to_string(sc.height));
+    EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig();
+    if (args.has("schedule"))
+      config.schedule = parseSchedule(args.str("schedule"));
+    const std::vector<Dof> dofs = basis.dofs();
+    EgomotionEstimator estimator(basis, config);
+    int a = 0, b = seq.size() - 1;
+    if (args.has("frames"))
+      cli::parseRange(args.str("frames"), a, b);
+    b = std::min(b, seq.size() - 1);
+    if (b <= a)
+      throw std::invalid_argument("need at least two frames");
+
+    std::ofstream csv, tum;
+    if (args.has("csv"))
+    {
+      csv.open(args.str("csv"));
+      csv << "index,stamp,valid";
+      for (Dof d : dofs)
+        csv << "," << dofName(d);
+      for (Dof d : dofs)
+        csv << ",std_" << dofName(d);
+      csv << ",pixels_used,residual_rms,condition_number,ms\n" << std::setprecision(10);
+    }
+    if (args.has("tum"))
+      tum.open(args.str("tum"));
+    tum << std::setprecision(12);
+
+    FramePyramid prev, cur;
+    cv::Mat gray;
+    const int levels = config.pyramidLevels();
+    toGrayFloat(seq.image(a), PixelEncoding::Mono8, gray);
+    prev.build(gray, levels);
+    Eigen::Isometry3d pose = seq.info().frames[static_cast<size_t>(a)].T_odom_base;
+    if (tum)
+      tum << seq.info().frames[static_cast<size_t>(a)].stamp << " " << pose.translation().transpose() << " "
+          << Eigen::Quaterniond(pose.linear()).coeffs().transpose() << "\n";
+    std::vector<FrameResult> results;
+    cli::Progress progress("estimating " + dir, b - a);
+    for (int k = a + 1; k <= b; ++k)
+    {
+      const cv::Mat img = seq.image(k);
+      const auto t0 = std::chrono::steady_clock::now();
+      toGrayFloat(img, PixelEncoding::Mono8, gray);
+      cur.build(gray, levels);
+      const MotionEstimate est = estimator.estimate(prev, cur);
+      const auto t1 = std::chrono::steady_clock::now();
+      const SequenceFrame& f = seq.info().frames[static_cast<size_t>(k)];
+      FrameResult r;
+      r.dt = f.stamp - seq.info().frames[static_cast<size_t>(k - 1)].stamp;
+      r.y = est.y;
+      r.information = est.information;
+      r.covariance = est.covariance;
+      r.truth = f.motion;
+      r.valid = est.valid;
+      r.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+      results.push_back(r);
+      Vector6d y6 = Vector6d::Zero();
+      for (size_t d = 0; d < dofs.size(); ++d)
+        y6[static_cast<int>(dofs[d])] = est.y[static_cast<int>(d)];
+      pose = pose * expSE3(y6);
+      if (csv)
+      {
+        csv << k << "," << f.stamp << "," << (est.valid ? 1 : 0);
+        for (int d = 0; d < est.y.size(); ++d)
+          csv << "," << est.y[d] / r.dt;
+        for (int d = 0; d < est.y.size(); ++d)
+          csv << "," << std::sqrt(est.covariance(d, d)) / r.dt;
+        csv << "," << est.quality.pixels_used << "," << est.quality.residual_rms << "," << est.quality.condition_number
+            << "," << r.ms << "\n";
+      }
+      if (tum)
+        tum << f.stamp << " " << pose.translation().transpose() << " "
+            << Eigen::Quaterniond(pose.linear()).coeffs().transpose() << "\n";
+      std::swap(prev, cur);
+      progress.update(k - a);
+    }
+
+    if (args.has("calibrate-into"))
+    {
+      basis.covariance_model = calibrateCovariance(results, dofs, "calibrated on frames " + std::to_string(a) + "-" +
+                                                                      std::to_string(b) + " of " + dir);
+      for (auto& r : results)
+        r.covariance = basis.covariance_model.covariance(r.information, r.y);
+      basis.save(args.str("calibrate-into"));
+      std::cout << "calibrated covariance model saved in " << args.str("calibrate-into") << "\n";
+    }
+
+    const Summary s = summarize(results, dofs);
+    std::cout << std::setprecision(4) << "frames " << s.frames << " (valid " << s.valid_frames << ")"
+              << "  rotation_rate_rmse_rel " << s.rotation_rate_rmse_rel << "  forward_velocity_rmse_rel "
+              << s.forward_velocity_rmse_rel << "  nees_per_dof_mean " << s.nees_per_dof_mean
+              << "  ms_per_frame_median " << s.ms_per_frame_median << "\n";
+    for (size_t d = 0; d < dofs.size(); ++d)
+      std::cout << "  " << dofName(dofs[d]) << ": rmse " << s.rmse_by_dof[d] << " (truth rms "
+                << s.rms_truth_by_dof[d] << ")  nees " << s.nees_by_dof[d] << "\n";
+    if (args.has("json"))
+    {
+      JsonObject j = toJson(s, dofs);
+      j.set("sequence", dir)
+          .set("basis", args.str("basis"))
+          .set("basis_provenance", basis.provenance)
+          .set("covariance_model", basis.covariance_model.source)
+          .set("schedule", formatSchedule(config.schedule))
+          .set("sigma_intensity", config.sigma_intensity)
+          .set("sigma_flow_px", config.sigma_flow_px);
+      std::ofstream js(args.str("json"));
+      js << j.str();
+      if (!js)
+        throw std::runtime_error("cannot write " + args.str("json"));
+    }
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "run_sequence: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,85 @@
+// Helpers shared by the core tests: render a short sequence, build bases from it, run the
+// estimator over it. Every test builds its own data (no state shared through globals).
+#pragma once
+
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "hfr_egomotion/basis_flow.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/evaluation.h"
+#include "hfr_egomotion/renderer.h"
+
+namespace hfr_egomotion
+{
+namespace test
+{
+/// Small default render for tests: 256×256, 120 Hz.
+inline RenderConfig smallConfig(TrajectoryType t, uint64_t seed, int frames)
+{
+  RenderConfig c;
+  c.width = 256;
+  c.height = 256;
+  c.trajectory = t;
+  c.seed = seed;
+  c.frames = frames;
+  return c;
+}
+
+inline std::vector<RenderedFrame> render(const RenderConfig& c, bool with_depth)
+{
+  const SequenceRenderer r(c);
+  std::vector<RenderedFrame> out(static_cast<size_t>(c.frames));
+  for (int k = 0; k < c.frames; ++k)
+    r.render(k, out[static_cast<size_t>(k)], with_depth);
+  return out;
+}
+
+/// Translational basis from the mean ground-truth inverse depth of `frames`.
+inline BasisFlowField meanDepthBasis(const RenderConfig& c, const std::vector<RenderedFrame>& frames,
+                                     const std::vector<Dof>& dofs)
+{
+  InverseDepthGrid grid(33, 33, c.width, c.height);
+  for (const auto& f : frames)
+    grid.add(f.depth);
+  BasisFlowField b = BasisFlowField::analytic(c.camera(), c.baseToCamera(), dofs, 33, 33, grid.field(), "test");
+  b.translation_rel_var = grid.relativeVariance();
+  return b;
+}
+
+/// Runs the estimator over consecutive frames.
+inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
+                                    const EstimatorConfig& config = EstimatorConfig())
+{
+  EgomotionEstimator est(basis, config);
+  FramePyramid prev, cur;
+  prev.build(frames[0].intensity, config.pyramidLevels());
+  std::vector<FrameResult> out;
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    cur.build(frames[k].intensity, config.pyramidLevels());
+    const MotionEstimate e = est.estimate(prev, cur);
+    FrameResult r;
+    r.dt = frames[k].stamp - frames[k - 1].stamp;
+    r.y = e.y;
+    r.information = e.information;
+    r.covariance = e.covariance;
+    r.truth = frames[k].motion;
+    r.valid = e.valid;
+    out.push_back(r);
+    std::swap(prev, cur);
+  }
+  return out;
+}
+
+/// Per-DOF RMS error relative to the RMS of the ground truth on that DOF.
+inline std::vector<double> relativeErrors(const Summary& s)
+{
+  std::vector<double> r;
+  for (size_t d = 0; d < s.rmse_by_dof.size(); ++d)
+    r.push_back(s.rmse_by_dof[d] / std::max(1e-12, s.rms_truth_by_dof[d]));
+  return r;
+}
+}  // namespace test
+}  // namespace hfr_egomotion
