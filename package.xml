@@ -21,6 +21,8 @@
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
 
-  <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
+  <test_depend>rospy</test_depend>
+  <test_depend>rostest</test_depend>
+  <test_depend>rosunit</test_depend>
 </package>

@@ -20,7 +20,8 @@ HFR_PACKAGES=(
   catkin catkin-lint                   # catkin build system, package linter
   ros-base-dev                         # roscpp, rosbag, message runtime (ROS 1 Noetic from Debian)
   librosbag-dev python3-rosbag         # writing and replaying bags
-  python3-rostest python3-roslaunch    # rostest, roslaunch
+  python3-rostest python3-roslaunch rosbash  # rostest, roslaunch, rosrun
+  python3-rospy python3-sensor-msgs python3-nav-msgs python3-tf2-msgs python3-geometry-msgs  # Python test nodes
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libstd-msgs-dev
   libeigen3-dev                        # linear algebra in the core
   libopencv-dev                        # images, blur, I/O in the core

@@ -26,8 +26,9 @@ const char* const kUsage = R"(usage: render_sequence --out DIR [options]
   --mount F,L,U,PITCH_DEG        camera on base_link: forward, left, up (m), pitch down (deg)
                                  (default 0.15,0,0.4,0)
   --rig-height M                 base height for 6dof/rotation trajectories (default 0.6)
-  --no-depth                     do not write ground-truth depth images
-  --bag FILE                     also write a rosbag (image, camera_info, depth, ground truth)
+  --no-depth                     do not write ground-truth depth images into DIR
+  --bag FILE                     also write a rosbag (image, camera_info, depth, ground truth;
+                                 the bag always holds depth)
 )";
 }
 
