@@ -11,15 +11,36 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_compile_options(-Wall -Wextra)
 
-find_package(catkin REQUIRED COMPONENTS geometry_msgs nav_msgs rosbag roscpp sensor_msgs tf2_msgs)
+find_package(catkin REQUIRED COMPONENTS
+  cv_bridge
+  diagnostic_updater
+  geometry_msgs
+  image_transport
+  message_generation
+  nav_msgs
+  nodelet
+  pluginlib
+  rosbag
+  roscpp
+  sensor_msgs
+  std_msgs
+  std_srvs
+  tf2_msgs
+  tf2_ros
+)
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(OpenMP REQUIRED)
 
+add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)
+generate_messages(DEPENDENCIES std_msgs)
+
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES hfr_egomotion_core
-  CATKIN_DEPENDS geometry_msgs nav_msgs rosbag roscpp sensor_msgs tf2_msgs
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  CATKIN_DEPENDS
+    cv_bridge diagnostic_updater geometry_msgs image_transport message_runtime nav_msgs nodelet
+    pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs tf2_msgs tf2_ros
   DEPENDS EIGEN3 OpenCV
 )
 
@@ -39,6 +60,24 @@ add_library(hfr_egomotion_core
 )
 target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::OpenMP_CXX)
 
+# Nodelets: thin ROS glue around the core (src/nodelets), and the same classes as nodes.
+add_library(${PROJECT_NAME}_nodelets
+  src/nodelets/egomotion_nodelet.cpp
+  src/nodelets/egomotion_ros.cpp
+  src/nodelets/gradient_nodelet.cpp
+  src/nodelets/gradient_ros.cpp
+  src/nodelets/image_checks.cpp
+)
+target_include_directories(${PROJECT_NAME}_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp)
+
+foreach(node gradient_node egomotion_node)
+  add_executable(${node} src/nodes/${node}.cpp)
+  target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${node} ${catkin_LIBRARIES})
+endforeach()
+
 # Command-line tools.
 add_executable(render_sequence src/tools/bag_writer.cpp src/tools/render_sequence.cpp)
 target_include_directories(render_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
@@ -50,12 +89,13 @@ target_link_libraries(make_basis hfr_egomotion_core)
 add_executable(run_sequence src/tools/run_sequence.cpp)
 target_link_libraries(run_sequence hfr_egomotion_core)
 
-install(TARGETS hfr_egomotion_core
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS make_basis render_sequence run_sequence
+install(TARGETS egomotion_node gradient_node make_basis render_sequence run_sequence
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/
   DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config launch rviz
@@ -77,6 +117,9 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_bag hfr_egomotion_core ${catkin_LIBRARIES})
 
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch)
   find_package(rostest REQUIRED)
   add_rostest(test/replay_ground_truth.test DEPENDENCIES render_sequence)
+  add_rostest(test/chain.test DEPENDENCIES render_sequence make_basis ${PROJECT_NAME}_nodelets)
 endif()

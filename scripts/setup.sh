@@ -23,6 +23,13 @@ HFR_PACKAGES=(
   python3-rostest python3-roslaunch rosbash  # rostest, roslaunch, rosrun
   python3-rospy python3-sensor-msgs python3-nav-msgs python3-tf2-msgs python3-geometry-msgs  # Python test nodes
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libstd-msgs-dev
+  libstd-srvs-dev ros-message-generation   # message types of the package, the ~reset service
+  libnodelet-dev libnodeletlib-dev pluginlib-dev  # nodelets and their manager
+  libcv-bridge-dev libimage-transport-dev  # camera images in and out
+  libtf2-ros-dev                           # base-to-camera transform, odom -> base_link
+  libdiagnostic-updater-dev                # diagnostics of every nodelet
+  ros-image-proc                           # rectify nodelet for distorted lenses (rectify:=true)
+  python3-std-srvs python3-diagnostic-msgs # Python test nodes
   libeigen3-dev                        # linear algebra in the core
   libopencv-dev                        # images, blur, I/O in the core
   googletest libgtest-dev              # gtest for catkin_add_gtest

@@ -123,6 +123,10 @@ public:
                                  const std::function<double(double, double)>& inverse_depth,
                                  const std::string& provenance);
 
+  /// The same field for images downsampled by `factor` (pixel centres of the small image at
+  /// (i + 0.5)·factor − 0.5): intrinsics scaled, flows resampled and divided by factor.
+  BasisFlowField resampled(int factor) const;
+
   /// Writes the self-describing JSON file (OpenCV FileStorage, readable by Python's json).
   void save(const std::string& path) const;
   /// Reads a file written by save(); throws BasisFileError with a clear message.

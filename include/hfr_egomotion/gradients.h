@@ -46,6 +46,9 @@ class FramePyramid
 public:
   /// Builds `levels` levels (≥ 1) from a CV_32F grey frame; reuses this object's buffers.
   void build(const cv::Mat& gray, int levels);
+  /// A pyramid over existing level images (e.g. a message's buffers), no copy. The caller
+  /// keeps the memory alive and consistent (level l+1 half the size of level l).
+  static FramePyramid view(std::vector<PyramidLevel> levels);
   int levels() const { return static_cast<int>(levels_.size()); }
   const PyramidLevel& level(int l) const { return levels_.at(static_cast<size_t>(l)); }
   bool empty() const { return levels_.empty(); }
@@ -56,6 +59,10 @@ private:
   std::vector<PyramidLevel> levels_;
   cv::Mat scratch_;
 };
+
+/// Fills `levels` (its size is the level count) from a CV_32F grey frame. Mats that already
+/// have the right size and type are written in place, so they may wrap external memory.
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, cv::Mat& scratch);
 
 /// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders.
 void blur3x3(const cv::Mat& in, cv::Mat& out);

@@ -260,6 +260,42 @@ std::function<double(double, double)> groundPlaneInverseDepth(const PinholeCamer
   };
 }
 
+BasisFlowField BasisFlowField::resampled(int factor) const
+{
+  if (factor < 1)
+    throw std::invalid_argument("downsampling factor must be >= 1");
+  if (factor == 1)
+    return *this;
+  PinholeCamera c = camera_;
+  c.width = camera_.width / factor;
+  c.height = camera_.height / factor;
+  c.fx = camera_.fx / factor;
+  c.fy = camera_.fy / factor;
+  c.cx = (camera_.cx + 0.5) / factor - 0.5;
+  c.cy = (camera_.cy + 0.5) / factor - 0.5;
+  BasisFlowField f(c, T_base_camera_, dofs_, cols_, rows_);
+  const int k2 = 2 * numDofs();
+  std::vector<float> w(static_cast<size_t>(k2));
+  if (!translation_rel_var.empty())
+    f.translation_rel_var.resize(translation_rel_var.size());
+  for (int j = 0; j < rows_; ++j)
+  {
+    for (int i = 0; i < cols_; ++i)
+    {
+      const double x = (f.nodeX(i) + 0.5) * factor - 0.5, y = (f.nodeY(j) + 0.5) * factor - 0.5;
+      sample(x, y, w.data());
+      float* out = &f.data_[(static_cast<size_t>(j) * cols_ + i) * k2];
+      for (int q = 0; q < k2; ++q)
+        out[q] = w[static_cast<size_t>(q)] / factor;
+      if (!translation_rel_var.empty())
+        f.translation_rel_var[static_cast<size_t>(j) * cols_ + i] = sampleRelVar(x, y);
+    }
+  }
+  f.provenance = provenance + " (resampled for images downsampled by " + std::to_string(factor) + ")";
+  f.covariance_model = covariance_model;
+  return f;
+}
+
 // ---------------------------------------------------------------------------------------- I/O
 
 void BasisFlowField::save(const std::string& path) const

@@ -200,9 +200,9 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
       ++iterations;
     }
   }
-  // Final figures at the finest level, at the converged estimate.
+  // Published figures come from the last accumulation (finest level, the estimate before its
+  // last, smallest increment): a further pass would change them only at second order.
   const int finest = config_.schedule.back().level;
-  accumulate(finest, prev.level(finest), cur.level(finest), y, acc);
   out.information = acc.H + prior_info_;
   out.quality.pixels_used = acc.pixels;
   out.quality.textured_pixels = acc.textured;

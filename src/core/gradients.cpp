@@ -92,25 +92,37 @@ void downsample2x2(const cv::Mat& in, cv::Mat& out)
   }
 }
 
-void FramePyramid::build(const cv::Mat& gray, int levels)
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, cv::Mat& scratch)
 {
-  CV_Assert(gray.type() == CV_32FC1 && levels >= 1);
-  levels_.resize(static_cast<size_t>(levels));
-  for (int l = 0; l < levels; ++l)
+  CV_Assert(gray.type() == CV_32FC1 && !levels.empty());
+  for (size_t l = 0; l < levels.size(); ++l)
   {
-    PyramidLevel& L = levels_[static_cast<size_t>(l)];
+    PyramidLevel& L = levels[l];
     if (l == 0)
     {
       blur3x3(gray, L.blurred);
     }
     else
     {
-      const cv::Mat& up = levels_[static_cast<size_t>(l - 1)].blurred;
-      downsample2x2(up, scratch_);
-      blur3x3(scratch_, L.blurred);
+      downsample2x2(levels[l - 1].blurred, scratch);
+      blur3x3(scratch, L.blurred);
     }
     sobelGradients(L.blurred, L.gx, L.gy);
   }
+}
+
+void FramePyramid::build(const cv::Mat& gray, int levels)
+{
+  CV_Assert(levels >= 1);
+  levels_.resize(static_cast<size_t>(levels));
+  buildPyramid(gray, levels_, scratch_);
+}
+
+FramePyramid FramePyramid::view(std::vector<PyramidLevel> levels)
+{
+  FramePyramid p;
+  p.levels_ = std::move(levels);
+  return p;
 }
 
 bool FramePyramid::compatible(const FramePyramid& o) const

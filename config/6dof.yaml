@@ -1,0 +1,31 @@
+# Default parameter set: all six degrees of freedom of base_link (vx, vy, vz, wx, wy, wz),
+# for hand-held or aerial cameras. Loaded by launch/egomotion.launch into
+# the namespaces of the two nodelets. Units and ranges in the comments.
+gradients:
+  downsample: 1            # integer reduction of the camera image before the pyramid, 1..8
+  pyramid_levels: 2        # levels built; must cover the estimator's schedule, 1..6
+  expected_min_rate: 100.0 # Hz; diagnostics warn outside [min, max]
+  expected_max_rate: 200.0 # Hz
+egomotion:
+  dofs: 6dof               # pioneer (vx, wy, wz), 6dof, or a list such as "vx,wz"
+  # basis_file: set by the launch argument; empty = analytic bases from the parameters below
+  translation_model: constant_depth  # constant_depth or ground_plane (floor under base_link)
+  assumed_depth: 2.0       # m, constant_depth scene, > 0
+  max_range: 10.0          # m, ground_plane: rays above the horizon see this far, > 0
+  grid_cols: 33            # basis grid nodes, 2..1024
+  grid_rows: 33
+  # camera_mount: [0.15, 0.0, 0.4, 0.0]  # forward, left, up (m), pitch down (deg); default: tf
+  base_frame: base_link    # REP 105 frames
+  odom_frame: odom
+  publish_tf: true         # broadcast odom -> base_link
+  path_max_poses: 2000     # poses kept in egomotion/path, >= 0 (0: no path)
+  unestimated_variance: 1.0e6  # (m/s)², (rad/s)² of the DOF not estimated (published as 0)
+  sigma_intensity: 0.02    # σ_I, Dt noise std, intensity in [0, 1]; (0, 1)
+  sigma_flow_px: 1.0       # √Σu, basis flow uncertainty, full-resolution px; [0, 10]
+  schedule: "1:3,0:1"      # coarse-to-fine LEVEL:ITERATIONS (level 0 = full resolution)
+  prior_sigma_translation: 0.1  # m per frame, > 0
+  prior_sigma_rotation: 0.1     # rad per frame, > 0
+  min_textured_fraction: 0.01   # below: frame flagged, [0, 1]
+  max_condition: 1.0e7          # scaled-Hessian condition above which: flagged, > 1
+  expected_min_rate: 100.0 # Hz, diagnostics
+  expected_max_rate: 200.0

@@ -1,0 +1,37 @@
+<launch>
+  <!-- The egomotion chain for a camera: GradientNodelet and EgomotionNodelet in one nodelet
+       manager (zero-copy), optionally with image_proc's rectify nodelet in front. -->
+  <arg name="camera" default="camera" doc="namespace of the camera's image_raw and camera_info"/>
+  <arg name="image" default="image_raw" doc="image topic in that namespace (ignored with rectify:=true)"/>
+  <arg name="manager" default="" doc="an existing nodelet manager to load into (e.g. the camera driver's); empty: start one"/>
+  <arg name="rectify" default="false" doc="insert image_proc/rectify for distorted lenses"/>
+  <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml or config/pioneer.yaml"/>
+  <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
+  <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
+  <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
+
+  <arg name="own_manager" value="$(eval manager == '')"/>
+  <arg name="mgr" value="$(eval 'hfr_egomotion_manager' if manager == '' else manager)"/>
+  <arg name="image_topic" value="$(eval camera + '/' + ('image_rect' if rectify else image))"/>
+
+  <node if="$(arg own_manager)" pkg="nodelet" type="nodelet" name="hfr_egomotion_manager" args="manager" output="screen"/>
+
+  <node if="$(arg rectify)" pkg="nodelet" type="nodelet" name="rectify"
+        args="load image_proc/rectify $(arg mgr)">
+    <remap from="image_mono" to="$(arg camera)/$(arg image)"/>
+    <remap from="camera_info" to="$(arg camera)/camera_info"/>
+    <remap from="image_rect" to="$(arg camera)/image_rect"/>
+  </node>
+
+  <rosparam command="load" file="$(arg config)"/>
+  <node pkg="nodelet" type="nodelet" name="gradients" args="load hfr_egomotion/GradientNodelet $(arg mgr)" output="screen">
+    <remap from="image_raw" to="$(arg image_topic)"/>
+    <param name="debug_pointers" value="$(arg debug_pointers)"/>
+  </node>
+  <node pkg="nodelet" type="nodelet" name="egomotion" args="load hfr_egomotion/EgomotionNodelet $(arg mgr)" output="screen">
+    <param name="basis_file" value="$(arg basis_file)"/>
+    <param name="debug_pointers" value="$(arg debug_pointers)"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find hfr_egomotion)/rviz/egomotion.rviz"/>
+</launch>

@@ -1,0 +1,20 @@
+<launch>
+  <!-- Plays a bag with simulated time (as users replay recordings with tf) and runs the
+       egomotion chain on it. -->
+  <arg name="bag" doc="absolute path of the bag (e.g. written by render_sequence --bag)"/>
+  <arg name="rate" default="1.0" doc="playback rate (1.0 = real time)"/>
+  <arg name="camera" default="camera"/>
+  <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml"/>
+  <arg name="basis_file" default=""/>
+  <arg name="rviz" default="false"/>
+
+  <param name="use_sim_time" value="true"/>
+  <include file="$(find hfr_egomotion)/launch/egomotion.launch">
+    <arg name="camera" value="$(arg camera)"/>
+    <arg name="config" value="$(arg config)"/>
+    <arg name="basis_file" value="$(arg basis_file)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+  <!-- A short delay lets the chain subscribe before the first frame. -->
+  <node pkg="rosbag" type="play" name="player" args="--clock -d 2 -r $(arg rate) $(arg bag)" required="true"/>
+</launch>

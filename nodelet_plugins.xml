@@ -1,0 +1,8 @@
+<library path="lib/libhfr_egomotion_nodelets">
+  <class name="hfr_egomotion/GradientNodelet" type="hfr_egomotion::GradientNodelet" base_class_type="nodelet::Nodelet">
+    <description>Camera image (image_raw + camera_info) to spatio-temporal gradients over an image pyramid.</description>
+  </class>
+  <class name="hfr_egomotion/EgomotionNodelet" type="hfr_egomotion::EgomotionNodelet" base_class_type="nodelet::Nodelet">
+    <description>Spatio-temporal gradients to egomotion: twist, odometry, tf and path of base_link.</description>
+  </class>
+</library>

@@ -1,0 +1,396 @@
+#include "egomotion_ros.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <geometry_msgs/TwistWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <std_msgs/String.h>
+
+namespace hfr_egomotion
+{
+namespace
+{
+uint64_t steadyNs()
+{
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+geometry_msgs::Pose toPose(const Eigen::Isometry3d& T)
+{
+  geometry_msgs::Pose p;
+  const Eigen::Quaterniond q(T.linear());
+  p.position.x = T.translation().x();
+  p.position.y = T.translation().y();
+  p.position.z = T.translation().z();
+  p.orientation.x = q.x();
+  p.orientation.y = q.y();
+  p.orientation.z = q.z();
+  p.orientation.w = q.w();
+  return p;
+}
+
+bool sameIntrinsics(double a, double b)
+{
+  return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a));
+}
+}  // namespace
+
+EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
+{
+  std::string dofs, schedule;
+  pnh_.param<std::string>("basis_file", basis_file_, "");
+  pnh_.param<std::string>("dofs", dofs, "6dof");
+  pnh_.param<std::string>("translation_model", translation_model_, "constant_depth");
+  pnh_.param("assumed_depth", assumed_depth_, 2.0);
+  pnh_.param("max_range", max_range_, 10.0);
+  pnh_.param("grid_cols", grid_cols_, 33);
+  pnh_.param("grid_rows", grid_rows_, 33);
+  pnh_.param<std::string>("base_frame", base_frame_, "base_link");
+  pnh_.param<std::string>("odom_frame", odom_frame_, "odom");
+  pnh_.param("publish_tf", publish_tf_, true);
+  pnh_.param("path_max_poses", path_max_poses_, 1000);
+  pnh_.param("unestimated_variance", unestimated_variance_, 1e6);
+  pnh_.param("debug_pointers", debug_pointers_, false);
+  pnh_.param("expected_min_rate", min_freq_, 1.0);
+  pnh_.param("expected_max_rate", max_freq_, 1000.0);
+  pnh_.param("sigma_intensity", config_.sigma_intensity, config_.sigma_intensity);
+  pnh_.param("sigma_flow_px", config_.sigma_flow_px, config_.sigma_flow_px);
+  pnh_.param<std::string>("schedule", schedule, formatSchedule(config_.schedule));
+  pnh_.param("prior_sigma_translation", config_.prior_sigma_translation, config_.prior_sigma_translation);
+  pnh_.param("prior_sigma_rotation", config_.prior_sigma_rotation, config_.prior_sigma_rotation);
+  pnh_.param("min_textured_fraction", config_.min_textured_fraction, config_.min_textured_fraction);
+  pnh_.param("max_condition", config_.max_condition, config_.max_condition);
+  dofs_ = parseDofs(dofs);
+  config_.schedule = parseSchedule(schedule);
+  const std::string err = config_.validate();
+  if (!err.empty())
+    throw std::invalid_argument("invalid estimator parameters: " + err);
+  if (translation_model_ != "constant_depth" && translation_model_ != "ground_plane")
+    throw std::invalid_argument("~translation_model must be constant_depth or ground_plane");
+  if (!(assumed_depth_ > 0.0) || !(max_range_ > 0.0) || grid_cols_ < 2 || grid_rows_ < 2 || grid_cols_ > 1024 ||
+      grid_rows_ > 1024 || path_max_poses_ < 0 || !(unestimated_variance_ > 0.0) || !(min_freq_ > 0.0) ||
+      !(max_freq_ >= min_freq_))
+    throw std::invalid_argument("~assumed_depth, ~max_range > 0; ~grid_cols, ~grid_rows in 2..1024; "
+                                "~path_max_poses >= 0; ~unestimated_variance > 0; 0 < ~expected_min_rate <= max");
+  std::vector<double> mount;
+  if (pnh_.getParam("camera_mount", mount))
+  {
+    if (mount.size() != 4)
+      throw std::invalid_argument("~camera_mount must be [forward, left, up, pitch_down_deg]");
+    mount_ = cameraMount(mount[0], mount[1], mount[2], mount[3] * M_PI / 180.0);
+    have_mount_ = true;
+  }
+  else
+  {
+    tf_buffer_.reset(new tf2_ros::Buffer);
+    tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh_));
+  }
+
+  diag_.setHardwareID("none");
+  in_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "input rate"));
+  out_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "output rate"));
+  diag_.add(*in_rate_);
+  diag_.add(*out_rate_);
+  diag_.add("egomotion", this, &EgomotionRos::diagnose);
+
+  twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("egomotion/twist", 10);
+  twist_cov_pub_ = nh_.advertise<geometry_msgs::TwistWithCovarianceStamped>("egomotion/twist_with_covariance", 10);
+  odom_pub_ = nh_.advertise<nav_msgs::Odometry>("egomotion/odom", 10);
+  path_pub_ = nh_.advertise<nav_msgs::Path>("egomotion/path", 1);
+  if (debug_pointers_)
+    debug_pub_ = nh_.advertise<std_msgs::String>("debug/egomotion_pointers", 100);
+  reset_srv_ = pnh_.advertiseService("reset", &EgomotionRos::onReset, this);
+  sub_ = nh_.subscribe("gradients", 5, &EgomotionRos::onGradients, this);
+}
+
+void EgomotionRos::restart()
+{
+  prev_.reset();
+  ++restarts_;
+}
+
+bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)
+{
+  prev_.reset();
+  pose_ = Eigen::Isometry3d::Identity();
+  pose_cov_.setZero();
+  path_.clear();
+  ROS_INFO("hfr_egomotion egomotion: reset: integration restarts at the identity");
+  return true;
+}
+
+void EgomotionRos::drop(const std::string& reason, const std::string& detail)
+{
+  ++dropped_[reason];
+  ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion egomotion: dropped a frame: " << reason << ": " << detail);
+}
+
+bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T)
+{
+  if (have_mount_)
+  {
+    T = mount_;
+    return true;
+  }
+  try
+  {
+    const geometry_msgs::TransformStamped t =
+        tf_buffer_->lookupTransform(base_frame_, msg.header.frame_id, msg.header.stamp);
+    const auto& r = t.transform.rotation;
+    T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(t.transform.translation.x, t.transform.translation.y, t.transform.translation.z);
+    return true;
+  }
+  catch (const tf2::TransformException& e)
+  {
+    drop("no base-to-camera transform", e.what());
+    return false;
+  }
+}
+
+bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
+{
+  const int d = static_cast<int>(msg.downsample);
+  if (estimator_)
+  {
+    const PinholeCamera& c = estimator_->basis().camera();
+    if (c.width == static_cast<int>(msg.levels[0].width) && c.height == static_cast<int>(msg.levels[0].height) &&
+        sameIntrinsics(c.fx, msg.levels[0].fx) && sameIntrinsics(c.cx, msg.levels[0].cx))
+      return true;
+    ROS_WARN("hfr_egomotion egomotion: the camera changed; rebuilding the basis");
+    estimator_.reset();
+  }
+  PinholeCamera cam;
+  cam.width = static_cast<int>(msg.source_width);
+  cam.height = static_cast<int>(msg.source_height);
+  cam.fx = msg.source_intrinsics[0];
+  cam.fy = msg.source_intrinsics[1];
+  cam.cx = msg.source_intrinsics[2];
+  cam.cy = msg.source_intrinsics[3];
+  try
+  {
+    BasisFlowField basis;
+    if (!basis_file_.empty())
+    {
+      basis = BasisFlowField::load(basis_file_);
+      const PinholeCamera& b = basis.camera();
+      if (b.width != cam.width || b.height != cam.height)
+        throw std::invalid_argument("basis file '" + basis_file_ + "' is for " + std::to_string(b.width) + "x" +
+                                    std::to_string(b.height) + " images, camera_info says " +
+                                    std::to_string(cam.width) + "x" + std::to_string(cam.height));
+      if (!sameIntrinsics(b.fx, cam.fx) || !sameIntrinsics(b.fy, cam.fy) || !sameIntrinsics(b.cx, cam.cx) ||
+          !sameIntrinsics(b.cy, cam.cy))
+        throw std::invalid_argument("basis file '" + basis_file_ + "' has intrinsics fx " + std::to_string(b.fx) +
+                                    " fy " + std::to_string(b.fy) + " cx " + std::to_string(b.cx) + " cy " +
+                                    std::to_string(b.cy) + ", camera_info has " + std::to_string(cam.fx) + " " +
+                                    std::to_string(cam.fy) + " " + std::to_string(cam.cx) + " " + std::to_string(cam.cy));
+    }
+    else
+    {
+      Eigen::Isometry3d T_bc;
+      if (!baseToCamera(msg, T_bc))
+        return false;
+      const auto rho = translation_model_ == "ground_plane" ? groundPlaneInverseDepth(cam, T_bc, max_range_)
+                                                            : constantInverseDepth(assumed_depth_);
+      basis = BasisFlowField::analytic(cam, T_bc, dofs_, grid_cols_, grid_rows_, rho,
+                                       "analytic, " + translation_model_ + " (ROS parameters)");
+    }
+    estimator_.reset(new EgomotionEstimator(basis.resampled(d), config_));
+    basis_error_.clear();
+    ROS_INFO_STREAM("hfr_egomotion egomotion: basis ready: " << estimator_->basis().provenance << ", "
+                                                              << estimator_->basis().numDofs() << " DOF");
+    return true;
+  }
+  catch (const std::exception& e)
+  {
+    basis_error_ = e.what();
+    drop("no basis", e.what());
+    return false;
+  }
+}
+
+void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
+{
+  in_rate_->tick();
+  if (debug_pointers_)
+  {
+    std_msgs::String s;
+    s.data = std::to_string(msg->header.stamp.toNSec()) + " " + std::to_string(reinterpret_cast<uintptr_t>(msg.get()));
+    debug_pub_.publish(s);
+  }
+  try
+  {
+    if (msg->levels.empty() || msg->downsample < 1 || static_cast<int>(msg->levels.size()) < config_.pyramidLevels())
+    {
+      drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
+                                " levels, the schedule needs " + std::to_string(config_.pyramidLevels()));
+      diag_.update();
+      return;
+    }
+    for (const auto& L : msg->levels)
+    {
+      const size_t n = static_cast<size_t>(L.width) * L.height;
+      if (L.blurred.size() != n || L.gx.size() != n || L.gy.size() != n)
+      {
+        drop("invalid input", "gradient level buffers do not match their size");
+        diag_.update();
+        return;
+      }
+    }
+    if (!ensureEstimator(*msg))
+    {
+      diag_.update();
+      return;
+    }
+    if (msg->frame_interval <= 0.0 || !prev_ || prev_->levels.size() != msg->levels.size() ||
+        prev_->levels[0].width != msg->levels[0].width || prev_->levels[0].height != msg->levels[0].height)
+    {
+      // First frame, a time jump or a new image size: start again from this frame.
+      if (prev_)
+        restart();
+      prev_ = msg;
+      diag_.update();
+      return;
+    }
+    auto view = [](const SpatioTemporalGradients& m) {
+      std::vector<PyramidLevel> levels(m.levels.size());
+      for (size_t l = 0; l < m.levels.size(); ++l)
+      {
+        const GradientLevel& L = m.levels[l];
+        const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
+        // Read-only views of the shared message; the estimator never writes to them.
+        levels[l].blurred = cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data()));
+        levels[l].gx = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data()));
+        levels[l].gy = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data()));
+      }
+      return FramePyramid::view(std::move(levels));
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    const MotionEstimate est = estimator_->estimate(view(*prev_), view(*msg));
+    last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    publish(*msg, est, msg->frame_interval);
+    prev_ = msg;
+  }
+  catch (const std::exception& e)
+  {
+    drop("internal error", e.what());
+  }
+  diag_.update();
+}
+
+void EgomotionRos::publish(const SpatioTemporalGradients& msg, const MotionEstimate& est, double dt)
+{
+  const std::vector<Dof>& dofs = estimator_->basis().dofs();
+  Vector6d y6 = Vector6d::Zero();
+  Matrix6d cov6 = Matrix6d::Zero();    // per-frame motion
+  Matrix6d vel_cov = Matrix6d::Zero(); // velocity
+  for (size_t i = 0; i < dofs.size(); ++i)
+  {
+    const int a = static_cast<int>(dofs[i]);
+    y6[a] = est.y[static_cast<int>(i)];
+    for (size_t j = 0; j < dofs.size(); ++j)
+      cov6(a, static_cast<int>(dofs[j])) = est.covariance(static_cast<int>(i), static_cast<int>(j));
+  }
+  vel_cov = cov6 / (dt * dt);
+  for (int a = 0; a < 6; ++a)
+  {
+    if (std::find(dofs.begin(), dofs.end(), static_cast<Dof>(a)) == dofs.end())
+      vel_cov(a, a) = unestimated_variance_;  // not estimated: zero with a large variance
+  }
+  const Vector6d v = y6 / dt;
+  // Pose: T_k = T_{k−1} exp(y); its covariance (odom-frame perturbation) grows by Ad Σ Adᵀ.
+  const Matrix6d ad = adjoint(pose_);
+  pose_ = pose_ * expSE3(y6);
+  pose_cov_ += ad * cov6 * ad.transpose();
+  ++estimates_;
+  flagged_ += est.valid ? 0 : 1;
+
+  geometry_msgs::TwistStamped::Ptr twist(new geometry_msgs::TwistStamped);
+  twist->header.stamp = msg.header.stamp;
+  twist->header.frame_id = base_frame_;
+  twist->twist.linear.x = v[0];
+  twist->twist.linear.y = v[1];
+  twist->twist.linear.z = v[2];
+  twist->twist.angular.x = v[3];
+  twist->twist.angular.y = v[4];
+  twist->twist.angular.z = v[5];
+  geometry_msgs::TwistWithCovarianceStamped::Ptr twc(new geometry_msgs::TwistWithCovarianceStamped);
+  twc->header = twist->header;
+  twc->twist.twist = twist->twist;
+  nav_msgs::Odometry::Ptr odom(new nav_msgs::Odometry);
+  odom->header.stamp = msg.header.stamp;
+  odom->header.frame_id = odom_frame_;
+  odom->child_frame_id = base_frame_;
+  odom->pose.pose = toPose(pose_);
+  odom->twist.twist = twist->twist;
+  for (int r = 0; r < 6; ++r)
+  {
+    for (int c = 0; c < 6; ++c)
+    {
+      twc->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
+      odom->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
+      // A small floor keeps the pose covariance positive definite at the start.
+      odom->pose.covariance[static_cast<size_t>(6 * r + c)] = pose_cov_(r, c) + (r == c ? 1e-9 : 0.0);
+    }
+  }
+  twist_pub_.publish(twist);
+  twist_cov_pub_.publish(twc);
+  odom_pub_.publish(odom);
+  last_latency_ms_ = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
+  out_rate_->tick();
+
+  if (publish_tf_)
+  {
+    geometry_msgs::TransformStamped t;
+    t.header = odom->header;
+    t.child_frame_id = base_frame_;
+    t.transform.translation.x = pose_.translation().x();
+    t.transform.translation.y = pose_.translation().y();
+    t.transform.translation.z = pose_.translation().z();
+    t.transform.rotation = odom->pose.pose.orientation;
+    tf_pub_.sendTransform(t);
+  }
+  if (path_max_poses_ > 0)
+  {
+    geometry_msgs::PoseStamped p;
+    p.header = odom->header;
+    p.pose = odom->pose.pose;
+    path_.push_back(p);
+    while (static_cast<int>(path_.size()) > path_max_poses_)
+      path_.pop_front();
+    if (path_pub_.getNumSubscribers() > 0)  // lazy: the path is for rviz
+    {
+      nav_msgs::Path::Ptr path(new nav_msgs::Path);
+      path->header = odom->header;
+      path->poses.assign(path_.begin(), path_.end());
+      path_pub_.publish(path);
+    }
+  }
+}
+
+void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+{
+  uint64_t total = 0;
+  for (const auto& d : dropped_)
+    total += d.second;
+  if (!basis_error_.empty())
+    stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "no basis: " + basis_error_);
+  else if (total > 0)
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(total));
+  else
+    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+  stat.add("estimates", estimates_);
+  stat.add("flagged (texture-less or ill-conditioned)", flagged_);
+  stat.add("restarts (first frame, time jump)", restarts_);
+  stat.add("processing time (ms)", last_ms_);
+  stat.add("latency from image arrival (ms)", last_latency_ms_);
+  for (const auto& d : dropped_)
+    stat.add("dropped: " + d.first, d.second);
+}
+}  // namespace hfr_egomotion

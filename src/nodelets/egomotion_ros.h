@@ -1,0 +1,77 @@
+// ROS glue of the egomotion stage: SpatioTemporalGradients in; twist, odometry, tf and path
+// out. Frames follow REP 105: the pose of base_frame in odom_frame, the twist in base_frame.
+//
+// Threading: callbacks (gradients, ~reset) arrive on one single-threaded queue (the
+// nodelet's getNodeHandle()), so state needs no lock; the path publisher's connect callback
+// only reads an atomic.
+#pragma once
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <ros/ros.h>
+#include <std_srvs/Empty.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include "hfr_egomotion/SpatioTemporalGradients.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/geometry.h"
+
+namespace hfr_egomotion
+{
+class EgomotionRos
+{
+public:
+  /// Reads and validates parameters from `pnh`; throws std::invalid_argument on a bad one.
+  EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh);
+
+private:
+  void onGradients(const SpatioTemporalGradients::ConstPtr& msg);
+  bool onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&);
+  bool ensureEstimator(const SpatioTemporalGradients& msg);
+  bool baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T);
+  void publish(const SpatioTemporalGradients& msg, const MotionEstimate& est, double dt);
+  void restart();
+  void drop(const std::string& reason, const std::string& detail);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
+
+  ros::NodeHandle nh_, pnh_;
+  // Parameters.
+  std::string basis_file_, base_frame_, odom_frame_, translation_model_;
+  std::vector<Dof> dofs_;
+  double assumed_depth_ = 2.0, max_range_ = 10.0, unestimated_variance_ = 1e6;
+  int grid_cols_ = 33, grid_rows_ = 33, path_max_poses_ = 1000;
+  bool publish_tf_ = true, debug_pointers_ = false, have_mount_ = false;
+  Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();
+  EstimatorConfig config_;
+
+  ros::Publisher twist_pub_, twist_cov_pub_, odom_pub_, path_pub_, debug_pub_;
+  ros::ServiceServer reset_srv_;
+  tf2_ros::TransformBroadcaster tf_pub_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  diagnostic_updater::Updater diag_;
+  double min_freq_ = 1.0, max_freq_ = 1000.0;
+  std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
+
+  std::unique_ptr<EgomotionEstimator> estimator_;
+  std::string basis_error_;  // why no estimator could be built (diagnostics)
+  SpatioTemporalGradients::ConstPtr prev_;
+  Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
+  Eigen::Matrix<double, 6, 6> pose_cov_ = Eigen::Matrix<double, 6, 6>::Zero();
+  std::deque<geometry_msgs::PoseStamped> path_;
+  ros::Subscriber sub_;
+
+  // Statistics for diagnostics.
+  std::map<std::string, uint64_t> dropped_;
+  uint64_t estimates_ = 0, flagged_ = 0, restarts_ = 0;
+  double last_ms_ = 0.0, last_latency_ms_ = 0.0;
+};
+}  // namespace hfr_egomotion

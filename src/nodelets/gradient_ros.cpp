@@ -1,0 +1,207 @@
+#include "gradient_ros.h"
+
+#include <chrono>
+#include <cstring>
+
+#include <cv_bridge/cv_bridge.h>
+#include <opencv2/imgproc.hpp>
+#include <sensor_msgs/image_encodings.h>
+
+#include "image_checks.h"
+
+namespace hfr_egomotion
+{
+namespace
+{
+uint64_t steadyNs()
+{
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+}  // namespace
+
+GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh)
+{
+  pnh_.param("downsample", downsample_, 1);
+  pnh_.param("pyramid_levels", levels_, 2);
+  pnh_.param("debug_pointers", debug_pointers_, false);
+  pnh_.param("expected_min_rate", min_freq_, 1.0);
+  pnh_.param("expected_max_rate", max_freq_, 1000.0);
+  if (downsample_ < 1 || downsample_ > 8)
+    throw std::invalid_argument("~downsample must be 1..8, got " + std::to_string(downsample_));
+  if (levels_ < 1 || levels_ > 6)
+    throw std::invalid_argument("~pyramid_levels must be 1..6, got " + std::to_string(levels_));
+  if (!(min_freq_ > 0.0 && max_freq_ >= min_freq_))
+    throw std::invalid_argument("~expected_min_rate and ~expected_max_rate must satisfy 0 < min <= max");
+
+  diag_.setHardwareID("none");
+  in_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "input rate"));
+  out_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "output rate"));
+  diag_.add(*in_rate_);
+  diag_.add(*out_rate_);
+  diag_.add("gradients", this, &GradientRos::diagnose);
+
+  pub_ = nh_.advertise<SpatioTemporalGradients>("gradients", 5);
+  if (debug_pointers_)
+    debug_pub_ = nh_.advertise<std_msgs::String>("debug/gradient_pointers", 100);
+  {
+    // The visualisation is computed only while someone subscribes (lock before advertise).
+    std::lock_guard<std::mutex> lock(connect_mutex_);
+    auto cb = [this](const image_transport::SingleSubscriberPublisher&) { connectVisualisation(); };
+    vis_pub_ = it_.advertise("gradients/image", 1, cb, cb);
+  }
+  sub_ = it_.subscribeCamera("image_raw", 5, &GradientRos::onImage, this);
+}
+
+void GradientRos::connectVisualisation()
+{
+  std::lock_guard<std::mutex> lock(connect_mutex_);
+  vis_wanted_ = vis_pub_.getNumSubscribers() > 0;
+}
+
+void GradientRos::drop(const std::string& reason, const std::string& detail)
+{
+  ++dropped_[reason];
+  ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion gradients: dropped a frame: " << reason << ": " << detail);
+}
+
+void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info)
+{
+  const uint64_t receipt = steadyNs();
+  in_rate_->tick();
+  try
+  {
+    PixelEncoding enc;
+    const std::string why = checkCameraInput(*img, *info, enc);
+    if (!why.empty())
+    {
+      drop("invalid input", why);
+      diag_.update();
+      return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    // Validated above, so this shares the buffer without surprises.
+    const cv_bridge::CvImageConstPtr cv = cv_bridge::toCvShare(img, img->encoding);
+    if (!toGrayFloat(cv->image, enc, gray_))
+    {
+      drop("invalid input", "pixel layout does not match encoding " + img->encoding);
+      return;
+    }
+    const cv::Mat* level0 = &gray_;
+    if (downsample_ > 1)
+    {
+      cv::resize(gray_, small_, cv::Size(gray_.cols / downsample_, gray_.rows / downsample_), 0, 0, cv::INTER_AREA);
+      level0 = &small_;
+    }
+    if ((level0->cols >> (levels_ - 1)) < 8 || (level0->rows >> (levels_ - 1)) < 8)
+    {
+      drop("invalid input", "image too small for " + std::to_string(levels_) + " pyramid levels");
+      return;
+    }
+
+    SpatioTemporalGradients::Ptr msg(new SpatioTemporalGradients);
+    msg->header = img->header;
+    msg->downsample = static_cast<uint32_t>(downsample_);
+    msg->source_width = img->width;
+    msg->source_height = img->height;
+    msg->source_intrinsics = { info->K[0], info->K[4], info->K[2], info->K[5] };
+    msg->receipt_steady_ns = receipt;
+    // A first frame, a repeated stamp or a jump back in time (a bag loop) restarts the consumer.
+    const double dt = last_stamp_.isZero() ? 0.0 : (img->header.stamp - last_stamp_).toSec();
+    if (!last_stamp_.isZero() && dt <= 0.0)
+      ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion gradients: time went back by " << -dt << " s: restarting");
+    msg->frame_interval = dt > 0.0 ? dt : 0.0;
+    last_stamp_ = img->header.stamp;
+
+    // Build the pyramid straight into the message's buffers.
+    PinholeCamera cam;
+    cam.width = level0->cols;
+    cam.height = level0->rows;
+    cam.fx = info->K[0] / downsample_;
+    cam.fy = info->K[4] / downsample_;
+    cam.cx = (info->K[2] + 0.5) / downsample_ - 0.5;
+    cam.cy = (info->K[5] + 0.5) / downsample_ - 0.5;
+    msg->levels.resize(static_cast<size_t>(levels_));
+    views_.resize(static_cast<size_t>(levels_));
+    for (int l = 0; l < levels_; ++l)
+    {
+      const PinholeCamera c = cam.atLevel(l);
+      GradientLevel& L = msg->levels[static_cast<size_t>(l)];
+      L.width = static_cast<uint32_t>(c.width);
+      L.height = static_cast<uint32_t>(c.height);
+      L.fx = c.fx;
+      L.fy = c.fy;
+      L.cx = c.cx;
+      L.cy = c.cy;
+      const size_t n = static_cast<size_t>(c.width) * c.height;
+      L.blurred.resize(n);
+      L.gx.resize(n);
+      L.gy.resize(n);
+      views_[static_cast<size_t>(l)].blurred = cv::Mat(c.height, c.width, CV_32F, L.blurred.data());
+      views_[static_cast<size_t>(l)].gx = cv::Mat(c.height, c.width, CV_32F, L.gx.data());
+      views_[static_cast<size_t>(l)].gy = cv::Mat(c.height, c.width, CV_32F, L.gy.data());
+    }
+    buildPyramid(*level0, views_, scratch_);
+    last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+    if (vis_wanted_)
+      publishVisualisation(*msg);
+    if (debug_pointers_)
+    {
+      std_msgs::String s;
+      s.data = std::to_string(msg->header.stamp.toNSec()) + " " + std::to_string(reinterpret_cast<uintptr_t>(msg.get()));
+      debug_pub_.publish(s);
+    }
+    last_ = msg;
+    pub_.publish(SpatioTemporalGradients::ConstPtr(msg));  // never touched again
+    ++published_;
+    out_rate_->tick();
+  }
+  catch (const std::exception& e)
+  {
+    drop("internal error", e.what());
+  }
+  diag_.update();
+}
+
+void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)
+{
+  // r = Dx, g = Dy, b = Dt of level 0 around mid-grey (as the paper's figure 1).
+  const GradientLevel& L = cur.levels[0];
+  sensor_msgs::ImagePtr out(new sensor_msgs::Image);
+  out->header = cur.header;
+  out->width = L.width;
+  out->height = L.height;
+  out->encoding = sensor_msgs::image_encodings::RGB8;
+  out->step = L.width * 3;
+  out->data.resize(static_cast<size_t>(out->step) * L.height);
+  const bool have_prev = last_ && last_->levels.size() == cur.levels.size() && last_->levels[0].width == L.width &&
+                         last_->levels[0].height == L.height && cur.frame_interval > 0.0;
+  const float gain = 4.0f * 255.0f;
+  auto to8 = [gain](float v) { return static_cast<uint8_t>(std::max(0.0f, std::min(255.0f, 128.0f + gain * v))); };
+  for (size_t i = 0; i < L.blurred.size(); ++i)
+  {
+    out->data[3 * i] = to8(L.gx[i]);
+    out->data[3 * i + 1] = to8(L.gy[i]);
+    out->data[3 * i + 2] = have_prev ? to8(L.blurred[i] - last_->levels[0].blurred[i]) : 128;
+  }
+  vis_pub_.publish(out);
+}
+
+void GradientRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+{
+  uint64_t total = 0;
+  for (const auto& d : dropped_)
+    total += d.second;
+  if (total > 0)
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(total));
+  else
+    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+  stat.add("published", published_);
+  stat.add("processing time (ms)", last_ms_);
+  stat.add("downsample", downsample_);
+  stat.add("pyramid levels", levels_);
+  for (const auto& d : dropped_)
+    stat.add("dropped: " + d.first, d.second);
+}
+}  // namespace hfr_egomotion

@@ -1,0 +1,63 @@
+// ROS glue of the gradient stage: camera in, SpatioTemporalGradients out.
+//
+// Threading: callbacks arrive on one single-threaded queue (the nodelet's getNodeHandle()),
+// so the members need no lock except the publisher set-up guarded by connect_mutex_.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
+#include <image_transport/image_transport.h>
+#include <ros/ros.h>
+#include <std_msgs/String.h>
+
+#include "hfr_egomotion/SpatioTemporalGradients.h"
+#include "hfr_egomotion/camera.h"
+#include "hfr_egomotion/gradients.h"
+
+namespace hfr_egomotion
+{
+class GradientRos
+{
+public:
+  /// Reads parameters from `pnh`; throws std::invalid_argument on a bad one.
+  GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh);
+
+private:
+  void onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info);
+  void drop(const std::string& reason, const std::string& detail);
+  void connectVisualisation();
+  void publishVisualisation(const SpatioTemporalGradients& cur);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
+
+  ros::NodeHandle nh_, pnh_;
+  int downsample_ = 1;
+  int levels_ = 2;
+  bool debug_pointers_ = false;
+
+  image_transport::ImageTransport it_;
+  image_transport::CameraSubscriber sub_;
+  ros::Publisher pub_;
+  ros::Publisher debug_pub_;
+  std::mutex connect_mutex_;
+  image_transport::Publisher vis_pub_;
+  std::atomic<bool> vis_wanted_{ false };
+
+  diagnostic_updater::Updater diag_;
+  double min_freq_ = 1.0, max_freq_ = 1000.0;
+  std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
+
+  cv::Mat gray_, small_, scratch_;
+  std::vector<PyramidLevel> views_;
+  SpatioTemporalGradients::ConstPtr last_;
+  ros::Time last_stamp_;
+  std::map<std::string, uint64_t> dropped_;
+  double last_ms_ = 0.0;
+  uint64_t published_ = 0;
+};
+}  // namespace hfr_egomotion

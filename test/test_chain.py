@@ -1,0 +1,141 @@
+#!/usr/bin/env python3
+"""rostest: the nodelet chain (GradientNodelet + EgomotionNodelet in one manager) on a rendered
+Pioneer bag replayed at half speed. Every image after the first yields exactly one twist and
+one odometry message with the image's stamp; the twist agrees with ground truth within the
+core tests' tolerances; covariances are filled, finite and positive definite; frame ids follow
+REP 105; and the egomotion nodelet receives the very gradient message the gradient nodelet
+published (zero-copy, checked through the test-only debug_pointers topics)."""
+import math
+import os
+import shutil
+import signal
+import subprocess
+import tempfile
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Image
+from std_msgs.msg import String
+
+FRAMES = 121
+SIZE = "256"
+
+
+def run(args):
+    subprocess.run(args, check=True, timeout=300, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+class Chain(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="hfr_chain_")
+        tool = ["rosrun", "hfr_egomotion"]
+        # A basis from a training sequence of another seed, as in the core tests.
+        run(tool + ["render_sequence", "--out", cls.tmp + "/train", "--width", SIZE, "--height", SIZE,
+                    "--frames", "120", "--seed", "31"])
+        run(tool + ["make_basis", cls.tmp + "/train", "--mean-depth", "--out", cls.tmp + "/basis.json"])
+        cls.bag = cls.tmp + "/test.bag"
+        run(tool + ["render_sequence", "--out", cls.tmp + "/test", "--width", SIZE, "--height", SIZE,
+                    "--frames", str(FRAMES), "--seed", "32", "--no-depth", "--bag", cls.bag])
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def setUp(self):
+        self.got = {k: [] for k in ("image", "gt", "twist", "twc", "odom", "gptr", "eptr")}
+        subs = [("/camera/image_raw", Image, "image"), ("/ground_truth/odom", Odometry, "gt"),
+                ("/egomotion/twist", TwistStamped, "twist"),
+                ("/egomotion/twist_with_covariance", TwistWithCovarianceStamped, "twc"),
+                ("/egomotion/odom", Odometry, "odom"), ("/debug/gradient_pointers", String, "gptr"),
+                ("/debug/egomotion_pointers", String, "eptr")]
+        self.subs = [rospy.Subscriber(t, c, lambda m, k=k: self.got[k].append(m), queue_size=500)
+                     for t, c, k in subs]
+
+    def launch_chain(self, extra):
+        p = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch",
+                              "config:=" + os.path.join(os.path.dirname(__file__), "..", "config", "pioneer.yaml"),
+                              "basis_file:=" + self.tmp + "/basis.json"] + extra,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        # Bounded wait until the chain subscribes to the camera.
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            pubs = rospy.get_published_topics()
+            if any(t == "/egomotion/odom" for t, _ in pubs):
+                break
+            time.sleep(0.2)
+        time.sleep(2.0)
+        return p
+
+    def stop(self, p):
+        os.killpg(p.pid, signal.SIGINT)
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+
+    def replay(self):
+        subprocess.run(["rosbag", "play", "-q", "-r", "0.5", self.bag], check=True, timeout=120,
+                       stdin=subprocess.DEVNULL)
+        deadline = time.time() + 20
+        while time.time() < deadline and len(self.got["odom"]) < FRAMES - 1:
+            time.sleep(0.1)
+        time.sleep(0.5)
+
+    def test_chain_on_a_rendered_bag(self):
+        chain = self.launch_chain(["debug_pointers:=true"])
+        try:
+            self.replay()
+        finally:
+            self.stop(chain)
+        g = self.got
+        self.assertEqual(len(g["image"]), FRAMES)
+        image_stamps = [m.header.stamp for m in g["image"]]
+        for key in ("twist", "twc", "odom"):
+            self.assertEqual(len(g[key]), FRAMES - 1, key)
+            self.assertEqual([m.header.stamp for m in g[key]], image_stamps[1:], key)
+        for m in g["twist"] + g["twc"]:
+            self.assertEqual(m.header.frame_id, "base_link")
+        for m in g["odom"]:
+            self.assertEqual((m.header.frame_id, m.child_frame_id), ("odom", "base_link"))
+        for m in g["twc"][:5] + g["odom"][-5:]:
+            cov = np.array(m.twist.covariance).reshape(6, 6)
+            self.assertTrue(np.all(np.isfinite(cov)))
+            self.assertGreater(np.linalg.eigvalsh(0.5 * (cov + cov.T)).min(), 0.0)
+        pose_cov = np.array(g["odom"][-1].pose.covariance).reshape(6, 6)
+        self.assertGreater(np.linalg.eigvalsh(0.5 * (pose_cov + pose_cov.T)).min(), 0.0)
+
+        # Accuracy against ground truth, matched by stamp (the core tests' tolerances).
+        truth = {m.header.stamp: m.twist.twist for m in g["gt"]}
+        est = {m.header.stamp: m.twist for m in g["twist"]}
+        stamps = [s for s in image_stamps[1:] if s in truth]
+        self.assertEqual(len(stamps), FRAMES - 1)
+        rel = {}
+        for name, get in (("vx", lambda t: t.linear.x), ("wy", lambda t: t.angular.y), ("wz", lambda t: t.angular.z)):
+            e = np.array([get(est[s]) - get(truth[s]) for s in stamps])
+            t = np.array([get(truth[s]) for s in stamps])
+            rel[name] = math.sqrt(np.mean(e ** 2) / np.mean(t ** 2))
+        print("[ measured ] chain relative rmse:", rel)
+        self.assertLess(rel["vx"], 0.08)
+        self.assertLess(rel["wy"], 0.08)
+        self.assertLess(rel["wz"], 0.12)
+        for s in stamps:  # the DOF a Pioneer does not estimate are published as zero
+            self.assertEqual(est[s].linear.y, 0.0)
+
+        # Zero-copy: the egomotion nodelet saw the gradient nodelet's message at the same address.
+        gp = dict(m.data.split() for m in g["gptr"])
+        ep = dict(m.data.split() for m in g["eptr"])
+        self.assertEqual(len(gp), FRAMES)
+        self.assertEqual(set(gp), set(ep))
+        for stamp, address in gp.items():
+            self.assertEqual(ep[stamp], address)
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_chain")
+    rostest.rosrun("hfr_egomotion", "chain", Chain)
