@@ -22,7 +22,7 @@ egomotion:
   unestimated_variance: 1.0e6  # (m/s)², (rad/s)² of the DOF not estimated (published as 0)
   sigma_intensity: 0.02    # σ_I, Dt noise std, intensity in [0, 1]; (0, 1)
   sigma_flow_px: 1.0       # √Σu, basis flow uncertainty, full-resolution px; [0, 10]
-  schedule: "1:3,0:1"      # coarse-to-fine LEVEL:ITERATIONS (level 0 = full resolution)
+  schedule: "1:2"      # coarse-to-fine LEVEL:ITERATIONS (level 0 = full resolution)
   prior_sigma_translation: 0.1  # m per frame, > 0
   prior_sigma_rotation: 0.1     # rad per frame, > 0
   min_textured_fraction: 0.01   # below: frame flagged, [0, 1]

@@ -11,7 +11,7 @@ sigma_flow_px: 1.0
 # Coarse-to-fine schedule "LEVEL:ITERATIONS,..." (level 0 = full resolution, each level halves
 # the size). Each iteration warps the current frame by the estimate (bilinear, floating point)
 # and solves for the increment. Levels 0..6, iterations 1..50, coarse first.
-schedule: "1:3,0:1"
+schedule: "1:2"
 # Prior on the per-frame motion N(0, diag(σ²)): metres and radians per frame; > 0. Weak at
 # 120 Hz (10 cm and 0.1 rad per frame); it keeps texture-less frames finite.
 prior_sigma_translation: 0.1

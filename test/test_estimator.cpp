@@ -99,7 +99,7 @@ TEST(Estimator, WarpingRemovesTheBiasOfOneLinearisedSolve)
   const BasisFlowField basis = test::meanDepthBasis(train, test::render(train, true), pioneerDofs());
   RenderConfig c = test::smallConfig(TrajectoryType::PureForward, 42, 41);
   const auto frames = test::render(c, false);
-  EstimatorConfig one;
+  EstimatorConfig one = test::testConfig();
   one.schedule = { { 0, 1 } };
   const auto single = test::run(basis, frames, one);
   const auto warped = test::run(basis, frames);

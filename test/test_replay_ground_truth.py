@@ -25,7 +25,7 @@ class ReplayGroundTruth(unittest.TestCase):
         self.tmp = tempfile.mkdtemp(prefix="hfr_replay_")
         self.bag = os.path.join(self.tmp, "corridor.bag")
         subprocess.run(["rosrun", "hfr_egomotion", "render_sequence", "--out", os.path.join(self.tmp, "seq"),
-                        "--frames", str(FRAMES), "--width", "64", "--height", "48", "--no-depth", "--bag", self.bag],
+                        "--frames", str(FRAMES), "--width", "64", "--height", "48", "--bag", self.bag],
                        check=True, timeout=120, stdout=subprocess.DEVNULL)
         self.msgs = {"image": [], "info": [], "depth": [], "odom": [], "tf": []}
 

@@ -48,9 +48,19 @@ inline BasisFlowField meanDepthBasis(const RenderConfig& c, const std::vector<Re
   return b;
 }
 
+/// The tests' estimator configuration: their 256×256 images have half the demo's resolution,
+/// so they end with a full-resolution pass (schedule 1:3,0:1) where the 512×512 default stops
+/// at half resolution (1:3); both end at 256×256 pixels.
+inline EstimatorConfig testConfig()
+{
+  EstimatorConfig c;
+  c.schedule = { { 1, 3 }, { 0, 1 } };
+  return c;
+}
+
 /// Runs the estimator over consecutive frames.
 inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
-                                    const EstimatorConfig& config = EstimatorConfig())
+                                    const EstimatorConfig& config = testConfig())
 {
   EgomotionEstimator est(basis, config);
   FramePyramid prev, cur;

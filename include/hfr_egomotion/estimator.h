@@ -32,7 +32,9 @@ struct EstimatorConfig
   double sigma_intensity = 0.02;    ///< σ_I, std of Dt noise, intensity in [0, 1]
   double sigma_flow_px = 1.0;       ///< √Σu, flow uncertainty of the basis, full-res pixels
   /// Schedule, coarse to fine. The finest level listed gives the published information.
-  std::vector<LevelIterations> schedule{ { 1, 3 }, { 0, 1 } };
+  /// Default: two iterations at half resolution, the best of the schedules tried on the
+  /// demo's training sequence (README) and among the cheapest.
+  std::vector<LevelIterations> schedule = std::vector<LevelIterations>(1, LevelIterations{ 1, 2 });
   double prior_sigma_translation = 0.1;  ///< prior std of per-frame translation, m
   double prior_sigma_rotation = 0.1;     ///< prior std of per-frame rotation, rad
   int border_px = 2;                     ///< pixels ignored at the image border, per level

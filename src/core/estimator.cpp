@@ -89,89 +89,163 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   }
 }
 
-void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur,
-                                    const Eigen::VectorXd& y, Accumulation& acc) const
+namespace
 {
-  const int k = basis_.numDofs();
-  const int k2 = 2 * k;
-  const cv::Size sz = level_size_[static_cast<size_t>(level)];
-  const float* W = level_basis_[static_cast<size_t>(level)].data();
-  const std::vector<float>& relvar = level_relvar_[static_cast<size_t>(level)];
-  const float* RV = relvar.empty() ? nullptr : relvar.data();
-  const double s = std::ldexp(1.0, -level);
-  const double su2 = config_.sigma_flow_px * config_.sigma_flow_px * s * s;  // Σu in this level's px²
-  const double si2 = config_.sigma_intensity * config_.sigma_intensity;
-  const double tex2 = config_.texture_gradient * config_.texture_gradient;
-  const int B = config_.border_px;
-  const float xmax = static_cast<float>(sz.width - 1), ymax = static_cast<float>(sz.height - 1);
-  float yf[6];
-  for (int d = 0; d < k; ++d)
-    yf[d] = static_cast<float>(y[d]);
+// Everything one accumulation pass reads, for the K-specialised kernel below.
+struct PassInput
+{
+  const PyramidLevel* prev;
+  const PyramidLevel* cur;
+  const float* W;       // h·w pixels × 2K basis values of this level
+  const float* relvar;  // h·w basis uncertainty, or null
+  cv::Size size;
+  float su2, si2, tex2;
+  int border;
+  const int* trans;     // indices of translational DOF
+  int ntrans;
+};
 
-  Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+struct PassOutput
+{
+  Eigen::MatrixXd H;
+  Eigen::VectorXd b;
   int pixels = 0, textured = 0;
   double dt2 = 0.0;
-  for (int r = B; r < sz.height - B; ++r)
+};
+
+// One pass over the pixels: warp, residual, weight, and the normal equations. K is a
+// compile-time constant so the K×K updates unroll; each row is summed in float and rows in
+// double, which keeps the inner loop cheap without losing precision over the image.
+template <int K>
+void accumulateK(const PassInput& in, const float* y, PassOutput& out)
+{
+  constexpr int K2 = 2 * K;
+  constexpr int NH = K * (K + 1) / 2;
+  const int w = in.size.width, h = in.size.height, B = in.border;
+  const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
+  const cv::Mat &cb = in.cur->blurred, &cgx = in.cur->gx, &cgy = in.cur->gy;
+  const size_t cstep = cb.step1();
+  double H[NH] = {}, b[K] = {}, dt2 = 0.0;
+  int pixels = 0, textured = 0;
+  for (int r = B; r < h - B; ++r)
   {
-    const float* pb = prev.blurred.ptr<float>(r);
-    const float* pgx = prev.gx.ptr<float>(r);
-    const float* pgy = prev.gy.ptr<float>(r);
-    // Row accumulators in float keep the inner loop cheap; rows are summed in double.
-    Eigen::Matrix<double, 6, 6> Hr = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> br = Eigen::Matrix<double, 6, 1>::Zero();
-    for (int c = B; c < sz.width - B; ++c)
+    const float* pb = in.prev->blurred.ptr<float>(r);
+    const float* pgx = in.prev->gx.ptr<float>(r);
+    const float* pgy = in.prev->gy.ptr<float>(r);
+    float Hr[NH] = {}, br[K] = {}, dtr = 0.f;
+    for (int c = B; c < w - B; ++c)
     {
-      const float* w = W + (static_cast<size_t>(r) * sz.width + c) * k2;
+      const float* wp = in.W + (static_cast<size_t>(r) * w + c) * K2;
       float u = 0.f, v = 0.f;
-      for (int d = 0; d < k; ++d)
+      for (int d = 0; d < K; ++d)
       {
-        u += w[2 * d] * yf[d];
-        v += w[2 * d + 1] * yf[d];
+        u += wp[2 * d] * y[d];
+        v += wp[2 * d + 1] * y[d];
       }
       const float xs = c + u, ys = r + v;
       if (!(xs >= 0.f && xs <= xmax && ys >= 0.f && ys <= ymax))
         continue;
+      // Bilinear weights once, for the three images of the current frame.
+      int x0 = static_cast<int>(xs), y0 = static_cast<int>(ys);
+      x0 = x0 < w - 1 ? x0 : w - 2;
+      y0 = y0 < h - 1 ? y0 : h - 2;
+      const float a = xs - x0, bb = ys - y0;
+      const float w00 = (1.f - a) * (1.f - bb), w10 = a * (1.f - bb), w01 = (1.f - a) * bb, w11 = a * bb;
+      const size_t o = static_cast<size_t>(y0) * cstep + x0;
+      auto sample = [&](const cv::Mat& m) {
+        const float* p = m.ptr<float>() + o;
+        return w00 * p[0] + w10 * p[1] + w01 * p[cstep] + w11 * p[cstep + 1];
+      };
       // Symmetric gradient: mean of the previous frame's and the warped current frame's.
-      const float gx = 0.5f * (pgx[c] + bilinear(cur.gx, xs, ys));
-      const float gy = 0.5f * (pgy[c] + bilinear(cur.gy, xs, ys));
-      const float dt = bilinear(cur.blurred, xs, ys) - pb[c];
-      const double grad2 = static_cast<double>(gx) * gx + static_cast<double>(gy) * gy;
-      double flow_var = su2;
-      if (RV)
+      const float gx = 0.5f * (pgx[c] + sample(cgx));
+      const float gy = 0.5f * (pgy[c] + sample(cgy));
+      const float dt = sample(cb) - pb[c];
+      const float grad2 = gx * gx + gy * gy;
+      float flow_var = in.su2;
+      if (in.relvar)
       {
         // Basis uncertainty grows with the translational flow it predicts.
         float ut = 0.f, vt = 0.f;
-        for (int d : translation_dofs_)
+        for (int q = 0; q < in.ntrans; ++q)
         {
-          ut += w[2 * d] * yf[d];
-          vt += w[2 * d + 1] * yf[d];
+          const int d = in.trans[q];
+          ut += wp[2 * d] * y[d];
+          vt += wp[2 * d + 1] * y[d];
         }
-        flow_var += RV[static_cast<size_t>(r) * sz.width + c] * (ut * ut + vt * vt);
+        flow_var += in.relvar[static_cast<size_t>(r) * w + c] * (ut * ut + vt * vt);
       }
-      const double inv_j = 1.0 / (flow_var * grad2 + si2);
-      double g[6];
-      for (int d = 0; d < k; ++d)
-        g[d] = gx * w[2 * d] + gy * w[2 * d + 1];
-      for (int i = 0; i < k; ++i)
+      const float inv_j = 1.f / (flow_var * grad2 + in.si2);
+      float g[K];
+      for (int d = 0; d < K; ++d)
+        g[d] = gx * wp[2 * d] + gy * wp[2 * d + 1];
+      int n = 0;
+      for (int i = 0; i < K; ++i)
       {
-        const double gi = g[i] * inv_j;
+        const float gi = g[i] * inv_j;
         br[i] -= gi * dt;
         for (int j = 0; j <= i; ++j)
-          Hr(i, j) += gi * g[j];
+          Hr[n++] += gi * g[j];
       }
       ++pixels;
-      textured += grad2 >= tex2 ? 1 : 0;
-      dt2 += static_cast<double>(dt) * dt;
+      textured += grad2 >= in.tex2 ? 1 : 0;
+      dtr += dt * dt;
     }
-    H += Hr;
-    b += br;
+    for (int i = 0; i < NH; ++i)
+      H[i] += Hr[i];
+    for (int i = 0; i < K; ++i)
+      b[i] += br[i];
+    dt2 += dtr;
   }
-  acc.H = H.topLeftCorner(k, k).selfadjointView<Eigen::Lower>();
-  acc.b = b.head(k);
-  acc.pixels = pixels;
-  acc.textured = textured;
-  acc.dt2 = dt2;
+  out.H.resize(K, K);
+  out.b.resize(K);
+  int n = 0;
+  for (int i = 0; i < K; ++i)
+  {
+    out.b[i] = b[i];
+    for (int j = 0; j <= i; ++j, ++n)
+      out.H(i, j) = out.H(j, i) = H[n];
+  }
+  out.pixels = pixels;
+  out.textured = textured;
+  out.dt2 = dt2;
+}
+}  // namespace
+
+void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur,
+                                    const Eigen::VectorXd& y, Accumulation& acc) const
+{
+  const int k = basis_.numDofs();
+  const double s = std::ldexp(1.0, -level);
+  const std::vector<float>& relvar = level_relvar_[static_cast<size_t>(level)];
+  PassInput in{ &prev,
+                &cur,
+                level_basis_[static_cast<size_t>(level)].data(),
+                relvar.empty() ? nullptr : relvar.data(),
+                level_size_[static_cast<size_t>(level)],
+                static_cast<float>(config_.sigma_flow_px * config_.sigma_flow_px * s * s),  // Σu in this level's px²
+                static_cast<float>(config_.sigma_intensity * config_.sigma_intensity),
+                static_cast<float>(config_.texture_gradient * config_.texture_gradient),
+                config_.border_px,
+                translation_dofs_.data(),
+                static_cast<int>(translation_dofs_.size()) };
+  float yf[6];
+  for (int d = 0; d < k; ++d)
+    yf[d] = static_cast<float>(y[d]);
+  PassOutput out;
+  switch (k)
+  {
+    case 1: accumulateK<1>(in, yf, out); break;
+    case 2: accumulateK<2>(in, yf, out); break;
+    case 3: accumulateK<3>(in, yf, out); break;
+    case 4: accumulateK<4>(in, yf, out); break;
+    case 5: accumulateK<5>(in, yf, out); break;
+    default: accumulateK<6>(in, yf, out); break;
+  }
+  acc.H = std::move(out.H);
+  acc.b = std::move(out.b);
+  acc.pixels = out.pixels;
+  acc.textured = out.textured;
+  acc.dt2 = out.dt2;
 }
 
 MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const FramePyramid& cur,

@@ -105,7 +105,9 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   if (debug_pointers_)
     debug_pub_ = nh_.advertise<std_msgs::String>("debug/egomotion_pointers", 100);
   reset_srv_ = pnh_.advertiseService("reset", &EgomotionRos::onReset, this);
-  sub_ = nh_.subscribe("gradients", 5, &EgomotionRos::onGradients, this);
+  sub_ = nh_.subscribe("gradients", 20, &EgomotionRos::onGradients, this);
+  // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
+  diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
 }
 
 void EgomotionRos::restart()
@@ -120,6 +122,8 @@ bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&
   pose_ = Eigen::Isometry3d::Identity();
   pose_cov_.setZero();
   path_.clear();
+  latencies_ms_.clear();
+  latency_next_ = 0;
   ROS_INFO("hfr_egomotion egomotion: reset: integration restarts at the identity");
   return true;
 }
@@ -271,10 +275,19 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       }
       return FramePyramid::view(std::move(levels));
     };
+    // Δt between the two frames actually used (a frame lost in a queue widens it).
+    const double dt = (msg->header.stamp - prev_->header.stamp).toSec();
+    if (!(dt > 0.0))
+    {
+      restart();
+      prev_ = msg;
+      diag_.update();
+      return;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     const MotionEstimate est = estimator_->estimate(view(*prev_), view(*msg));
     last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    publish(*msg, est, msg->frame_interval);
+    publish(*msg, est, dt);
     prev_ = msg;
   }
   catch (const std::exception& e)
@@ -342,7 +355,13 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const MotionEstim
   twist_pub_.publish(twist);
   twist_cov_pub_.publish(twc);
   odom_pub_.publish(odom);
-  last_latency_ms_ = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
+  const double latency = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
+  last_latency_ms_ = latency;
+  if (latencies_ms_.size() < kLatencyWindow)
+    latencies_ms_.push_back(latency);
+  else
+    latencies_ms_[latency_next_] = latency;
+  latency_next_ = (latency_next_ + 1) % kLatencyWindow;
   out_rate_->tick();
 
   if (publish_tf_)
@@ -389,7 +408,13 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("flagged (texture-less or ill-conditioned)", flagged_);
   stat.add("restarts (first frame, time jump)", restarts_);
   stat.add("processing time (ms)", last_ms_);
-  stat.add("latency from image arrival (ms)", last_latency_ms_);
+  if (!latencies_ms_.empty())
+  {
+    std::vector<double> l = latencies_ms_;
+    std::nth_element(l.begin(), l.begin() + static_cast<long>(l.size() / 2), l.end());
+    stat.add("latency from image arrival, median of last 4096 (ms)", l[l.size() / 2]);
+    stat.add("latency from image arrival, last (ms)", last_latency_ms_);
+  }
   for (const auto& d : dropped_)
     stat.add("dropped: " + d.first, d.second);
 }

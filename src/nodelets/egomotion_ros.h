@@ -1,9 +1,8 @@
 // ROS glue of the egomotion stage: SpatioTemporalGradients in; twist, odometry, tf and path
 // out. Frames follow REP 105: the pose of base_frame in odom_frame, the twist in base_frame.
 //
-// Threading: callbacks (gradients, ~reset) arrive on one single-threaded queue (the
-// nodelet's getNodeHandle()), so state needs no lock; the path publisher's connect callback
-// only reads an atomic.
+// Threading: callbacks (gradients, ~reset, the diagnostics timer) arrive on one
+// single-threaded queue (the nodelet's getNodeHandle()), so state needs no lock.
 #pragma once
 
 #include <deque>
@@ -68,10 +67,14 @@ private:
   Eigen::Matrix<double, 6, 6> pose_cov_ = Eigen::Matrix<double, 6, 6>::Zero();
   std::deque<geometry_msgs::PoseStamped> path_;
   ros::Subscriber sub_;
+  ros::SteadyTimer diag_timer_;
 
   // Statistics for diagnostics.
   std::map<std::string, uint64_t> dropped_;
   uint64_t estimates_ = 0, flagged_ = 0, restarts_ = 0;
   double last_ms_ = 0.0, last_latency_ms_ = 0.0;
+  std::vector<double> latencies_ms_;  ///< ring of the last kLatencyWindow latencies
+  size_t latency_next_ = 0;
+  static constexpr size_t kLatencyWindow = 4096;
 };
 }  // namespace hfr_egomotion

@@ -50,7 +50,9 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     auto cb = [this](const image_transport::SingleSubscriberPublisher&) { connectVisualisation(); };
     vis_pub_ = it_.advertise("gradients/image", 1, cb, cb);
   }
-  sub_ = it_.subscribeCamera("image_raw", 5, &GradientRos::onImage, this);
+  sub_ = it_.subscribeCamera("image_raw", 20, &GradientRos::onImage, this);
+  // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
+  diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
 }
 
 void GradientRos::connectVisualisation()
@@ -69,6 +71,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
 {
   const uint64_t receipt = steadyNs();
   in_rate_->tick();
+  ++received_;
   try
   {
     PixelEncoding enc;
@@ -197,6 +200,7 @@ void GradientRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
     stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(total));
   else
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+  stat.add("received", received_);
   stat.add("published", published_);
   stat.add("processing time (ms)", last_ms_);
   stat.add("downsample", downsample_);

@@ -1,7 +1,8 @@
 // ROS glue of the gradient stage: camera in, SpatioTemporalGradients out.
 //
-// Threading: callbacks arrive on one single-threaded queue (the nodelet's getNodeHandle()),
-// so the members need no lock except the publisher set-up guarded by connect_mutex_.
+// Threading: callbacks (images, the diagnostics timer) arrive on one single-threaded queue
+// (the nodelet's getNodeHandle()), so the members need no lock except the visualisation
+// publisher's set-up, guarded by connect_mutex_.
 #pragma once
 
 #include <atomic>
@@ -42,6 +43,7 @@ private:
 
   image_transport::ImageTransport it_;
   image_transport::CameraSubscriber sub_;
+  ros::SteadyTimer diag_timer_;
   ros::Publisher pub_;
   ros::Publisher debug_pub_;
   std::mutex connect_mutex_;
@@ -58,6 +60,6 @@ private:
   ros::Time last_stamp_;
   std::map<std::string, uint64_t> dropped_;
   double last_ms_ = 0.0;
-  uint64_t published_ = 0;
+  uint64_t received_ = 0, published_ = 0;
 };
 }  // namespace hfr_egomotion

@@ -26,9 +26,8 @@ const char* const kUsage = R"(usage: render_sequence --out DIR [options]
   --mount F,L,U,PITCH_DEG        camera on base_link: forward, left, up (m), pitch down (deg)
                                  (default 0.15,0,0.4,0)
   --rig-height M                 base height for 6dof/rotation trajectories (default 0.6)
-  --no-depth                     do not write ground-truth depth images into DIR
-  --bag FILE                     also write a rosbag (image, camera_info, depth, ground truth;
-                                 the bag always holds depth)
+  --no-depth                     do not write ground-truth depth (folder and bag)
+  --bag FILE                     also write a rosbag (image, camera_info, depth, ground truth)
 )";
 }
 
@@ -91,7 +90,7 @@ int main(int argc, char** argv)
 
     cli::Progress progress("rendering " + info.scene + "/" + info.trajectory, c.frames);
     RenderedFrame f;
-    const bool need_depth = with_depth || bag;
+    const bool need_depth = with_depth;
     for (int k = 0; k < c.frames; ++k)
     {
       renderer.render(k, f, need_depth);

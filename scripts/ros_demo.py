@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""The ROS part of scripts/demo: replays a rendered 120 Hz bag through the nodelet chain with
+`rosbag play -r 1 --wait-for-subscribers` (wall time, no sim time) and adds a `ros` section to
+the demo's JSON summary, measured from inside the process (the nodelets' diagnostics) and from
+the published topics. Usage: ros_demo.py BAG BASIS CONFIG SUMMARY_JSON (needs a running master)."""
+import json
+import math
+import subprocess
+import sys
+import time
+
+import rosbag
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+
+
+def main():
+    bag, basis, config, summary_path = sys.argv[1:5]
+    rospy.init_node("hfr_demo_collector", disable_signals=True)
+    twists, truth, diag = [], {}, {}
+    rospy.Subscriber("/egomotion/twist", TwistStamped, lambda m: twists.append((time.monotonic(), m)),
+                     queue_size=2000, tcp_nodelay=True)
+    rospy.Subscriber("/ground_truth/odom", Odometry, lambda m: truth.__setitem__(m.header.stamp, m.twist.twist),
+                     queue_size=2000)
+
+    def on_diag(msg):
+        for s in msg.status:
+            diag[s.name] = {kv.key: kv.value for kv in s.values}
+    rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
+
+    chain = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch", "config:=" + config,
+                              "basis_file:=" + basis], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not any(t == "/egomotion/twist" for t, _ in rospy.get_published_topics()):
+            time.sleep(0.2)
+        time.sleep(2.0)
+        print("[demo] replaying %s through the nodelet chain at 120 Hz (rosbag play -r 1)" % bag, flush=True)
+        subprocess.run(["rosbag", "play", "-q", "-r", "1", "--wait-for-subscribers", bag], check=True,
+                       stdin=subprocess.DEVNULL, timeout=600)
+        time.sleep(2.5)  # last messages and one more diagnostics period
+    finally:
+        chain.send_signal(2)
+        try:
+            chain.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            chain.kill()
+            chain.wait()
+
+    grad = next((v for k, v in diag.items() if k.endswith("gradients")), {})
+    ego = next((v for k, v in diag.items() if k.endswith("egomotion")), {})
+    with rosbag.Bag(bag) as b:
+        images = b.get_message_count(topic_filters=["/camera/image_raw"])
+    n = len(twists)
+    span = twists[-1][0] - twists[0][0] if n > 1 else 0.0
+    # Accuracy on the estimated axes, matched to ground truth by stamp.
+    se = {"vx": 0.0, "wy": 0.0, "wz": 0.0}
+    st = dict(se)
+    for _, m in twists:
+        t = truth.get(m.header.stamp)
+        if t is None:
+            continue
+        for k, e, g in (("vx", m.twist.linear.x, t.linear.x), ("wy", m.twist.angular.y, t.angular.y),
+                        ("wz", m.twist.angular.z, t.angular.z)):
+            se[k] += (e - g) ** 2
+            st[k] += g ** 2
+    ros = {
+        "images": images,
+        "images_received": int(grad.get("received", "-1")),
+        "twists": n,
+        "frames_dropped": images - 1 - n,
+        "output_rate_hz": (n - 1) / span if span > 0 else 0.0,
+        "latency_ms_median": float(ego.get("latency from image arrival, median of last 4096 (ms)", "nan")),
+        "egomotion_processing_ms_last": float(ego.get("processing time (ms)", "nan")),
+        "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / max(1e-30, st["wy"] + st["wz"])),
+        "forward_velocity_rmse_rel": math.sqrt(se["vx"] / max(1e-30, st["vx"])),
+    }
+    with open(summary_path) as f:
+        summary = json.load(f)
+    summary["ros"] = ros
+    with open(summary_path, "w") as f:
+        json.dump(summary, f, indent=2)
+    for k, v in ros.items():
+        print("  ros.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
+
+
+if __name__ == "__main__":
+    main()
