@@ -117,6 +117,10 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_bag hfr_egomotion_core ${catkin_LIBRARIES})
 
+  catkin_add_gtest(test_image_checks test/test_image_checks.cpp test/test_main.cpp)
+  target_include_directories(test_image_checks SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(test_image_checks ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch)
   find_package(rostest REQUIRED)

@@ -9,12 +9,14 @@
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
   <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
+  <arg name="standalone" default="false" doc="run the same classes as two separate nodes instead of nodelets"/>
 
   <arg name="own_manager" value="$(eval manager == '')"/>
   <arg name="mgr" value="$(eval 'hfr_egomotion_manager' if manager == '' else manager)"/>
   <arg name="image_topic" value="$(eval camera + '/' + ('image_rect' if rectify else image))"/>
 
-  <node if="$(arg own_manager)" pkg="nodelet" type="nodelet" name="hfr_egomotion_manager" args="manager" output="screen"/>
+  <node if="$(eval own_manager and (rectify or not standalone))" pkg="nodelet" type="nodelet"
+        name="hfr_egomotion_manager" args="manager" output="screen"/>
 
   <node if="$(arg rectify)" pkg="nodelet" type="nodelet" name="rectify"
         args="load image_proc/rectify $(arg mgr)">
@@ -24,14 +26,24 @@
   </node>
 
   <rosparam command="load" file="$(arg config)"/>
-  <node pkg="nodelet" type="nodelet" name="gradients" args="load hfr_egomotion/GradientNodelet $(arg mgr)" output="screen">
-    <remap from="image_raw" to="$(arg image_topic)"/>
-    <param name="debug_pointers" value="$(arg debug_pointers)"/>
-  </node>
-  <node pkg="nodelet" type="nodelet" name="egomotion" args="load hfr_egomotion/EgomotionNodelet $(arg mgr)" output="screen">
-    <param name="basis_file" value="$(arg basis_file)"/>
-    <param name="debug_pointers" value="$(arg debug_pointers)"/>
-  </node>
+  <group unless="$(arg standalone)">
+    <node pkg="nodelet" type="nodelet" name="gradients" args="load hfr_egomotion/GradientNodelet $(arg mgr)" output="screen">
+      <remap from="image_raw" to="$(arg image_topic)"/>
+      <param name="debug_pointers" value="$(arg debug_pointers)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="egomotion" args="load hfr_egomotion/EgomotionNodelet $(arg mgr)" output="screen">
+      <param name="basis_file" value="$(arg basis_file)"/>
+      <param name="debug_pointers" value="$(arg debug_pointers)"/>
+    </node>
+  </group>
+  <group if="$(arg standalone)">
+    <node pkg="hfr_egomotion" type="gradient_node" name="gradients" output="screen">
+      <remap from="image_raw" to="$(arg image_topic)"/>
+    </node>
+    <node pkg="hfr_egomotion" type="egomotion_node" name="egomotion" output="screen">
+      <param name="basis_file" value="$(arg basis_file)"/>
+    </node>
+  </group>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find hfr_egomotion)/rviz/egomotion.rviz"/>
 </launch>

@@ -1,7 +1,7 @@
 <launch>
   <!-- Plays a bag with simulated time (as users replay recordings with tf) and runs the
        egomotion chain on it. -->
-  <arg name="bag" doc="absolute path of the bag (e.g. written by render_sequence --bag)"/>
+  <arg name="bag" default="" doc="required: absolute path of the bag (e.g. written by render_sequence --bag)"/>
   <arg name="rate" default="1.0" doc="playback rate (1.0 = real time)"/>
   <arg name="camera" default="camera"/>
   <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml"/>

@@ -55,10 +55,23 @@ hfr_install_missing() {
 }
 
 hfr_layout_workspace() {
+  # The workspace's src/hfr_egomotion holds one link per top-level entry of the repository,
+  # all but .ws itself: a single link to the repository would put the workspace inside its
+  # own package, and rosrun's `find -L` would then see every executable twice.
+  local pkg="$HFR_WS/src/hfr_egomotion"
   mkdir -p "$HFR_WS/src"
-  if [ ! -e "$HFR_WS/src/hfr_egomotion" ]; then
-    ln -s "$HFR_ROOT" "$HFR_WS/src/hfr_egomotion"
-  fi
+  [ -L "$pkg" ] && rm -f "$pkg"
+  mkdir -p "$pkg"
+  local entry name
+  for entry in "$pkg"/* "$pkg"/.[!.]*; do
+    [ -L "$entry" ] && [ ! -e "$entry" ] && rm -f "$entry"
+  done
+  for entry in "$HFR_ROOT"/* "$HFR_ROOT"/.[!.]*; do
+    [ -e "$entry" ] || continue
+    name="$(basename "$entry")"
+    case "$name" in .ws|.git) continue ;; esac
+    ln -sfn "$entry" "$pkg/$name"
+  done
 }
 
 hfr_build() {

@@ -208,3 +208,20 @@ TEST(BasisFlow, DofNamesParse)
   EXPECT_THROW(parseDofs("vx,vx"), std::invalid_argument);
   EXPECT_THROW(parseDofs("forward"), std::invalid_argument);
 }
+
+TEST(BasisFlow, ResampledFieldPredictsTheSameFlowInSmallImages)
+{
+  const PinholeCamera cam = testCamera();
+  const BasisFlowField f =
+      BasisFlowField::analytic(cam, cameraMount(0.1, 0.0, 0.4, 0.1), allDofs(), 33, 33, constantInverseDepth(3.0), "t");
+  const BasisFlowField h = f.resampled(2);
+  EXPECT_EQ(h.imageWidth(), 160);
+  EXPECT_NEAR(h.camera().fx, cam.fx / 2, 1e-12);
+  Eigen::VectorXd y(6);
+  y << 0.01, 0.002, -0.003, 0.004, -0.005, 0.006;
+  // Pixel (x, y) of the half-size image is (2x + 0.5, 2y + 0.5) at full size; flow halves.
+  for (double x : { 10.0, 80.0, 150.0 })
+    for (double yy : { 5.0, 60.0, 110.0 })
+      EXPECT_LT((h.flow(x, yy, y) - 0.5 * f.flow(2 * x + 0.5, 2 * yy + 0.5, y)).norm(),
+                0.01 * f.flow(2 * x + 0.5, 2 * yy + 0.5, y).norm() + 1e-4);
+}

@@ -79,8 +79,8 @@ class Chain(unittest.TestCase):
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGKILL)
 
-    def replay(self):
-        subprocess.run(["rosbag", "play", "-q", "-r", "0.5", self.bag], check=True, timeout=120,
+    def replay(self, rate=0.5):
+        subprocess.run(["rosbag", "play", "-q", "-r", str(rate), self.bag], check=True, timeout=240,
                        stdin=subprocess.DEVNULL)
         deadline = time.time() + 20
         while time.time() < deadline and len(self.got["odom"]) < FRAMES - 1:
@@ -134,6 +134,29 @@ class Chain(unittest.TestCase):
         self.assertEqual(set(gp), set(ep))
         for stamp, address in gp.items():
             self.assertEqual(ep[stamp], address)
+
+    def test_standalone_nodes_match_the_chain(self):
+        chain = self.launch_chain([])
+        try:
+            self.replay()
+        finally:
+            self.stop(chain)
+        from_chain = {m.header.stamp: m.twist for m in self.got["twist"]}
+        for k in self.got:
+            self.got[k].clear()
+        # Separate processes exchange gradient messages over TCP: replay at 30 Hz.
+        nodes = self.launch_chain(["standalone:=true"])
+        try:
+            self.replay(rate=0.25)
+        finally:
+            self.stop(nodes)
+        from_nodes = {m.header.stamp: m.twist for m in self.got["twist"]}
+        self.assertEqual(len(from_chain), FRAMES - 1)
+        self.assertEqual(set(from_nodes), set(from_chain))
+        for s, t in from_chain.items():
+            n = from_nodes[s]
+            for a, b in ((t.linear.x, n.linear.x), (t.angular.y, n.angular.y), (t.angular.z, n.angular.z)):
+                self.assertAlmostEqual(a, b, places=9)
 
 
 if __name__ == "__main__":
