@@ -113,6 +113,9 @@ if(CATKIN_ENABLE_TESTING)
   )
   target_link_libraries(test_core hfr_egomotion_core)
 
+  catkin_add_gtest(test_allocation test/test_allocation.cpp test/test_main.cpp)
+  target_link_libraries(test_allocation ${PROJECT_NAME}_core)
+
   catkin_add_gtest(test_bag test/test_bag.cpp test/test_main.cpp src/tools/bag_writer.cpp)
   target_include_directories(test_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_bag hfr_egomotion_core ${catkin_LIBRARIES})

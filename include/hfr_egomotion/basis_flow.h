@@ -21,6 +21,11 @@
 
 namespace hfr_egomotion
 {
+/// Vector and matrix over the estimated DOF (K ≤ 6) with inline storage: the per-frame
+/// computation allocates nothing on the heap.
+using VectorK = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+using MatrixK = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+
 /// Degrees of freedom of base_link's per-frame motion, in twist order.
 enum class Dof
 {
@@ -65,7 +70,7 @@ struct CovarianceModel
   /// Uncalibrated starting values for K DOF (documented in the README).
   static CovarianceModel defaults(int k);
   /// Covariance of an estimate `y` whose information matrix (with prior) is `info`.
-  Eigen::MatrixXd covariance(const Eigen::MatrixXd& info, const Eigen::VectorXd& y) const;
+  MatrixK covariance(const MatrixK& info, const VectorK& y) const;
 };
 
 /// K basis flows on a coarse grid.

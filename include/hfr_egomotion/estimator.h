@@ -61,16 +61,16 @@ struct EstimateQuality
 /// One frame's estimate: per-frame motion y of base_link over the configured DOF.
 struct MotionEstimate
 {
-  Eigen::VectorXd y;            ///< K, metres and radians per frame
-  Eigen::MatrixXd covariance;   ///< K×K, consistency model applied (never zero, never NaN)
-  Eigen::MatrixXd information;  ///< K×K, data Hessian plus prior at the finest level
+  VectorK y;            ///< K, metres and radians per frame
+  MatrixK covariance;   ///< K×K, consistency model applied (never zero, never NaN)
+  MatrixK information;  ///< K×K, data Hessian plus prior at the finest level
   EstimateQuality quality;
   bool valid = false;           ///< false: texture-less or ill-conditioned (see reason)
   std::string reason;           ///< why the estimate is flagged; empty when valid
 };
 
-/// Estimates per-frame motion from two frame pyramids. Not thread-safe: one instance per
-/// thread (it keeps per-level buffers).
+/// Estimates per-frame motion from two frame pyramids. Allocates nothing per frame. Not
+/// thread-safe: one instance per thread.
 class EgomotionEstimator
 {
 public:
@@ -82,18 +82,18 @@ public:
 
   /// Motion from `prev` to `cur`. `prior_mean` (size K) defaults to zero motion.
   MotionEstimate estimate(const FramePyramid& prev, const FramePyramid& cur,
-                          const Eigen::VectorXd* prior_mean = nullptr);
+                          const VectorK* prior_mean = nullptr);
 
 private:
   struct Accumulation
   {
-    Eigen::MatrixXd H;
-    Eigen::VectorXd b;
+    MatrixK H;
+    VectorK b;
     int pixels = 0;
     int textured = 0;
     double dt2 = 0.0;
   };
-  void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const Eigen::VectorXd& y,
+  void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y,
                   Accumulation& acc) const;
 
   BasisFlowField basis_;
@@ -102,7 +102,7 @@ private:
   std::vector<std::vector<float>> level_relvar_; ///< per level: h·w basis uncertainty (or empty)
   std::vector<int> translation_dofs_;            ///< indices of translational DOF in y
   std::vector<cv::Size> level_size_;
-  Eigen::MatrixXd prior_info_;
+  MatrixK prior_info_;
 };
 
 }  // namespace hfr_egomotion

@@ -6,6 +6,7 @@
 /// are scaled to [0, 1].
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,13 @@ struct PyramidLevel
   cv::Mat gy;       ///< CV_32F, Sobel y / 8 of blurred
 };
 
+/// Working memory of buildPyramid, kept between frames so that nothing is allocated per frame.
+struct PyramidScratch
+{
+  cv::Mat small;
+  std::vector<float> rows;
+};
+
 /// Blurred pyramid of one frame. Level l+1 is the 2×2 mean of level l's blurred image,
 /// blurred again, so pixel centres of level l sit at (i + 0.5)·2^l − 0.5 at full resolution.
 class FramePyramid
@@ -46,9 +54,10 @@ class FramePyramid
 public:
   /// Builds `levels` levels (≥ 1) from a CV_32F grey frame; reuses this object's buffers.
   void build(const cv::Mat& gray, int levels);
-  /// A pyramid over existing level images (e.g. a message's buffers), no copy. The caller
-  /// keeps the memory alive and consistent (level l+1 half the size of level l).
-  static FramePyramid view(std::vector<PyramidLevel> levels);
+  /// Makes this pyramid a view of existing level images (e.g. a message's buffers), no copy;
+  /// reuses its level array, so nothing is allocated when the level count stays the same. The
+  /// caller keeps the memory alive and consistent (level l+1 half the size of level l).
+  void setViews(int levels, const std::function<void(int, PyramidLevel&)>& fill);
   int levels() const { return static_cast<int>(levels_.size()); }
   const PyramidLevel& level(int l) const { return levels_.at(static_cast<size_t>(l)); }
   bool empty() const { return levels_.empty(); }
@@ -57,20 +66,23 @@ public:
 
 private:
   std::vector<PyramidLevel> levels_;
-  cv::Mat scratch_;
+  PyramidScratch scratch_;
 };
 
 /// Fills `levels` (its size is the level count) from a CV_32F grey frame. Mats that already
-/// have the right size and type are written in place, so they may wrap external memory.
-void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, cv::Mat& scratch);
+/// have the right size and type are written in place, so they may wrap external memory; with
+/// the same scratch and sizes as the frame before, nothing is allocated.
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch);
 
-/// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders.
+/// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders; `row` is working memory.
+void blur3x3(const cv::Mat& in, cv::Mat& out, std::vector<float>& row);
 void blur3x3(const cv::Mat& in, cv::Mat& out);
 
 /// Exact 2×2 mean (odd trailing row or column dropped): level l+1 of the pyramid.
 void downsample2x2(const cv::Mat& in, cv::Mat& out);
 
-/// Sobel/8 gradients of `in` (intensity per pixel).
+/// Sobel/8 gradients of `in` (intensity per pixel), replicated borders; `rows` is working memory.
+void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy, std::vector<float>& rows);
 void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy);
 
 /// Temporal gradient Dt = cur.blurred − prev.blurred at a level.

@@ -87,15 +87,22 @@ CovarianceModel CovarianceModel::defaults(int k)
   return m;
 }
 
-Eigen::MatrixXd CovarianceModel::covariance(const Eigen::MatrixXd& info, const Eigen::VectorXd& y) const
+MatrixK CovarianceModel::covariance(const MatrixK& info, const VectorK& y) const
 {
   const int k = static_cast<int>(y.size());
-  const Eigen::MatrixXd P = info.ldlt().solve(Eigen::MatrixXd::Identity(k, k));
-  const Eigen::VectorXd s = hessian_scale.cwiseSqrt();
-  Eigen::MatrixXd C = s.asDiagonal() * P * s.asDiagonal();
-  const Eigen::VectorXd y2 = y.cwiseProduct(y);
-  C.diagonal() += motion_coeff * y2 + floor;
-  return 0.5 * (C + C.transpose());
+  const MatrixK P = info.ldlt().solve(MatrixK::Identity(k, k));
+  MatrixK C(k, k);
+  for (int i = 0; i < k; ++i)
+    for (int j = 0; j < k; ++j)
+      C(i, j) = std::sqrt(hessian_scale[i] * hessian_scale[j]) * 0.5 * (P(i, j) + P(j, i));
+  for (int i = 0; i < k; ++i)
+  {
+    double basis = floor[i];
+    for (int j = 0; j < k; ++j)
+      basis += motion_coeff(i, j) * y[j] * y[j];
+    C(i, i) += basis;
+  }
+  return C;
 }
 
 BasisFlowField::BasisFlowField(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera,

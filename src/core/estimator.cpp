@@ -80,7 +80,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   for (int d = 0; d < k; ++d)
     if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
       translation_dofs_.push_back(d);
-  prior_info_ = Eigen::MatrixXd::Zero(k, k);
+  prior_info_ = MatrixK::Zero(k, k);
   for (int d = 0; d < k; ++d)
   {
     const double s = isTranslation(basis_.dofs()[static_cast<size_t>(d)]) ? config_.prior_sigma_translation
@@ -107,8 +107,8 @@ struct PassInput
 
 struct PassOutput
 {
-  Eigen::MatrixXd H;
-  Eigen::VectorXd b;
+  MatrixK H;
+  VectorK b;
   int pixels = 0, textured = 0;
   double dt2 = 0.0;
 };
@@ -212,7 +212,7 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
 }  // namespace
 
 void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur,
-                                    const Eigen::VectorXd& y, Accumulation& acc) const
+                                    const VectorK& y, Accumulation& acc) const
 {
   const int k = basis_.numDofs();
   const double s = std::ldexp(1.0, -level);
@@ -249,7 +249,7 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
 }
 
 MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const FramePyramid& cur,
-                                            const Eigen::VectorXd* prior_mean)
+                                            const VectorK* prior_mean)
 {
   const int k = basis_.numDofs();
   const int levels = config_.pyramidLevels();
@@ -258,8 +258,8 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   {
     throw std::invalid_argument("frame pyramids do not match the basis image size or the schedule's levels");
   }
-  const Eigen::VectorXd y0 = prior_mean ? *prior_mean : Eigen::VectorXd::Zero(k);
-  Eigen::VectorXd y = y0;
+  const VectorK y0 = prior_mean ? *prior_mean : VectorK(VectorK::Zero(k));
+  VectorK y = y0;
   Accumulation acc;
   MotionEstimate out;
   int iterations = 0;
@@ -268,9 +268,9 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
     for (int it = 0; it < step.iterations; ++it)
     {
       accumulate(step.level, prev.level(step.level), cur.level(step.level), y, acc);
-      const Eigen::MatrixXd A = acc.H + prior_info_;
-      const Eigen::VectorXd rhs = acc.b - prior_info_ * (y - y0);
-      y += A.ldlt().solve(rhs);
+      const MatrixK A = acc.H + prior_info_;
+      const VectorK rhs = acc.b - prior_info_ * (y - y0);
+      y += Eigen::LDLT<MatrixK>(A).solve(rhs);
       ++iterations;
     }
   }
@@ -283,13 +283,13 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   out.quality.residual_rms = acc.pixels > 0 ? std::sqrt(acc.dt2 / acc.pixels) : 0.0;
   out.quality.iterations = iterations;
 
-  const Eigen::VectorXd d = acc.H.diagonal();
+  const VectorK d = acc.H.diagonal();
   double cond = std::numeric_limits<double>::infinity();
   if ((d.array() > 0.0).all())
   {
-    const Eigen::VectorXd is = d.cwiseSqrt().cwiseInverse();
-    const Eigen::MatrixXd Hs = is.asDiagonal() * acc.H * is.asDiagonal();
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs, Eigen::EigenvaluesOnly);
+    const VectorK is = d.cwiseSqrt().cwiseInverse();
+    const MatrixK Hs = is.asDiagonal() * acc.H * is.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<MatrixK> es(Hs, Eigen::EigenvaluesOnly);
     const double lmin = es.eigenvalues().minCoeff(), lmax = es.eigenvalues().maxCoeff();
     cond = lmin > 0.0 ? lmax / lmin : std::numeric_limits<double>::infinity();
   }

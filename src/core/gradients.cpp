@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <vector>
+
 namespace hfr_egomotion
 {
 bool parseEncoding(const std::string& name, PixelEncoding& out)
@@ -59,17 +61,72 @@ bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out)
   return false;
 }
 
+void blur3x3(const cv::Mat& in, cv::Mat& out, std::vector<float>& row)
+{
+  CV_Assert(in.type() == CV_32FC1 && in.rows >= 2 && in.cols >= 2 && in.data != out.data);
+  const int h = in.rows, w = in.cols;
+  out.create(h, w, CV_32F);
+  row.resize(static_cast<size_t>(w) + 2);
+  float* v = row.data() + 1;  // vertical sums with one replicated column each side
+  for (int r = 0; r < h; ++r)
+  {
+    const float* a = in.ptr<float>(r > 0 ? r - 1 : 0);
+    const float* b = in.ptr<float>(r);
+    const float* d = in.ptr<float>(r < h - 1 ? r + 1 : h - 1);
+    for (int c = 0; c < w; ++c)
+      v[c] = a[c] + 2.f * b[c] + d[c];
+    v[-1] = v[0];
+    v[w] = v[w - 1];
+    float* o = out.ptr<float>(r);
+    for (int c = 0; c < w; ++c)
+      o[c] = (v[c - 1] + 2.f * v[c] + v[c + 1]) * (1.f / 16.f);
+  }
+}
+
 void blur3x3(const cv::Mat& in, cv::Mat& out)
 {
-  static const float k[3] = { 0.25f, 0.5f, 0.25f };
-  const cv::Mat kernel(3, 1, CV_32F, const_cast<float*>(k));
-  cv::sepFilter2D(in, out, CV_32F, kernel, kernel, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  std::vector<float> row;
+  blur3x3(in, out, row);
+}
+
+void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy, std::vector<float>& rows)
+{
+  CV_Assert(in.type() == CV_32FC1 && in.rows >= 2 && in.cols >= 2);
+  const int h = in.rows, w = in.cols;
+  gx.create(h, w, CV_32F);
+  gy.create(h, w, CV_32F);
+  rows.resize(2 * (static_cast<size_t>(w) + 2));
+  float* vs = rows.data() + 1;      // vertical [1 2 1]
+  float* vd = vs + w + 2;           // vertical [-1 0 1]
+  for (int r = 0; r < h; ++r)
+  {
+    const float* a = in.ptr<float>(r > 0 ? r - 1 : 0);
+    const float* b = in.ptr<float>(r);
+    const float* d = in.ptr<float>(r < h - 1 ? r + 1 : h - 1);
+    for (int c = 0; c < w; ++c)
+    {
+      vs[c] = a[c] + 2.f * b[c] + d[c];
+      vd[c] = d[c] - a[c];
+    }
+    vs[-1] = vs[0];
+    vs[w] = vs[w - 1];
+    vd[-1] = vd[0];
+    vd[w] = vd[w - 1];
+    float* ox = gx.ptr<float>(r);
+    float* oy = gy.ptr<float>(r);
+    // Sobel divided by 8: intensity per pixel.
+    for (int c = 0; c < w; ++c)
+    {
+      ox[c] = (vs[c + 1] - vs[c - 1]) * 0.125f;
+      oy[c] = (vd[c - 1] + 2.f * vd[c] + vd[c + 1]) * 0.125f;
+    }
+  }
 }
 
 void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy)
 {
-  cv::Sobel(in, gx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
-  cv::Sobel(in, gy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  std::vector<float> rows;
+  sobelGradients(in, gx, gy, rows);
 }
 
 void temporalGradient(const PyramidLevel& prev, const PyramidLevel& cur, cv::Mat& dt)
@@ -92,7 +149,7 @@ void downsample2x2(const cv::Mat& in, cv::Mat& out)
   }
 }
 
-void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, cv::Mat& scratch)
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch)
 {
   CV_Assert(gray.type() == CV_32FC1 && !levels.empty());
   for (size_t l = 0; l < levels.size(); ++l)
@@ -100,14 +157,14 @@ void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, cv::Ma
     PyramidLevel& L = levels[l];
     if (l == 0)
     {
-      blur3x3(gray, L.blurred);
+      blur3x3(gray, L.blurred, scratch.rows);
     }
     else
     {
-      downsample2x2(levels[l - 1].blurred, scratch);
-      blur3x3(scratch, L.blurred);
+      downsample2x2(levels[l - 1].blurred, scratch.small);
+      blur3x3(scratch.small, L.blurred, scratch.rows);
     }
-    sobelGradients(L.blurred, L.gx, L.gy);
+    sobelGradients(L.blurred, L.gx, L.gy, scratch.rows);
   }
 }
 
@@ -118,11 +175,11 @@ void FramePyramid::build(const cv::Mat& gray, int levels)
   buildPyramid(gray, levels_, scratch_);
 }
 
-FramePyramid FramePyramid::view(std::vector<PyramidLevel> levels)
+void FramePyramid::setViews(int levels, const std::function<void(int, PyramidLevel&)>& fill)
 {
-  FramePyramid p;
-  p.levels_ = std::move(levels);
-  return p;
+  levels_.resize(static_cast<size_t>(levels));
+  for (int l = 0; l < levels; ++l)
+    fill(l, levels_[static_cast<size_t>(l)]);
 }
 
 bool FramePyramid::compatible(const FramePyramid& o) const

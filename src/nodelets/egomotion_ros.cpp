@@ -262,18 +262,15 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       diag_.update();
       return;
     }
-    auto view = [](const SpatioTemporalGradients& m) {
-      std::vector<PyramidLevel> levels(m.levels.size());
-      for (size_t l = 0; l < m.levels.size(); ++l)
-      {
-        const GradientLevel& L = m.levels[l];
+    // Read-only views of the shared messages; the estimator never writes to them.
+    auto view = [](const SpatioTemporalGradients& m, FramePyramid& p) {
+      p.setViews(static_cast<int>(m.levels.size()), [&m](int l, PyramidLevel& out) {
+        const GradientLevel& L = m.levels[static_cast<size_t>(l)];
         const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
-        // Read-only views of the shared message; the estimator never writes to them.
-        levels[l].blurred = cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data()));
-        levels[l].gx = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data()));
-        levels[l].gy = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data()));
-      }
-      return FramePyramid::view(std::move(levels));
+        out.blurred = cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data()));
+        out.gx = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data()));
+        out.gy = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data()));
+      });
     };
     // Δt between the two frames actually used (a frame lost in a queue widens it).
     const double dt = (msg->header.stamp - prev_->header.stamp).toSec();
@@ -285,7 +282,9 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    const MotionEstimate est = estimator_->estimate(view(*prev_), view(*msg));
+    view(*prev_, prev_view_);
+    view(*msg, cur_view_);
+    const MotionEstimate est = estimator_->estimate(prev_view_, cur_view_);
     last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     publish(*msg, est, dt);
     prev_ = msg;

@@ -63,6 +63,7 @@ private:
   std::unique_ptr<EgomotionEstimator> estimator_;
   std::string basis_error_;  // why no estimator could be built (diagnostics)
   SpatioTemporalGradients::ConstPtr prev_;
+  FramePyramid prev_view_, cur_view_;  ///< views of prev_ and the current message
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();
   Eigen::Matrix<double, 6, 6> pose_cov_ = Eigen::Matrix<double, 6, 6>::Zero();
   std::deque<geometry_msgs::PoseStamped> path_;

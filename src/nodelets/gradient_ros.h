@@ -54,7 +54,8 @@ private:
   double min_freq_ = 1.0, max_freq_ = 1000.0;
   std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
 
-  cv::Mat gray_, small_, scratch_;
+  cv::Mat gray_, small_;
+  PyramidScratch scratch_;
   std::vector<PyramidLevel> views_;
   SpatioTemporalGradients::ConstPtr last_;
   ros::Time last_stamp_;
