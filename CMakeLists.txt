@@ -83,6 +83,10 @@ add_executable(render_sequence src/tools/bag_writer.cpp src/tools/render_sequenc
 target_include_directories(render_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(render_sequence hfr_egomotion_core ${catkin_LIBRARIES})
 
+add_executable(sequence_to_bag src/tools/bag_writer.cpp src/tools/sequence_to_bag.cpp)
+target_include_directories(sequence_to_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(sequence_to_bag hfr_egomotion_core ${catkin_LIBRARIES})
+
 add_executable(make_basis src/tools/make_basis.cpp)
 target_link_libraries(make_basis hfr_egomotion_core)
 
@@ -93,7 +97,7 @@ install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS egomotion_node gradient_node make_basis render_sequence run_sequence
+install(TARGETS egomotion_node gradient_node make_basis render_sequence run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/

@@ -22,7 +22,7 @@ TEST(Bag, RenderedFramesBecomeImageCameraInfoDepthAndGroundTruth)
   {
     BagWriter w(path, c.camera(), c.baseToCamera());
     for (const auto& f : frames)
-      w.write(f, f.index > 0 ? 1.0 / c.fps : 0.0, true);
+      w.write(groundTruth(f), f.image, f.depth, f.index > 0 ? 1.0 / c.fps : 0.0);
   }
   rosbag::Bag bag(path, rosbag::bagmode::Read);
   int images = 0, infos = 0, depths = 0, odoms = 0, tfs = 0;

@@ -1,4 +1,7 @@
+#include <cstdlib>
 #include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
 
 #include <gtest/gtest.h>
 
@@ -26,14 +29,7 @@ TEST(SequenceIo, FolderRoundTrips)
   {
     SequenceWriter w(dir, info);
     for (const auto& f : frames)
-    {
-      SequenceFrame sf;
-      sf.index = f.index;
-      sf.stamp = f.stamp;
-      sf.T_odom_base = f.T_odom_base;
-      sf.motion = f.motion;
-      w.add(sf, f.image, f.depth);
-    }
+      w.add(groundTruth(f), f.image, f.depth);
     w.finish();
   }
   const SequenceReader r(dir);
@@ -88,4 +84,50 @@ TEST(SequenceIo, MissingOrCorruptFoldersGiveClearErrors)
   {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
+}
+
+TEST(SequenceIo, SevenScenesFolderIsReadWithItsConventions)
+{
+  // Three frames in the 7-Scenes layout: JPEG colour, 16-bit mm depth, camera-to-world poses.
+  const std::string dir = testing::TempDir() + "/seven_scenes";
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
+  std::ofstream(dir + "/camera-intrinsics.txt") << "585 0 320\n0 585 240\n0 0 1\n";
+  std::vector<Eigen::Isometry3d> T_world_camera;
+  for (int k = 0; k < 3; ++k)
+  {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(0.01 * k, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(0.005 * k, -0.002 * k, 0.01 * k);
+    T_world_camera.push_back(T);
+    char name[64];
+    std::snprintf(name, sizeof(name), "/frame-%06d.", k);
+    std::ofstream pose(dir + name + "pose.txt");
+    pose.precision(17);
+    pose << T.matrix() << "\n";
+    cv::Mat colour(480, 640, CV_8UC3, cv::Scalar(20 * k, 100, 200));
+    ASSERT_TRUE(cv::imwrite(dir + name + "color.jpg", colour));
+    ASSERT_TRUE(cv::imwrite(dir + name + "depth.png", cv::Mat(480, 640, CV_16U, cv::Scalar(1500))));
+  }
+  const std::unique_ptr<FrameSource> s = openSequence(dir, "7scenes", 30.0);
+  ASSERT_EQ(s->size(), 3);
+  EXPECT_EQ(s->info().camera.width, 640);
+  EXPECT_DOUBLE_EQ(s->info().camera.fx, 585.0);
+  EXPECT_DOUBLE_EQ(s->info().frames[2].stamp, 2.0 / 30.0);
+  EXPECT_TRUE(s->info().has_depth);
+  EXPECT_NEAR(s->depth(1).at<float>(10, 10), 1.5f, 1e-6);
+  EXPECT_EQ(s->image(0).type(), CV_8UC1);
+  for (int k = 0; k < 3; ++k)
+  {
+    const auto& f = s->info().frames[static_cast<size_t>(k)];
+    // base_link is the camera's body frame: T_odom_base · T_base_camera is the file's pose.
+    EXPECT_LT(((f.T_odom_base * s->info().T_base_camera).matrix() - T_world_camera[k].matrix()).norm(), 1e-9);
+    if (k > 0)
+    {
+      const Vector6d m = relativeMotion(s->info().frames[static_cast<size_t>(k - 1)].T_odom_base, f.T_odom_base);
+      EXPECT_LT((f.motion - m).norm(), 1e-12);
+      // Camera forward (optical z) is base_link x: a camera moving along +z moves base_link along +x.
+      EXPECT_GT(f.motion[0], 0.0);
+    }
+  }
+  EXPECT_THROW(openSequence(dir, "kitti", 10.0), SequenceError);
 }

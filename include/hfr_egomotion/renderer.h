@@ -17,6 +17,7 @@
 
 #include "hfr_egomotion/camera.h"
 #include "hfr_egomotion/geometry.h"
+#include "hfr_egomotion/sequence_io.h"
 
 namespace hfr_egomotion
 {
@@ -133,6 +134,9 @@ struct RenderedFrame
   Eigen::Isometry3d T_odom_base = Eigen::Isometry3d::Identity();
   Vector6d motion = Vector6d::Zero();  ///< log(T_{k−1}⁻¹ T_k) of base_link; zero for frame 0
 };
+
+/// The ground-truth record of a rendered frame, as the sequence folder and bags store it.
+SequenceFrame groundTruth(const RenderedFrame& f);
 
 /// Renders the frames of one sequence.
 class SequenceRenderer

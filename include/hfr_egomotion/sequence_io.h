@@ -14,6 +14,7 @@
 /// ```
 #pragma once
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -72,23 +73,53 @@ private:
   bool finished_ = false;
 };
 
-/// Reads a sequence folder.
-class SequenceReader
+/// A sequence of images with camera, ground-truth poses of base_link and optional depth,
+/// whatever its format on disk.
+class FrameSource
+{
+public:
+  virtual ~FrameSource() = default;
+  const SequenceInfo& info() const { return info_; }
+  int size() const { return static_cast<int>(info_.frames.size()); }
+  /// 8-bit grey image of frame k; throws SequenceError if unreadable.
+  virtual cv::Mat image(int k) const = 0;
+  /// Depth of frame k in metres (CV_32F, 0 = none); throws SequenceError without depth.
+  virtual cv::Mat depth(int k) const = 0;
+
+protected:
+  SequenceInfo info_;
+};
+
+/// Reads a sequence folder of the renderer's format.
+class SequenceReader : public FrameSource
 {
 public:
   /// Throws SequenceError with a clear message on a missing or malformed folder.
   explicit SequenceReader(const std::string& dir);
-  const SequenceInfo& info() const { return info_; }
-  int size() const { return static_cast<int>(info_.frames.size()); }
-  /// 8-bit grey image of frame k; throws SequenceError if unreadable.
-  cv::Mat image(int k) const;
-  /// Depth of frame k in metres (CV_32F, 0 = none); throws SequenceError without depth.
-  cv::Mat depth(int k) const;
+  cv::Mat image(int k) const override;
+  cv::Mat depth(int k) const override;
 
 private:
   std::string dir_;
-  SequenceInfo info_;
 };
+
+/// Reads the Microsoft 7-Scenes folder format: frame-NNNNNN.color.jpg, .depth.png (uint16 mm,
+/// 0 = none, approximately registered), .pose.txt (4×4 camera-to-world), camera-intrinsics.txt.
+/// There are no timestamps: frame k is at k / fps. base_link is the camera's body frame (REP 103
+/// axes at the optical centre: x along the optical axis), so T_base_camera is a pure rotation.
+class SevenScenesReader : public FrameSource
+{
+public:
+  SevenScenesReader(const std::string& dir, double fps);
+  cv::Mat image(int k) const override;
+  cv::Mat depth(int k) const override;
+
+private:
+  std::string dir_;
+};
+
+/// Opens `dir` in format "render" or "7scenes" (fps used where the format has no stamps).
+std::unique_ptr<FrameSource> openSequence(const std::string& dir, const std::string& format, double fps);
 
 /// Path of frame k's file under `sub` ("images" or "depth").
 std::string framePath(const std::string& dir, const std::string& sub, int k);

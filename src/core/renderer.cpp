@@ -384,6 +384,16 @@ bool Scene::shade(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double pix
 
 // -------------------------------------------------------------------------------- sequence
 
+SequenceFrame groundTruth(const RenderedFrame& f)
+{
+  SequenceFrame s;
+  s.index = f.index;
+  s.stamp = f.stamp;
+  s.T_odom_base = f.T_odom_base;
+  s.motion = f.motion;
+  return s;
+}
+
 namespace
 {
 const RenderConfig& validated(const RenderConfig& c)

@@ -22,6 +22,47 @@ const char* const kFormat = "hfr_egomotion_sequence";
 const char* const kCsvHeader = "index,stamp,x,y,z,qx,qy,qz,qw,vx,vy,vz,wx,wy,wz";
 }  // namespace
 
+namespace
+{
+// 16-bit PNG in millimetres (0 = none) to CV_32F metres.
+cv::Mat readDepthMillimetres(const std::string& path)
+{
+  cv::Mat mm = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (mm.empty() || mm.type() != CV_16U)
+    throw SequenceError("cannot read 16-bit depth " + path);
+  cv::Mat m;
+  mm.convertTo(m, CV_32F, 1e-3);
+  return m;
+}
+
+// 8-bit grey image at the camera's size (a width of 0: any size).
+cv::Mat readGrey(const std::string& path, const PinholeCamera& cam)
+{
+  cv::Mat m = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (m.empty() || (cam.width > 0 && (m.cols != cam.width || m.rows != cam.height)))
+    throw SequenceError("cannot read image " + path + " at the sequence's size");
+  return m;
+}
+
+std::string sevenScenesPath(const std::string& dir, int k, const char* suffix)
+{
+  char name[48];
+  std::snprintf(name, sizeof(name), "/frame-%06d.%s", k, suffix);
+  return dir + name;
+}
+
+Eigen::Matrix4d readMatrix(const std::string& path, int rows)
+{
+  std::ifstream in(path);
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < (rows == 3 ? 3 : 4); ++c)
+      if (!(in >> m(r, c)))
+        throw SequenceError("cannot read a " + std::to_string(rows) + "-row matrix from " + path);
+  return m;
+}
+}  // namespace
+
 std::string framePath(const std::string& dir, const std::string& sub, int k)
 {
   char name[32];
@@ -190,24 +231,76 @@ SequenceReader::SequenceReader(const std::string& dir) : dir_(dir)
 
 cv::Mat SequenceReader::image(int k) const
 {
-  const std::string p = framePath(dir_, "images", k);
-  cv::Mat m = cv::imread(p, cv::IMREAD_GRAYSCALE);
-  if (m.empty() || m.cols != info_.camera.width || m.rows != info_.camera.height)
-    throw SequenceError("cannot read image " + p + " at the sequence's size");
-  return m;
+  return readGrey(framePath(dir_, "images", k), info_.camera);
+}
+
+
+SevenScenesReader::SevenScenesReader(const std::string& dir, double fps) : dir_(dir)
+{
+  if (!(fps > 0.0))
+    throw SequenceError("7-Scenes sequences need --fps > 0");
+  const Eigen::Matrix4d K = readMatrix(dir + "/camera-intrinsics.txt", 3);
+  PinholeCamera& c = info_.camera;
+  c.fx = K(0, 0);
+  c.fy = K(1, 1);
+  c.cx = K(0, 2);
+  c.cy = K(1, 2);
+  info_.fps = fps;
+  info_.scene = "7scenes";
+  info_.trajectory = "hand-held";
+  info_.T_base_camera = cameraMount(0.0, 0.0, 0.0, 0.0);
+  const Eigen::Isometry3d T_camera_base = info_.T_base_camera.inverse();
+  for (int k = 0;; ++k)
+  {
+    const std::string pose = sevenScenesPath(dir, k, "pose.txt");
+    if (!std::ifstream(pose))
+      break;
+    SequenceFrame f;
+    f.index = k;
+    f.stamp = k / fps;
+    Eigen::Isometry3d T_world_camera;
+    T_world_camera.matrix() = readMatrix(pose, 4);
+    // Re-orthonormalise: the files hold about seven digits.
+    T_world_camera.linear() = Eigen::Quaterniond(T_world_camera.linear()).normalized().toRotationMatrix();
+    f.T_odom_base = T_world_camera * T_camera_base;
+    if (k > 0)
+      f.motion = relativeMotion(info_.frames.back().T_odom_base, f.T_odom_base);
+    info_.frames.push_back(f);
+  }
+  if (info_.frames.empty())
+    throw SequenceError("'" + dir + "' holds no 7-Scenes frames (frame-000000.pose.txt)");
+  const cv::Mat first = image(0);
+  c.width = first.cols;
+  c.height = first.rows;
+  if (!c.valid())
+    throw SequenceError(dir + "/camera-intrinsics.txt holds invalid intrinsics");
+  info_.has_depth = static_cast<bool>(std::ifstream(sevenScenesPath(dir, 0, "depth.png")));
+}
+
+cv::Mat SevenScenesReader::image(int k) const
+{
+  return readGrey(sevenScenesPath(dir_, k, "color.jpg"), info_.camera);
+}
+
+cv::Mat SevenScenesReader::depth(int k) const
+{
+  return readDepthMillimetres(sevenScenesPath(dir_, k, "depth.png"));
+}
+
+std::unique_ptr<FrameSource> openSequence(const std::string& dir, const std::string& format, double fps)
+{
+  if (format == "render")
+    return std::unique_ptr<FrameSource>(new SequenceReader(dir));
+  if (format == "7scenes")
+    return std::unique_ptr<FrameSource>(new SevenScenesReader(dir, fps));
+  throw SequenceError("unknown sequence format '" + format + "' (render or 7scenes)");
 }
 
 cv::Mat SequenceReader::depth(int k) const
 {
   if (!info_.has_depth)
     throw SequenceError("sequence '" + dir_ + "' has no depth");
-  const std::string p = framePath(dir_, "depth", k);
-  cv::Mat mm = cv::imread(p, cv::IMREAD_UNCHANGED);
-  if (mm.empty() || mm.type() != CV_16U)
-    throw SequenceError("cannot read 16-bit depth " + p);
-  cv::Mat m;
-  mm.convertTo(m, CV_32F, 1e-3);
-  return m;
+  return readDepthMillimetres(framePath(dir_, "depth", k));
 }
 
 }  // namespace hfr_egomotion

@@ -51,7 +51,7 @@ BagWriter::~BagWriter()
   impl_->bag.close();
 }
 
-void BagWriter::write(const RenderedFrame& f, double dt, bool with_depth)
+void BagWriter::write(const SequenceFrame& f, const cv::Mat& image, const cv::Mat& depth, double dt)
 {
   const ros::Time stamp(kStampOffset + f.stamp);
   const PinholeCamera& c = impl_->camera;
@@ -71,13 +71,13 @@ void BagWriter::write(const RenderedFrame& f, double dt, bool with_depth)
   img.header.stamp = stamp;
   img.header.frame_id = kCameraFrame;
   img.header.seq = static_cast<uint32_t>(f.index);
-  img.height = static_cast<uint32_t>(f.image.rows);
-  img.width = static_cast<uint32_t>(f.image.cols);
+  img.height = static_cast<uint32_t>(image.rows);
+  img.width = static_cast<uint32_t>(image.cols);
   img.encoding = "mono8";
   img.step = img.width;
   img.data.resize(static_cast<size_t>(img.step) * img.height);
-  for (int r = 0; r < f.image.rows; ++r)
-    std::memcpy(&img.data[static_cast<size_t>(r) * img.step], f.image.ptr(r), img.width);
+  for (int r = 0; r < image.rows; ++r)
+    std::memcpy(&img.data[static_cast<size_t>(r) * img.step], image.ptr(r), img.width);
   impl_->bag.write("/camera/image_raw", stamp, img);
 
   sensor_msgs::CameraInfo info;
@@ -91,7 +91,7 @@ void BagWriter::write(const RenderedFrame& f, double dt, bool with_depth)
   info.P = { c.fx, 0.0, c.cx, 0.0, 0.0, c.fy, c.cy, 0.0, 0.0, 0.0, 1.0, 0.0 };
   impl_->bag.write("/camera/camera_info", stamp, info);
 
-  if (with_depth && !f.depth.empty())
+  if (!depth.empty())
   {
     sensor_msgs::Image d;
     d.header = img.header;
@@ -100,11 +100,11 @@ void BagWriter::write(const RenderedFrame& f, double dt, bool with_depth)
     d.encoding = "32FC1";
     d.step = img.width * 4;
     d.data.resize(static_cast<size_t>(d.step) * d.height);
-    for (int r = 0; r < f.depth.rows; ++r)
+    for (int r = 0; r < depth.rows; ++r)
     {
-      const float* src = f.depth.ptr<float>(r);
+      const float* src = depth.ptr<float>(r);
       float* dst = reinterpret_cast<float*>(&d.data[static_cast<size_t>(r) * d.step]);
-      for (int col = 0; col < f.depth.cols; ++col)
+      for (int col = 0; col < depth.cols; ++col)
         dst[col] = src[col] > 0.0f ? src[col] : std::numeric_limits<float>::quiet_NaN();  // REP 118
     }
     impl_->bag.write("/camera/depth/image", stamp, d);

@@ -6,7 +6,10 @@
 #include <memory>
 #include <string>
 
-#include "hfr_egomotion/renderer.h"
+#include <opencv2/core.hpp>
+
+#include "hfr_egomotion/camera.h"
+#include "hfr_egomotion/sequence_io.h"
 
 namespace hfr_egomotion
 {
@@ -15,8 +18,9 @@ class BagWriter
 public:
   BagWriter(const std::string& path, const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera);
   ~BagWriter();
-  /// `dt` is the frame interval ending at this frame (0 for the first frame).
-  void write(const RenderedFrame& f, double dt, bool with_depth);
+  /// One frame: its ground truth, 8-bit grey image and, if not empty, depth (CV_32F metres,
+  /// 0 = none). `dt` is the frame interval ending at this frame (0 for the first frame).
+  void write(const SequenceFrame& f, const cv::Mat& image, const cv::Mat& depth, double dt);
   /// Stamps in the bag are this offset (s) plus the sequence time: ROS time must be positive.
   static constexpr double kStampOffset = 1000.0;
 

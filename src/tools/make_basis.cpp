@@ -13,6 +13,7 @@ namespace
 {
 const char* const kUsage = R"(usage: make_basis SEQUENCE_DIR --out FILE [options]
   The camera intrinsics and the base-to-camera transform come from SEQUENCE_DIR.
+  --format F                     render (default) or 7scenes
   --dof pioneer|6dof|LIST        degrees of freedom (default pioneer = vx,wy,wz)
   --grid COLSxROWS               grid nodes (default 33x33: 32x32 cells)
   translational scene, one of:
@@ -28,7 +29,7 @@ int main(int argc, char** argv)
 {
   try
   {
-    const cli::Args args(argc, argv, { "out", "dof", "grid", "constant-depth", "max-range", "frames" },
+    const cli::Args args(argc, argv, { "format", "fps", "out", "dof", "grid", "constant-depth", "max-range", "frames" },
                          { "ground-plane", "mean-depth" });
     if (args.help() || args.positional().size() != 1 || !args.has("out"))
     {
@@ -36,7 +37,8 @@ int main(int argc, char** argv)
       return args.help() ? 0 : 2;
     }
     const std::string dir = args.positional()[0];
-    const SequenceReader seq(dir);
+    const std::unique_ptr<FrameSource> source = openSequence(dir, args.str("format", "render"), args.num("fps", 30.0));
+    const FrameSource& seq = *source;
     const std::vector<Dof> dofs = parseDofs(args.str("dof", "pioneer"));
     int cols = 33, rows = 33;
     if (args.has("grid") && std::sscanf(args.str("grid").c_str(), "%dx%d", &cols, &rows) != 2)

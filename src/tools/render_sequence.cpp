@@ -90,18 +90,13 @@ int main(int argc, char** argv)
 
     cli::Progress progress("rendering " + info.scene + "/" + info.trajectory, c.frames);
     RenderedFrame f;
-    const bool need_depth = with_depth;
     for (int k = 0; k < c.frames; ++k)
     {
-      renderer.render(k, f, need_depth);
-      SequenceFrame sf;
-      sf.index = k;
-      sf.stamp = f.stamp;
-      sf.T_odom_base = f.T_odom_base;
-      sf.motion = f.motion;
+      renderer.render(k, f, with_depth);
+      const SequenceFrame sf = groundTruth(f);
       writer.add(sf, f.image, f.depth);
       if (bag)
-        bag->write(f, k > 0 ? 1.0 / c.fps : 0.0, need_depth);
+        bag->write(sf, f.image, f.depth, k > 0 ? 1.0 / c.fps : 0.0);
       progress.update(k + 1);
     }
     writer.finish();

@@ -15,6 +15,8 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: run_sequence SEQUENCE_DIR --basis FILE [options]
+  --format F           render (default) or 7scenes
+  --fps N              frame rate of formats without stamps (default 30)
   --config FILE        estimator parameters (YAML, see config/); default: built-in 120 Hz set
   --schedule S         override the level schedule, e.g. 1:3,0:1
   --frames A:B         frame range (inclusive; default all)
@@ -29,7 +31,7 @@ int main(int argc, char** argv)
 {
   try
   {
-    const cli::Args args(argc, argv, { "basis", "config", "schedule", "frames", "csv", "tum", "json", "calibrate-into" },
+    const cli::Args args(argc, argv, { "format", "fps", "basis", "config", "schedule", "frames", "csv", "tum", "json", "calibrate-into" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("basis"))
     {
@@ -37,7 +39,8 @@ int main(int argc, char** argv)
       return args.help() ? 0 : 2;
     }
     const std::string dir = args.positional()[0];
-    const SequenceReader seq(dir);
+    const std::unique_ptr<FrameSource> source = openSequence(dir, args.str("format", "render"), args.num("fps", 30.0));
+    const FrameSource& seq = *source;
     BasisFlowField basis = BasisFlowField::load(args.str("basis"));
     const PinholeCamera& sc = seq.info().camera;
     if (basis.imageWidth() != sc.width || basis.imageHeight() != sc.height)
