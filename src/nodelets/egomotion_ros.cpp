@@ -14,26 +14,6 @@ namespace hfr_egomotion
 {
 namespace
 {
-uint64_t steadyNs()
-{
-  return static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
-}
-
-geometry_msgs::Pose toPose(const Eigen::Isometry3d& T)
-{
-  geometry_msgs::Pose p;
-  const Eigen::Quaterniond q(T.linear());
-  p.position.x = T.translation().x();
-  p.position.y = T.translation().y();
-  p.position.z = T.translation().z();
-  p.orientation.x = q.x();
-  p.orientation.y = q.y();
-  p.orientation.z = q.z();
-  p.orientation.w = q.w();
-  return p;
-}
-
 bool sameIntrinsics(double a, double b)
 {
   return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a));
@@ -128,12 +108,6 @@ bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&
   return true;
 }
 
-void EgomotionRos::drop(const std::string& reason, const std::string& detail)
-{
-  ++dropped_[reason];
-  ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion egomotion: dropped a frame: " << reason << ": " << detail);
-}
-
 bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T)
 {
   if (have_mount_)
@@ -153,7 +127,7 @@ bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isome
   }
   catch (const tf2::TransformException& e)
   {
-    drop("no base-to-camera transform", e.what());
+    drops_.drop("no base-to-camera transform", e.what());
     return false;
   }
 }
@@ -214,7 +188,7 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
   catch (const std::exception& e)
   {
     basis_error_ = e.what();
-    drop("no basis", e.what());
+    drops_.drop("no basis", e.what());
     return false;
   }
 }
@@ -232,7 +206,7 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
   {
     if (msg->levels.empty() || msg->downsample < 1 || static_cast<int>(msg->levels.size()) < config_.pyramidLevels())
     {
-      drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
+      drops_.drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
                                 " levels, the schedule needs " + std::to_string(config_.pyramidLevels()));
       diag_.update();
       return;
@@ -242,7 +216,7 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       const size_t n = static_cast<size_t>(L.width) * L.height;
       if (L.blurred.size() != n || L.gx.size() != n || L.gy.size() != n)
       {
-        drop("invalid input", "gradient level buffers do not match their size");
+        drops_.drop("invalid input", "gradient level buffers do not match their size");
         diag_.update();
         return;
       }
@@ -291,7 +265,7 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
   }
   catch (const std::exception& e)
   {
-    drop("internal error", e.what());
+    drops_.drop("internal error", e.what());
   }
   diag_.update();
 }
@@ -368,10 +342,7 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const MotionEstim
     geometry_msgs::TransformStamped t;
     t.header = odom->header;
     t.child_frame_id = base_frame_;
-    t.transform.translation.x = pose_.translation().x();
-    t.transform.translation.y = pose_.translation().y();
-    t.transform.translation.z = pose_.translation().z();
-    t.transform.rotation = odom->pose.pose.orientation;
+    t.transform = toTransform(pose_);
     tf_pub_.sendTransform(t);
   }
   if (path_max_poses_ > 0)
@@ -394,15 +365,9 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const MotionEstim
 
 void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
 {
-  uint64_t total = 0;
-  for (const auto& d : dropped_)
-    total += d.second;
+  drops_.report(stat);
   if (!basis_error_.empty())
     stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "no basis: " + basis_error_);
-  else if (total > 0)
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(total));
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
   stat.add("estimates", estimates_);
   stat.add("flagged (texture-less or ill-conditioned)", flagged_);
   stat.add("restarts (first frame, time jump)", restarts_);
@@ -414,7 +379,5 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
     stat.add("latency from image arrival, median of last 4096 (ms)", l[l.size() / 2]);
     stat.add("latency from image arrival, last (ms)", last_latency_ms_);
   }
-  for (const auto& d : dropped_)
-    stat.add("dropped: " + d.first, d.second);
 }
 }  // namespace hfr_egomotion

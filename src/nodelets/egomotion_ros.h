@@ -22,6 +22,7 @@
 #include "hfr_egomotion/SpatioTemporalGradients.h"
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/geometry.h"
+#include "ros_common.h"
 
 namespace hfr_egomotion
 {
@@ -38,7 +39,6 @@ private:
   bool baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T);
   void publish(const SpatioTemporalGradients& msg, const MotionEstimate& est, double dt);
   void restart();
-  void drop(const std::string& reason, const std::string& detail);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
 
   ros::NodeHandle nh_, pnh_;
@@ -71,7 +71,7 @@ private:
   ros::SteadyTimer diag_timer_;
 
   // Statistics for diagnostics.
-  std::map<std::string, uint64_t> dropped_;
+  DropCounter drops_{ "egomotion" };
   uint64_t estimates_ = 0, flagged_ = 0, restarts_ = 0;
   double last_ms_ = 0.0, last_latency_ms_ = 0.0;
   std::vector<double> latencies_ms_;  ///< ring of the last kLatencyWindow latencies

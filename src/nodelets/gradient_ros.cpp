@@ -11,15 +11,6 @@
 
 namespace hfr_egomotion
 {
-namespace
-{
-uint64_t steadyNs()
-{
-  return static_cast<uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
-}
-}  // namespace
-
 GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh)
 {
   pnh_.param("downsample", downsample_, 1);
@@ -61,12 +52,6 @@ void GradientRos::connectVisualisation()
   vis_wanted_ = vis_pub_.getNumSubscribers() > 0;
 }
 
-void GradientRos::drop(const std::string& reason, const std::string& detail)
-{
-  ++dropped_[reason];
-  ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion gradients: dropped a frame: " << reason << ": " << detail);
-}
-
 void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info)
 {
   const uint64_t receipt = steadyNs();
@@ -78,7 +63,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     const std::string why = checkCameraInput(*img, *info, enc);
     if (!why.empty())
     {
-      drop("invalid input", why);
+      drops_.drop("invalid input", why);
       diag_.update();
       return;
     }
@@ -87,7 +72,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     const cv_bridge::CvImageConstPtr cv = cv_bridge::toCvShare(img, img->encoding);
     if (!toGrayFloat(cv->image, enc, gray_))
     {
-      drop("invalid input", "pixel layout does not match encoding " + img->encoding);
+      drops_.drop("invalid input", "pixel layout does not match encoding " + img->encoding);
       return;
     }
     const cv::Mat* level0 = &gray_;
@@ -98,7 +83,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     }
     if ((level0->cols >> (levels_ - 1)) < 8 || (level0->rows >> (levels_ - 1)) < 8)
     {
-      drop("invalid input", "image too small for " + std::to_string(levels_) + " pyramid levels");
+      drops_.drop("invalid input", "image too small for " + std::to_string(levels_) + " pyramid levels");
       return;
     }
 
@@ -112,7 +97,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     // A first frame, a repeated stamp or a jump back in time (a bag loop) restarts the consumer.
     const double dt = last_stamp_.isZero() ? 0.0 : (img->header.stamp - last_stamp_).toSec();
     if (!last_stamp_.isZero() && dt <= 0.0)
-      ROS_WARN_STREAM_THROTTLE(5.0, "hfr_egomotion gradients: time went back by " << -dt << " s: restarting");
+      drops_.warn("time did not advance (" + std::to_string(dt) + " s): the estimator restarts");
     msg->frame_interval = dt > 0.0 ? dt : 0.0;
     last_stamp_ = img->header.stamp;
 
@@ -162,7 +147,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
   }
   catch (const std::exception& e)
   {
-    drop("internal error", e.what());
+    drops_.drop("internal error", e.what());
   }
   diag_.update();
 }
@@ -193,19 +178,11 @@ void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)
 
 void GradientRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
 {
-  uint64_t total = 0;
-  for (const auto& d : dropped_)
-    total += d.second;
-  if (total > 0)
-    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(total));
-  else
-    stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+  drops_.report(stat);
   stat.add("received", received_);
   stat.add("published", published_);
   stat.add("processing time (ms)", last_ms_);
   stat.add("downsample", downsample_);
   stat.add("pyramid levels", levels_);
-  for (const auto& d : dropped_)
-    stat.add("dropped: " + d.first, d.second);
 }
 }  // namespace hfr_egomotion

@@ -20,6 +20,7 @@
 #include "hfr_egomotion/SpatioTemporalGradients.h"
 #include "hfr_egomotion/camera.h"
 #include "hfr_egomotion/gradients.h"
+#include "ros_common.h"
 
 namespace hfr_egomotion
 {
@@ -31,7 +32,6 @@ public:
 
 private:
   void onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info);
-  void drop(const std::string& reason, const std::string& detail);
   void connectVisualisation();
   void publishVisualisation(const SpatioTemporalGradients& cur);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
@@ -59,7 +59,7 @@ private:
   std::vector<PyramidLevel> views_;
   SpatioTemporalGradients::ConstPtr last_;
   ros::Time last_stamp_;
-  std::map<std::string, uint64_t> dropped_;
+  DropCounter drops_{ "gradients" };
   double last_ms_ = 0.0;
   uint64_t received_ = 0, published_ = 0;
 };

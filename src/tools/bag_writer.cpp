@@ -1,4 +1,5 @@
 #include "bag_writer.h"
+#include "../nodelets/ros_common.h"
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
@@ -15,19 +16,6 @@ namespace
 {
 const char* const kCameraFrame = "camera_optical_frame";
 
-geometry_msgs::Transform toTransform(const Eigen::Isometry3d& T)
-{
-  geometry_msgs::Transform t;
-  const Eigen::Quaterniond q(T.linear());
-  t.translation.x = T.translation().x();
-  t.translation.y = T.translation().y();
-  t.translation.z = T.translation().z();
-  t.rotation.x = q.x();
-  t.rotation.y = q.y();
-  t.rotation.z = q.z();
-  t.rotation.w = q.w();
-  return t;
-}
 }  // namespace
 
 struct BagWriter::Impl
@@ -114,11 +102,7 @@ void BagWriter::write(const SequenceFrame& f, const cv::Mat& image, const cv::Ma
   odom.header.stamp = stamp;
   odom.header.frame_id = "odom";
   odom.child_frame_id = "base_link";
-  const geometry_msgs::Transform t = toTransform(f.T_odom_base);
-  odom.pose.pose.position.x = t.translation.x;
-  odom.pose.pose.position.y = t.translation.y;
-  odom.pose.pose.position.z = t.translation.z;
-  odom.pose.pose.orientation = t.rotation;
+  odom.pose.pose = toPose(f.T_odom_base);
   // Mean velocity over the frame interval ending here, in base_link (DESIGN.md).
   const Vector6d v = dt > 0.0 ? Vector6d(f.motion / dt) : Vector6d::Zero();
   odom.twist.twist.linear.x = v[0];

@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""rostest: bad camera input is dropped with a diagnostics status, nothing crashes, nothing
+already estimated is lost, and the next good frame is processed. Also: a stamp that goes back
+in time restarts the estimator instead of producing a velocity, and ~reset restarts the pose."""
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import CameraInfo, Image
+from std_srvs.srv import Empty
+
+W, H = 160, 120
+
+
+def texture(shift):
+    """A smooth random texture moved sideways by `shift` pixels (sub-pixel, by interpolation)."""
+    rng = np.random.RandomState(7)
+    base = rng.rand(H // 8 + 2, W // 8 + 40)
+    ys = np.arange(H) / 8.0
+    xs = (np.arange(W) + shift) / 8.0
+    y0, x0 = ys.astype(int), xs.astype(int)
+    fy, fx = (ys - y0)[:, None], (xs - x0)[None, :]
+    img = ((1 - fy) * ((1 - fx) * base[y0][:, x0] + fx * base[y0][:, x0 + 1]) +
+           fy * ((1 - fx) * base[y0 + 1][:, x0] + fx * base[y0 + 1][:, x0 + 1]))
+    return (40 + 170 * img).astype(np.uint8)
+
+
+class BadInput(unittest.TestCase):
+    def setUp(self):
+        self.img_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=50)
+        self.info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=50)
+        self.odom = []
+        self.diag = {}
+        rospy.Subscriber("/egomotion/odom", Odometry, self.odom.append, queue_size=200)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, self.on_diag, queue_size=50)
+        deadline = time.time() + 30
+        while time.time() < deadline and (self.img_pub.get_num_connections() == 0 or
+                                          self.info_pub.get_num_connections() == 0):
+            time.sleep(0.1)
+        self.assertGreater(self.img_pub.get_num_connections(), 0)
+        self.frame = 0
+
+    def on_diag(self, msg):
+        for s in msg.status:
+            self.diag[s.name] = (s.level, {kv.key: kv.value for kv in s.values})
+
+    def send(self, stamp, encoding="mono8", data=None, step=None, info_width=W, shift=None):
+        shift = self.frame * 0.5 if shift is None else shift
+        img = Image()
+        img.header.stamp = rospy.Time.from_sec(stamp)
+        img.header.frame_id = "camera_optical_frame"
+        img.width, img.height, img.encoding = W, H, encoding
+        img.step = W if step is None else step
+        img.data = texture(shift).tobytes() if data is None else data
+        info = CameraInfo()
+        info.header = img.header
+        info.width, info.height = info_width, H
+        info.K = [100.0, 0, 79.5, 0, 100.0, 59.5, 0, 0, 1]
+        self.info_pub.publish(info)
+        self.img_pub.publish(img)
+        self.frame += 1
+        time.sleep(0.05)
+
+    def wait_odom(self, n):
+        deadline = time.time() + 10
+        while time.time() < deadline and len(self.odom) < n:
+            time.sleep(0.05)
+
+    def test_bad_frames_are_dropped_and_good_ones_go_on(self):
+        t = 100.0
+        for _ in range(4):
+            t += 0.01
+            self.send(t)
+        self.wait_odom(3)
+        self.assertEqual(len(self.odom), 3)
+        # Bad frames: unknown encoding, truncated data, too small a step, camera_info mismatch.
+        t += 0.01
+        self.send(t, encoding="yuv422")
+        t += 0.01
+        self.send(t, data=texture(0).tobytes()[: W * H // 2])
+        t += 0.01
+        self.send(t, step=W // 2)
+        t += 0.01
+        self.send(t, info_width=W + 2)
+        time.sleep(0.5)
+        self.assertEqual(len(self.odom), 3)  # nothing published for them
+        for _ in range(3):
+            t += 0.01
+            self.send(t)
+        self.wait_odom(5)
+        # The first good frame after the bad ones is paired with the last good one before them.
+        self.assertEqual(len(self.odom), 6)
+        for m in self.odom:
+            self.assertTrue(np.all(np.isfinite(m.twist.covariance)))
+        # Time goes back (a bag loop): a restart, not a velocity.
+        t -= 5.0
+        self.send(t)
+        time.sleep(0.3)
+        self.assertEqual(len(self.odom), 6)
+        t += 0.01
+        self.send(t)
+        self.wait_odom(7)
+        self.assertEqual(len(self.odom), 7)
+        self.assertLess(abs(self.odom[-1].twist.twist.linear.x), 10.0)
+        # ~reset restarts the integration at the identity.
+        rospy.wait_for_service("/egomotion/reset", timeout=10)
+        rospy.ServiceProxy("/egomotion/reset", Empty)()
+        t += 0.01
+        self.send(t)
+        t += 0.01
+        self.send(t)
+        self.wait_odom(8)
+        p = self.odom[-1].pose.pose.position
+        self.assertLess(abs(p.x) + abs(p.y) + abs(p.z), 0.5)
+        # Diagnostics name the reasons.
+        deadline = time.time() + 5
+        while time.time() < deadline:
+            grad = [v for k, v in self.diag.items() if k.endswith("gradients")]
+            if grad and int(grad[0][1].get("dropped: invalid input", "0")) >= 4:
+                break
+            time.sleep(0.2)
+        level, values = [v for k, v in self.diag.items() if k.endswith("gradients")][0]
+        self.assertEqual(int(values["dropped: invalid input"]), 4)
+        self.assertEqual(level, 1)  # WARN
+        ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
+        self.assertGreaterEqual(int(ego["restarts (first frame, time jump)"]), 1)
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_bad_input")
+    rostest.rosrun("hfr_egomotion", "bad_input", BadInput)
