@@ -29,7 +29,7 @@ find_package(catkin REQUIRED COMPONENTS
   tf2_ros
 )
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS calib3d core imgcodecs imgproc)
 find_package(OpenMP REQUIRED)
 
 add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)

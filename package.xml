@@ -30,7 +30,6 @@
   <depend>std_srvs</depend>
   <depend>tf2_msgs</depend>
   <depend>tf2_ros</depend>
-  <exec_depend>image_proc</exec_depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>roslaunch</test_depend>

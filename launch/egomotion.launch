@@ -1,10 +1,12 @@
 <launch>
   <!-- The egomotion chain for a camera: GradientNodelet and EgomotionNodelet in one nodelet
-       manager (zero-copy), optionally with image_proc's rectify nodelet in front. -->
+       manager (zero-copy). rectify:=true undistorts inside GradientNodelet: Debian's
+       ros-image-proc ships its nodelet library without the plugin description, so
+       image_proc/rectify cannot be loaded into a manager there. -->
   <arg name="camera" default="camera" doc="namespace of the camera's image_raw and camera_info"/>
-  <arg name="image" default="image_raw" doc="image topic in that namespace (ignored with rectify:=true)"/>
+  <arg name="image" default="image_raw" doc="image topic in that namespace"/>
   <arg name="manager" default="" doc="an existing nodelet manager to load into (e.g. the camera driver's); empty: start one"/>
-  <arg name="rectify" default="false" doc="insert image_proc/rectify for distorted lenses"/>
+  <arg name="rectify" default="false" doc="undistort with camera_info's D, R, P before the gradients (distorted lenses)"/>
   <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml or config/pioneer.yaml"/>
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
@@ -13,22 +15,16 @@
 
   <arg name="own_manager" value="$(eval manager == '')"/>
   <arg name="mgr" value="$(eval 'hfr_egomotion_manager' if manager == '' else manager)"/>
-  <arg name="image_topic" value="$(eval camera + '/' + ('image_rect' if rectify else image))"/>
+  <arg name="image_topic" value="$(arg camera)/$(arg image)"/>
 
-  <node if="$(eval own_manager and (rectify or not standalone))" pkg="nodelet" type="nodelet"
+  <node if="$(eval own_manager and not standalone)" pkg="nodelet" type="nodelet"
         name="hfr_egomotion_manager" args="manager" output="screen"/>
-
-  <node if="$(arg rectify)" pkg="nodelet" type="nodelet" name="rectify"
-        args="load image_proc/rectify $(arg mgr)">
-    <remap from="image_mono" to="$(arg camera)/$(arg image)"/>
-    <remap from="camera_info" to="$(arg camera)/camera_info"/>
-    <remap from="image_rect" to="$(arg camera)/image_rect"/>
-  </node>
 
   <rosparam command="load" file="$(arg config)"/>
   <group unless="$(arg standalone)">
     <node pkg="nodelet" type="nodelet" name="gradients" args="load hfr_egomotion/GradientNodelet $(arg mgr)" output="screen">
       <remap from="image_raw" to="$(arg image_topic)"/>
+      <param name="rectify" value="$(arg rectify)"/>
       <param name="debug_pointers" value="$(arg debug_pointers)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="egomotion" args="load hfr_egomotion/EgomotionNodelet $(arg mgr)" output="screen">
@@ -39,6 +35,7 @@
   <group if="$(arg standalone)">
     <node pkg="hfr_egomotion" type="gradient_node" name="gradients" output="screen">
       <remap from="image_raw" to="$(arg image_topic)"/>
+      <param name="rectify" value="$(arg rectify)"/>
     </node>
     <node pkg="hfr_egomotion" type="egomotion_node" name="egomotion" output="screen">
       <param name="basis_file" value="$(arg basis_file)"/>

@@ -28,7 +28,6 @@ HFR_PACKAGES=(
   libcv-bridge-dev libimage-transport-dev  # camera images in and out
   libtf2-ros-dev                           # base-to-camera transform, odom -> base_link
   libdiagnostic-updater-dev                # diagnostics of every nodelet
-  ros-image-proc                           # rectify nodelet for distorted lenses (rectify:=true)
   python3-std-srvs python3-diagnostic-msgs # Python test nodes
   libeigen3-dev                        # linear algebra in the core
   libopencv-dev                        # images, blur, I/O in the core

@@ -5,6 +5,7 @@ one odometry message with the image's stamp; the twist agrees with ground truth 
 core tests' tolerances; covariances are filled, finite and positive definite; frame ids follow
 REP 105; and the egomotion nodelet receives the very gradient message the gradient nodelet
 published (zero-copy, checked through the test-only debug_pointers topics)."""
+import json
 import math
 import os
 import shutil
@@ -20,6 +21,7 @@ import rostest
 from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
+from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import String
 
 FRAMES = 121
@@ -57,10 +59,10 @@ class Chain(unittest.TestCase):
         self.subs = [rospy.Subscriber(t, c, lambda m, k=k: self.got[k].append(m), queue_size=500)
                      for t, c, k in subs]
 
-    def launch_chain(self, extra):
+    def launch_chain(self, extra, basis=None):
         p = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch",
                               "config:=" + os.path.join(os.path.dirname(__file__), "..", "config", "pioneer.yaml"),
-                              "basis_file:=" + self.tmp + "/basis.json"] + extra,
+                              "basis_file:=" + (basis or self.tmp + "/basis.json")] + extra,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         # Bounded wait until the chain subscribes to the camera.
         deadline = time.time() + 60
@@ -135,7 +137,7 @@ class Chain(unittest.TestCase):
         for stamp, address in gp.items():
             self.assertEqual(ep[stamp], address)
 
-    def test_standalone_nodes_match_the_chain(self):
+    def test_standalone_nodes_with_identity_rectification_match_the_chain(self):
         chain = self.launch_chain([])
         try:
             self.replay()
@@ -144,8 +146,9 @@ class Chain(unittest.TestCase):
         from_chain = {m.header.stamp: m.twist for m in self.got["twist"]}
         for k in self.got:
             self.got[k].clear()
-        # Separate processes exchange gradient messages over TCP: replay at 30 Hz.
-        nodes = self.launch_chain(["standalone:=true"])
+        # Separate processes exchange gradient messages over TCP: replay at 30 Hz. The rendered
+        # camera has no distortion, so rectification (exercised here) must change nothing.
+        nodes = self.launch_chain(["standalone:=true", "rectify:=true"])
         try:
             self.replay(rate=0.25)
         finally:
@@ -157,6 +160,31 @@ class Chain(unittest.TestCase):
             n = from_nodes[s]
             for a, b in ((t.linear.x, n.linear.x), (t.angular.y, n.angular.y), (t.angular.z, n.angular.z)):
                 self.assertAlmostEqual(a, b, places=9)
+
+    def test_a_basis_for_another_camera_is_refused_with_the_reason(self):
+        with open(self.tmp + "/basis.json") as f:
+            basis = json.load(f)
+        basis["image_width"] = 300
+        wrong = self.tmp + "/wrong_basis.json"
+        with open(wrong, "w") as f:
+            json.dump(basis, f)
+        status = {}
+
+        def on_diag(msg):
+            for s in msg.status:
+                if s.name.endswith("egomotion"):
+                    status["level"], status["message"] = s.level, s.message
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
+        chain = self.launch_chain([], basis=wrong)
+        try:
+            self.replay(rate=1.0)
+            time.sleep(1.5)  # a diagnostics period
+        finally:
+            self.stop(chain)
+            sub.unregister()
+        self.assertEqual(len(self.got["twist"]), 0)
+        self.assertEqual(status.get("level"), 2)  # ERROR
+        self.assertIn("is for 300x256 images, camera_info says 256x256", status.get("message", ""))
 
 
 if __name__ == "__main__":

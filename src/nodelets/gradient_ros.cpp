@@ -1,9 +1,12 @@
 #include "gradient_ros.h"
 
 #include <chrono>
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include <cv_bridge/cv_bridge.h>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
 
@@ -16,6 +19,7 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
   pnh_.param("downsample", downsample_, 1);
   pnh_.param("pyramid_levels", levels_, 2);
   pnh_.param("debug_pointers", debug_pointers_, false);
+  pnh_.param("rectify", rectify_, false);
   pnh_.param("expected_min_rate", min_freq_, 1.0);
   pnh_.param("expected_max_rate", max_freq_, 1000.0);
   if (downsample_ < 1 || downsample_ > 8)
@@ -75,10 +79,35 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       drops_.drop("invalid input", "pixel layout does not match encoding " + img->encoding);
       return;
     }
+    // Intrinsics of the image the pyramid is built from (full size, before downsampling).
+    PinholeCamera full;
+    full.width = gray_.cols;
+    full.height = gray_.rows;
+    full.fx = info->K[0];
+    full.fy = info->K[4];
+    full.cx = info->K[2];
+    full.cy = info->K[5];
     const cv::Mat* level0 = &gray_;
+    if (rectify_)
+    {
+      std::string why;
+      if (!rectifyInto(*info, full, why))
+      {
+        drops_.drop("invalid input", why);
+        return;
+      }
+      level0 = &rectified_;
+    }
+    else if (!warned_distortion_ && std::any_of(info->D.begin(), info->D.end(), [](double d) { return d != 0.0; }))
+    {
+      warned_distortion_ = true;
+      ROS_WARN("hfr_egomotion gradients: camera_info has lens distortion but ~rectify is false; "
+               "the pinhole model will be off (launch with rectify:=true)");
+    }
     if (downsample_ > 1)
     {
-      cv::resize(gray_, small_, cv::Size(gray_.cols / downsample_, gray_.rows / downsample_), 0, 0, cv::INTER_AREA);
+      cv::resize(*level0, small_, cv::Size(level0->cols / downsample_, level0->rows / downsample_), 0, 0,
+                 cv::INTER_AREA);
       level0 = &small_;
     }
     if ((level0->cols >> (levels_ - 1)) < 8 || (level0->rows >> (levels_ - 1)) < 8)
@@ -92,7 +121,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     msg->downsample = static_cast<uint32_t>(downsample_);
     msg->source_width = img->width;
     msg->source_height = img->height;
-    msg->source_intrinsics = { info->K[0], info->K[4], info->K[2], info->K[5] };
+    msg->source_intrinsics = { full.fx, full.fy, full.cx, full.cy };
     msg->receipt_steady_ns = receipt;
     // A first frame, a repeated stamp or a jump back in time (a bag loop) restarts the consumer.
     const double dt = last_stamp_.isZero() ? 0.0 : (img->header.stamp - last_stamp_).toSec();
@@ -105,10 +134,10 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     PinholeCamera cam;
     cam.width = level0->cols;
     cam.height = level0->rows;
-    cam.fx = info->K[0] / downsample_;
-    cam.fy = info->K[4] / downsample_;
-    cam.cx = (info->K[2] + 0.5) / downsample_ - 0.5;
-    cam.cy = (info->K[5] + 0.5) / downsample_ - 0.5;
+    cam.fx = full.fx / downsample_;
+    cam.fy = full.fy / downsample_;
+    cam.cx = (full.cx + 0.5) / downsample_ - 0.5;
+    cam.cy = (full.cy + 0.5) / downsample_ - 0.5;
     msg->levels.resize(static_cast<size_t>(levels_));
     views_.resize(static_cast<size_t>(levels_));
     for (int l = 0; l < levels_; ++l)
@@ -150,6 +179,37 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     drops_.drop("internal error", e.what());
   }
   diag_.update();
+}
+
+bool GradientRos::rectifyInto(const sensor_msgs::CameraInfo& info, PinholeCamera& cam, std::string& why)
+{
+  if (info.distortion_model != "plumb_bob" && info.distortion_model != "rational_polynomial" &&
+      !(info.distortion_model.empty() && info.D.empty()))
+  {
+    why = "cannot rectify distortion model '" + info.distortion_model + "'";
+    return false;
+  }
+  const double fx = info.P[0], fy = info.P[5], cx = info.P[2], cy = info.P[6];
+  if (!(fx > 0.0 && fy > 0.0 && std::isfinite(cx) && std::isfinite(cy)))
+  {
+    why = "camera_info has no valid projection matrix P for rectification";
+    return false;
+  }
+  // Maps are made once per camera_info (K, D, R, P): a moving camera model is rare.
+  if (map_x_.empty() || info.K != map_info_.K || info.D != map_info_.D || info.R != map_info_.R ||
+      info.P != map_info_.P || map_x_.cols != gray_.cols || map_x_.rows != gray_.rows)
+  {
+    const cv::Matx33d K(info.K.data()), R(info.R.data());
+    const cv::Matx33d P(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
+    cv::initUndistortRectifyMap(K, info.D, R, P, gray_.size(), CV_32FC1, map_x_, map_y_);
+    map_info_ = info;
+  }
+  cv::remap(gray_, rectified_, map_x_, map_y_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cam.fx = fx;
+  cam.fy = fy;
+  cam.cx = cx;
+  cam.cy = cy;
+  return true;
 }
 
 void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)

@@ -39,6 +39,7 @@ private:
   ros::NodeHandle nh_, pnh_;
   int downsample_ = 1;
   int levels_ = 2;
+  bool rectify_ = false;
   bool debug_pointers_ = false;
 
   image_transport::ImageTransport it_;
@@ -54,7 +55,10 @@ private:
   double min_freq_ = 1.0, max_freq_ = 1000.0;
   std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
 
-  cv::Mat gray_, small_;
+  cv::Mat gray_, small_, rectified_, map_x_, map_y_;
+  sensor_msgs::CameraInfo map_info_;  ///< camera_info the rectification maps were made for
+  bool warned_distortion_ = false;
+  bool rectifyInto(const sensor_msgs::CameraInfo& info, PinholeCamera& cam, std::string& why);
   PyramidScratch scratch_;
   std::vector<PyramidLevel> views_;
   SpatioTemporalGradients::ConstPtr last_;
