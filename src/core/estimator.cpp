@@ -137,6 +137,7 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
     {
       const float* wp = in.W + (static_cast<size_t>(r) * w + c) * K2;
       float u = 0.f, v = 0.f;
+      #pragma GCC unroll 6
       for (int d = 0; d < K; ++d)
       {
         u += wp[2 * d] * y[d];
@@ -176,13 +177,16 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
       }
       const float inv_j = 1.f / (flow_var * grad2 + in.si2);
       float g[K];
+      #pragma GCC unroll 6
       for (int d = 0; d < K; ++d)
         g[d] = gx * wp[2 * d] + gy * wp[2 * d + 1];
       int n = 0;
+      #pragma GCC unroll 6
       for (int i = 0; i < K; ++i)
       {
         const float gi = g[i] * inv_j;
         br[i] -= gi * dt;
+        #pragma GCC unroll 6
         for (int j = 0; j <= i; ++j)
           Hr[n++] += gi * g[j];
       }
@@ -192,6 +196,7 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
     }
     for (int i = 0; i < NH; ++i)
       H[i] += Hr[i];
+    #pragma GCC unroll 6
     for (int i = 0; i < K; ++i)
       b[i] += br[i];
     dt2 += dtr;
@@ -199,6 +204,7 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
   out.H.resize(K, K);
   out.b.resize(K);
   int n = 0;
+  #pragma GCC unroll 6
   for (int i = 0; i < K; ++i)
   {
     out.b[i] = b[i];

@@ -72,10 +72,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   }
 
   diag_.setHardwareID("none");
-  in_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "input rate"));
-  out_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "output rate"));
-  diag_.add(*in_rate_);
-  diag_.add(*out_rate_);
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
   diag_.add("egomotion", this, &EgomotionRos::diagnose);
 
   twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("egomotion/twist", 10);
@@ -144,6 +141,16 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
     ROS_WARN("hfr_egomotion egomotion: the camera changed; rebuilding the basis");
     estimator_.reset();
   }
+  // A basis file refused for this camera stays refused: do not read it again every frame.
+  const std::string camera_key = std::to_string(msg.source_width) + "x" + std::to_string(msg.source_height) + " " +
+                                 std::to_string(msg.source_intrinsics[0]) + " " + std::to_string(msg.source_intrinsics[1]) +
+                                 " " + std::to_string(msg.source_intrinsics[2]) + " " +
+                                 std::to_string(msg.source_intrinsics[3]) + " /" + std::to_string(d);
+  if (!basis_error_.empty() && refused_for_ == camera_key)
+  {
+    drops_.drop("no basis", basis_error_);
+    return false;
+  }
   PinholeCamera cam;
   cam.width = static_cast<int>(msg.source_width);
   cam.height = static_cast<int>(msg.source_height);
@@ -188,6 +195,7 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
   catch (const std::exception& e)
   {
     basis_error_ = e.what();
+    refused_for_ = basis_file_.empty() ? "" : camera_key;  // analytic bases may succeed later
     drops_.drop("no basis", e.what());
     return false;
   }
@@ -195,7 +203,7 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
 
 void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
 {
-  in_rate_->tick();
+  rates_->in.tick();
   if (debug_pointers_)
   {
     std_msgs::String s;
@@ -335,7 +343,7 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const MotionEstim
   else
     latencies_ms_[latency_next_] = latency;
   latency_next_ = (latency_next_ + 1) % kLatencyWindow;
-  out_rate_->tick();
+  rates_->out.tick();
 
   if (publish_tf_)
   {

@@ -58,10 +58,11 @@ private:
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   diagnostic_updater::Updater diag_;
   double min_freq_ = 1.0, max_freq_ = 1000.0;
-  std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
+  std::unique_ptr<RateDiagnostics> rates_;
 
   std::unique_ptr<EgomotionEstimator> estimator_;
   std::string basis_error_;  // why no estimator could be built (diagnostics)
+  std::string refused_for_;  // the camera a basis file was refused for
   SpatioTemporalGradients::ConstPtr prev_;
   FramePyramid prev_view_, cur_view_;  ///< views of prev_ and the current message
   Eigen::Isometry3d pose_ = Eigen::Isometry3d::Identity();

@@ -30,10 +30,7 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     throw std::invalid_argument("~expected_min_rate and ~expected_max_rate must satisfy 0 < min <= max");
 
   diag_.setHardwareID("none");
-  in_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "input rate"));
-  out_rate_.reset(new diagnostic_updater::FrequencyStatus(diagnostic_updater::FrequencyStatusParam(&min_freq_, &max_freq_), "output rate"));
-  diag_.add(*in_rate_);
-  diag_.add(*out_rate_);
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
   diag_.add("gradients", this, &GradientRos::diagnose);
 
   pub_ = nh_.advertise<SpatioTemporalGradients>("gradients", 5);
@@ -59,7 +56,7 @@ void GradientRos::connectVisualisation()
 void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info)
 {
   const uint64_t receipt = steadyNs();
-  in_rate_->tick();
+  rates_->in.tick();
   ++received_;
   try
   {
@@ -172,7 +169,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     last_ = msg;
     pub_.publish(SpatioTemporalGradients::ConstPtr(msg));  // never touched again
     ++published_;
-    out_rate_->tick();
+    rates_->out.tick();
   }
   catch (const std::exception& e)
   {

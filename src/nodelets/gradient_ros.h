@@ -53,7 +53,7 @@ private:
 
   diagnostic_updater::Updater diag_;
   double min_freq_ = 1.0, max_freq_ = 1000.0;
-  std::unique_ptr<diagnostic_updater::FrequencyStatus> in_rate_, out_rate_;
+  std::unique_ptr<RateDiagnostics> rates_;
 
   cv::Mat gray_, small_, rectified_, map_x_, map_y_;
   sensor_msgs::CameraInfo map_info_;  ///< camera_info the rectification maps were made for

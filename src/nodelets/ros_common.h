@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Transform.h>
 #include <ros/console.h>
@@ -46,6 +47,22 @@ inline geometry_msgs::Pose toPose(const Eigen::Isometry3d& T)
   p.orientation = t.rotation;
   return p;
 }
+
+/// Input and output rate statuses of a stage, expected within [min, max] Hz.
+struct RateDiagnostics
+{
+  RateDiagnostics(double min_hz, double max_hz, diagnostic_updater::Updater& updater)
+    : min(min_hz)
+    , max(max_hz)
+    , in(diagnostic_updater::FrequencyStatusParam(&min, &max), "input rate")
+    , out(diagnostic_updater::FrequencyStatusParam(&min, &max), "output rate")
+  {
+    updater.add(in);
+    updater.add(out);
+  }
+  double min, max;  // read through pointers by the statuses: declared first, never moved
+  diagnostic_updater::FrequencyStatus in, out;
+};
 
 /// Frames dropped, by reason, with a warning throttled per instance (ROS_WARN_THROTTLE's
 /// throttle is shared by every instance in a process, so two nodelets would mute each other).
