@@ -21,6 +21,7 @@ HFR_PACKAGES=(
   ros-base-dev                         # roscpp, rosbag, message runtime (ROS 1 Noetic from Debian)
   librosbag-dev python3-rosbag         # writing and replaying bags
   python3-rostest python3-roslaunch rosbash  # rostest, roslaunch, rosrun
+  python3-rostopic python3-rosparam rospack-tools  # rostopic, rosparam, rospack (tests, demo)
   python3-rospy python3-sensor-msgs python3-nav-msgs python3-tf2-msgs python3-geometry-msgs  # Python test nodes
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libstd-msgs-dev
   libstd-srvs-dev ros-message-generation   # message types of the package, the ~reset service
