@@ -115,8 +115,10 @@ struct PassOutput
 
 // One pass over the pixels: warp, residual, weight, and the normal equations. K is a
 // compile-time constant so the K×K updates unroll; each row is summed in float and rows in
-// double, which keeps the inner loop cheap without losing precision over the image.
-template <int K>
+// double, which keeps the inner loop cheap without losing precision over the image. Without
+// Warp (y = 0, the first pass of a frame) every sample falls on a pixel centre, where the
+// bilinear weights are (1, 0, 0, 0): the pass reads the pixels directly, with the same result.
+template <int K, bool Warp>
 void accumulateK(const PassInput& in, const float* y, PassOutput& out)
 {
   constexpr int K2 = 2 * K;
@@ -132,38 +134,51 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
     const float* pb = in.prev->blurred.ptr<float>(r);
     const float* pgx = in.prev->gx.ptr<float>(r);
     const float* pgy = in.prev->gy.ptr<float>(r);
+    const float* qb = cb.ptr<float>(r);
+    const float* qgx = cgx.ptr<float>(r);
+    const float* qgy = cgy.ptr<float>(r);
     float Hr[NH] = {}, br[K] = {}, dtr = 0.f;
     for (int c = B; c < w - B; ++c)
     {
       const float* wp = in.W + (static_cast<size_t>(r) * w + c) * K2;
-      float u = 0.f, v = 0.f;
-      #pragma GCC unroll 6
-      for (int d = 0; d < K; ++d)
+      float gx, gy, dt;
+      if (Warp)
       {
-        u += wp[2 * d] * y[d];
-        v += wp[2 * d + 1] * y[d];
+        float u = 0.f, v = 0.f;
+#pragma GCC unroll 6
+        for (int d = 0; d < K; ++d)
+        {
+          u += wp[2 * d] * y[d];
+          v += wp[2 * d + 1] * y[d];
+        }
+        const float xs = c + u, ys = r + v;
+        if (!(xs >= 0.f && xs <= xmax && ys >= 0.f && ys <= ymax))
+          continue;
+        // Bilinear weights once, for the three images of the current frame.
+        int x0 = static_cast<int>(xs), y0 = static_cast<int>(ys);
+        x0 = x0 < w - 1 ? x0 : w - 2;
+        y0 = y0 < h - 1 ? y0 : h - 2;
+        const float a = xs - x0, bb = ys - y0;
+        const float w00 = (1.f - a) * (1.f - bb), w10 = a * (1.f - bb), w01 = (1.f - a) * bb, w11 = a * bb;
+        const size_t o = static_cast<size_t>(y0) * cstep + x0;
+        auto sample = [&](const cv::Mat& m) {
+          const float* p = m.ptr<float>() + o;
+          return w00 * p[0] + w10 * p[1] + w01 * p[cstep] + w11 * p[cstep + 1];
+        };
+        // Symmetric gradient: mean of the previous frame's and the warped current frame's.
+        gx = 0.5f * (pgx[c] + sample(cgx));
+        gy = 0.5f * (pgy[c] + sample(cgy));
+        dt = sample(cb) - pb[c];
       }
-      const float xs = c + u, ys = r + v;
-      if (!(xs >= 0.f && xs <= xmax && ys >= 0.f && ys <= ymax))
-        continue;
-      // Bilinear weights once, for the three images of the current frame.
-      int x0 = static_cast<int>(xs), y0 = static_cast<int>(ys);
-      x0 = x0 < w - 1 ? x0 : w - 2;
-      y0 = y0 < h - 1 ? y0 : h - 2;
-      const float a = xs - x0, bb = ys - y0;
-      const float w00 = (1.f - a) * (1.f - bb), w10 = a * (1.f - bb), w01 = (1.f - a) * bb, w11 = a * bb;
-      const size_t o = static_cast<size_t>(y0) * cstep + x0;
-      auto sample = [&](const cv::Mat& m) {
-        const float* p = m.ptr<float>() + o;
-        return w00 * p[0] + w10 * p[1] + w01 * p[cstep] + w11 * p[cstep + 1];
-      };
-      // Symmetric gradient: mean of the previous frame's and the warped current frame's.
-      const float gx = 0.5f * (pgx[c] + sample(cgx));
-      const float gy = 0.5f * (pgy[c] + sample(cgy));
-      const float dt = sample(cb) - pb[c];
+      else
+      {
+        gx = 0.5f * (pgx[c] + qgx[c]);
+        gy = 0.5f * (pgy[c] + qgy[c]);
+        dt = qb[c] - pb[c];
+      }
       const float grad2 = gx * gx + gy * gy;
       float flow_var = in.su2;
-      if (in.relvar)
+      if (Warp && in.relvar)
       {
         // Basis uncertainty grows with the translational flow it predicts.
         float ut = 0.f, vt = 0.f;
@@ -238,14 +253,23 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
   for (int d = 0; d < k; ++d)
     yf[d] = static_cast<float>(y[d]);
   PassOutput out;
-  switch (k)
+  bool warp = false;
+  for (int d = 0; d < k; ++d)
+    warp = warp || yf[d] != 0.f;
+  switch (k * 2 + (warp ? 1 : 0))
   {
-    case 1: accumulateK<1>(in, yf, out); break;
-    case 2: accumulateK<2>(in, yf, out); break;
-    case 3: accumulateK<3>(in, yf, out); break;
-    case 4: accumulateK<4>(in, yf, out); break;
-    case 5: accumulateK<5>(in, yf, out); break;
-    default: accumulateK<6>(in, yf, out); break;
+    case 2: accumulateK<1, false>(in, yf, out); break;
+    case 3: accumulateK<1, true>(in, yf, out); break;
+    case 4: accumulateK<2, false>(in, yf, out); break;
+    case 5: accumulateK<2, true>(in, yf, out); break;
+    case 6: accumulateK<3, false>(in, yf, out); break;
+    case 7: accumulateK<3, true>(in, yf, out); break;
+    case 8: accumulateK<4, false>(in, yf, out); break;
+    case 9: accumulateK<4, true>(in, yf, out); break;
+    case 10: accumulateK<5, false>(in, yf, out); break;
+    case 11: accumulateK<5, true>(in, yf, out); break;
+    case 12: accumulateK<6, false>(in, yf, out); break;
+    default: accumulateK<6, true>(in, yf, out); break;
   }
   acc.H = std::move(out.H);
   acc.b = std::move(out.b);
