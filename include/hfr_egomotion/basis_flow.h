@@ -141,6 +141,15 @@ public:
   bool operator==(const BasisFlowField& o) const;
 
 private:
+  /// The grid cell holding pixel (x, y), clamped to the grid: its first node (row-major index)
+  /// and the bilinear weights of its four nodes.
+  struct Cell
+  {
+    size_t node;
+    float w00, w10, w01, w11;
+  };
+  Cell cell(double x, double y) const;
+
   PinholeCamera camera_;
   Eigen::Isometry3d T_base_camera_ = Eigen::Isometry3d::Identity();
   std::vector<Dof> dofs_;

@@ -131,23 +131,28 @@ Eigen::Map<const Eigen::Matrix<float, 2, Eigen::Dynamic>> BasisFlowField::node(i
   return Eigen::Map<const Eigen::Matrix<float, 2, Eigen::Dynamic>>(&data_[(static_cast<size_t>(j) * cols_ + i) * 2 * k], 2, k);
 }
 
-void BasisFlowField::sample(double x, double y, float* out) const
+BasisFlowField::Cell BasisFlowField::cell(double x, double y) const
 {
-  const int k2 = 2 * numDofs();
   const double gx = std::clamp(x / step_x_, 0.0, cols_ - 1.0);
   const double gy = std::clamp(y / step_y_, 0.0, rows_ - 1.0);
   const int i0 = std::min(static_cast<int>(gx), cols_ - 2);
   const int j0 = std::min(static_cast<int>(gy), rows_ - 2);
   const float a = static_cast<float>(gx - i0);
   const float b = static_cast<float>(gy - j0);
-  const float* p00 = &data_[(static_cast<size_t>(j0) * cols_ + i0) * k2];
+  return Cell{ static_cast<size_t>(j0) * cols_ + i0, (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b };
+}
+
+void BasisFlowField::sample(double x, double y, float* out) const
+{
+  const int k2 = 2 * numDofs();
+  const Cell q = cell(x, y);
+  const float* p00 = &data_[q.node * k2];
   const float* p10 = p00 + k2;
   const float* p01 = p00 + static_cast<size_t>(cols_) * k2;
   const float* p11 = p01 + k2;
-  const float w00 = (1 - a) * (1 - b), w10 = a * (1 - b), w01 = (1 - a) * b, w11 = a * b;
   for (int c = 0; c < k2; ++c)
   {
-    out[c] = w00 * p00[c] + w10 * p10[c] + w01 * p01[c] + w11 * p11[c];
+    out[c] = q.w00 * p00[c] + q.w10 * p10[c] + q.w01 * p01[c] + q.w11 * p11[c];
   }
 }
 
@@ -177,13 +182,9 @@ float BasisFlowField::sampleRelVar(double x, double y) const
 {
   if (translation_rel_var.empty())
     return 0.0f;
-  const double gx = std::clamp(x / step_x_, 0.0, cols_ - 1.0);
-  const double gy = std::clamp(y / step_y_, 0.0, rows_ - 1.0);
-  const int i0 = std::min(static_cast<int>(gx), cols_ - 2);
-  const int j0 = std::min(static_cast<int>(gy), rows_ - 2);
-  const float a = static_cast<float>(gx - i0), b = static_cast<float>(gy - j0);
-  const float* p = &translation_rel_var[static_cast<size_t>(j0) * cols_ + i0];
-  return (1 - a) * (1 - b) * p[0] + a * (1 - b) * p[1] + (1 - a) * b * p[cols_] + a * b * p[cols_ + 1];
+  const Cell q = cell(x, y);
+  const float* p = &translation_rel_var[q.node];
+  return q.w00 * p[0] + q.w10 * p[1] + q.w01 * p[cols_] + q.w11 * p[cols_ + 1];
 }
 
 Eigen::Vector2d BasisFlowField::flow(double x, double y, const Eigen::VectorXd& motion) const
