@@ -29,7 +29,7 @@ find_package(catkin REQUIRED COMPONENTS
   tf2_ros
 )
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS calib3d core imgcodecs imgproc)
+find_package(OpenCV REQUIRED COMPONENTS calib3d core features2d imgcodecs imgproc video)
 find_package(OpenMP REQUIRED)
 
 add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)
@@ -49,6 +49,7 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
 # ROS-free core library: Eigen and OpenCV only.
 add_library(hfr_egomotion_core
+  src/core/baselines.cpp
   src/core/basis_flow.cpp
   src/core/camera.cpp
   src/core/estimator.cpp
@@ -96,11 +97,14 @@ target_link_libraries(make_basis hfr_egomotion_core)
 add_executable(run_sequence src/tools/run_sequence.cpp)
 target_link_libraries(run_sequence hfr_egomotion_core)
 
+add_executable(evaluate src/tools/evaluate.cpp)
+target_link_libraries(evaluate hfr_egomotion_core)
+
 install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS egomotion_node gradient_node make_basis render_sequence run_sequence sequence_to_bag
+install(TARGETS egomotion_node evaluate gradient_node make_basis render_sequence run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/

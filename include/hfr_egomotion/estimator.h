@@ -26,6 +26,18 @@ struct LevelIterations
   int iterations = 1;
 };
 
+/// Robust loss on the normalised brightness residual e = Dt/√J (iteratively reweighted
+/// least squares): L2 (none), Cauchy w = 1/(1+(e/c)²), Tukey w = (1−(e/c)²)² for |e| < c.
+enum class RobustLoss
+{
+  L2,
+  Cauchy,
+  Tukey
+};
+/// "l2", "cauchy" or "tukey"; throws std::invalid_argument otherwise.
+RobustLoss parseRobustLoss(const std::string& s);
+std::string robustLossName(RobustLoss l);
+
 /// Estimator parameters; defaults are the package's 120 Hz configuration.
 struct EstimatorConfig
 {
@@ -41,6 +53,24 @@ struct EstimatorConfig
   double min_textured_fraction = 0.01;   ///< below this share of textured pixels: flagged
   double texture_gradient = 1.0 / 255.0; ///< |∇I| (intensity per pixel) counted as textured
   double max_condition = 1e7;            ///< condition number of the scaled H above which: flagged
+  /// Robust loss and its scale c (in units of the residual's modelled std √J). Weights apply
+  /// from a frame's second pass on, once the estimate has removed most of the motion.
+  RobustLoss loss = RobustLoss::L2;
+  double loss_scale = 2.385;
+  /// Estimates a global gain a and offset b per frame pair (I_cur ≈ a·I_prev + b, auto-exposure)
+  /// jointly with the motion; their uncertainty is marginalised out of the published information.
+  bool gain_compensation = false;
+  double prior_sigma_gain = 0.1;         ///< prior std of a − 1
+  double prior_sigma_offset = 0.05;      ///< prior std of b, intensity in [0, 1]
+  /// Constant-velocity motion prior (MotionPrior): std of the change of velocity over one
+  /// second, m/s and rad/s (a random walk); 0 disables it (the zero-motion prior above is used).
+  double process_noise_translation = 0.0;
+  double process_noise_rotation = 0.0;
+
+  /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
+  /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
+  /// sequences (deeper coarse-to-fine start, Cauchy weights, gain compensation).
+  static EstimatorConfig forFrameRate(double fps);
 
   /// Number of pyramid levels the schedule needs.
   int pyramidLevels() const;
@@ -54,6 +84,9 @@ struct EstimateQuality
   int pixels_used = 0;          ///< pixels accumulated at the finest level
   int textured_pixels = 0;      ///< pixels with |∇I| ≥ texture_gradient at the finest level
   double residual_rms = 0.0;    ///< RMS of Dt after warping by the estimate (intensity)
+  double inlier_fraction = 1.0; ///< mean robust weight of the pixels used (1 with the L2 loss)
+  double gain = 1.0;            ///< estimated a of I_cur ≈ a·I_prev + b (1 without compensation)
+  double offset = 0.0;          ///< estimated b
   double condition_number = 0.0;///< of the Jacobi-scaled data Hessian
   int iterations = 0;
 };
@@ -80,21 +113,35 @@ public:
   const BasisFlowField& basis() const { return basis_; }
   const EstimatorConfig& config() const { return config_; }
 
-  /// Motion from `prev` to `cur`. `prior_mean` (size K) defaults to zero motion.
+  /// Motion from `prev` to `cur`. `prior_mean` (size K) defaults to zero motion and is where
+  /// the iterations start; `prior_information` (K×K) defaults to the configured diagonal prior.
   MotionEstimate estimate(const FramePyramid& prev, const FramePyramid& cur,
-                          const VectorK* prior_mean = nullptr);
+                          const VectorK* prior_mean = nullptr, const MatrixK* prior_information = nullptr);
+
+  /// Per-pixel robust weight of the last pass (finest level of the schedule, row-major, 0 at
+  /// the border and where the warp leaves the image); filled only after
+  /// keepInlierWeights(true). For anomaly masks and later stages.
+  void keepInlierWeights(bool on) { keep_weights_ = on; }
+  const cv::Mat& inlierWeights() const { return weights_; }
+
+  /// The diagonal zero-motion prior of the configuration.
+  const MatrixK& defaultPriorInformation() const { return prior_info_; }
 
 private:
+  /// Motion plus, with gain compensation, the gain and offset increments.
+  using MatrixN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 8, 8>;
+  using VectorN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 8, 1>;
   struct Accumulation
   {
-    MatrixK H;
-    VectorK b;
+    MatrixN H;
+    VectorN b;
     int pixels = 0;
     int textured = 0;
     double dt2 = 0.0;
+    double weight_sum = 0.0;
   };
-  void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y,
-                  Accumulation& acc) const;
+  void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y, double gain,
+                  double offset, bool robust, float* weights, Accumulation& acc) const;
 
   BasisFlowField basis_;
   EstimatorConfig config_;
@@ -103,6 +150,33 @@ private:
   std::vector<int> translation_dofs_;            ///< indices of translational DOF in y
   std::vector<cv::Size> level_size_;
   MatrixK prior_info_;
+  bool keep_weights_ = false;
+  cv::Mat weights_;
+};
+
+/// Constant-velocity prior for the next frame from the last estimate: the prediction
+/// N(v·Δt, (Σ_v + Q·Δt)·Δt²), with v and Σ_v the last velocity and its covariance and Q the
+/// configured random-walk noise (EstimatorConfig), combined with the zero-motion prior of the
+/// configuration (product of the two Gaussians). Reset after a flagged frame or a restart.
+class MotionPrior
+{
+public:
+  /// `default_information`: the zero-motion prior (EgomotionEstimator::defaultPriorInformation).
+  MotionPrior(const std::vector<Dof>& dofs, const EstimatorConfig& config, const MatrixK& default_information);
+  bool enabled() const { return enabled_; }
+  /// Prior for a frame interval of `dt` seconds; false when there is none (then use the default).
+  bool predict(double dt, VectorK& mean, MatrixK& information) const;
+  /// Records the estimate of a frame interval of `dt` seconds.
+  void update(const MotionEstimate& est, double dt);
+  void reset() { have_ = false; }
+
+private:
+  bool enabled_ = false;
+  bool have_ = false;
+  MatrixK default_info_;
+  VectorK q_;         ///< per DOF variance growth of the velocity per second
+  VectorK velocity_;
+  MatrixK velocity_cov_;
 };
 
 }  // namespace hfr_egomotion

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "hfr_egomotion/basis_flow.h"
 #include "hfr_egomotion/geometry.h"
@@ -53,6 +54,41 @@ Eigen::VectorXd truthOnDofs(const Vector6d& truth, const std::vector<Dof>& dofs)
 CovarianceModel calibrateCovariance(const std::vector<FrameResult>& results, const std::vector<Dof>& dofs,
                                     const std::string& source);
 
+/// Relative camera motion estimated from a frame pair.
+struct PairMotion
+{
+  bool ok = false;                                      ///< false: the method found no answer
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();      ///< orientation of cur in prev (optical)
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();          ///< position of cur in prev (optical)
+  bool metric = false;                                  ///< t in metres; else a unit direction
+  int support = 0;                                      ///< inliers, tracks or pixels behind it
+};
+
+/// One method's figures over a set of frame pairs (keys of `scripts/evaluate`'s JSON, README).
+struct PairScores
+{
+  int frames = 0;                        ///< pairs scored
+  int failures = 0;                      ///< pairs without an answer (scored as no motion)
+  double rotation_error_deg_median = 0.0;
+  double rotation_error_deg_mean = 0.0;
+  double rotation_error_deg_rmse = 0.0;
+  double rotation_fail_fraction = 0.0;   ///< share of pairs above 1°
+  double translation_direction_deg_median = -1.0;  ///< −1: no pair qualifies
+  double translation_rmse_mm = -1.0;     ///< −1: the method has no metric translation
+  double ms_per_frame_median = 0.0;
+};
+
+/// Rotation error (degrees) of an estimated relative rotation: angle of R_estᵀ R_gt.
+double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt);
+
+/// Scores `est[i]` against ground truth `truth[i]` (T_prev_cur, optical frame). The direction
+/// is scored on the pairs whose true translation is at least `min_translation_m`; metric
+/// translation only when every answered pair is metric (or the method is `always_metric`,
+/// such as zero motion). A failed pair counts as the identity.
+PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eigen::Isometry3d>& truth,
+                      const std::vector<double>& ms, double min_translation_m = 0.005,
+                      bool always_metric = false);
+
 /// Minimal JSON object writer (numbers, strings, number arrays, nested objects).
 class JsonObject
 {
@@ -73,5 +109,6 @@ private:
 
 /// Summary as JSON with the documented keys.
 JsonObject toJson(const Summary& s, const std::vector<Dof>& dofs);
+JsonObject toJson(const PairScores& s);
 
 }  // namespace hfr_egomotion

@@ -17,6 +17,38 @@ int EstimatorConfig::pyramidLevels() const
   return m + 1;
 }
 
+RobustLoss parseRobustLoss(const std::string& s)
+{
+  if (s == "l2" || s == "none")
+    return RobustLoss::L2;
+  if (s == "cauchy")
+    return RobustLoss::Cauchy;
+  if (s == "tukey")
+    return RobustLoss::Tukey;
+  throw std::invalid_argument("unknown robust loss '" + s + "' (l2, cauchy or tukey)");
+}
+
+std::string robustLossName(RobustLoss l)
+{
+  return l == RobustLoss::Cauchy ? "cauchy" : l == RobustLoss::Tukey ? "tukey" : "l2";
+}
+
+EstimatorConfig EstimatorConfig::forFrameRate(double fps)
+{
+  EstimatorConfig c;
+  if (fps >= 90.0)
+    return c;
+  c.schedule = parseSchedule("2:3,1:3");
+  c.loss = RobustLoss::Cauchy;
+  c.gain_compensation = true;
+  // Far below the true per-frame translation (about 8 mm at 30 Hz hand-held): with an analytic
+  // constant-depth basis the pixels' errors are correlated, the data are overconfident, and
+  // vertical translation and pitch (lateral and yaw) trade off freely; the prior keeps the
+  // rotation. Chosen on 7-Scenes RedKitchen frames 0-349 (README).
+  c.prior_sigma_translation = 0.001;
+  return c;
+}
+
 std::string EstimatorConfig::validate() const
 {
   std::ostringstream os;
@@ -41,6 +73,13 @@ std::string EstimatorConfig::validate() const
     os << "min_textured_fraction must be in [0, 1]; ";
   if (!(max_condition > 1.0))
     os << "max_condition must be > 1; ";
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale))
+    os << "loss_scale must be > 0; ";
+  if (!(prior_sigma_gain > 0.0) || !(prior_sigma_offset > 0.0))
+    os << "prior_sigma_gain and prior_sigma_offset must be > 0; ";
+  if (!(process_noise_translation >= 0.0) || !(process_noise_rotation >= 0.0) ||
+      !std::isfinite(process_noise_translation + process_noise_rotation))
+    os << "process noises must be >= 0; ";
   return os.str();
 }
 
@@ -103,14 +142,19 @@ struct PassInput
   int border;
   const int* trans;     // indices of translational DOF
   int ntrans;
+  float gain, offset;   // current a, b of I_cur ≈ a·I_prev + b
+  RobustLoss loss;      // L2 on a frame's first pass
+  float inv_c2;         // 1 / loss_scale²
+  float* weights;       // h·w robust weights out, or null
 };
 
+constexpr int kMaxN = 8;
 struct PassOutput
 {
-  MatrixK H;
-  VectorK b;
+  double H[kMaxN * (kMaxN + 1) / 2] = {};
+  double b[kMaxN] = {};
   int pixels = 0, textured = 0;
-  double dt2 = 0.0;
+  double dt2 = 0.0, wsum = 0.0;
 };
 
 // One pass over the pixels: warp, residual, weight, and the normal equations. K is a
@@ -118,16 +162,19 @@ struct PassOutput
 // double, which keeps the inner loop cheap without losing precision over the image. Without
 // Warp (y = 0, the first pass of a frame) every sample falls on a pixel centre, where the
 // bilinear weights are (1, 0, 0, 0): the pass reads the pixels directly, with the same result.
-template <int K, bool Warp>
+// With E = 2 the unknowns gain and offset increments follow the motion: the model
+// Dt ≈ −g·Δy + Δa·I_prev + Δb is the motion model with g extended by (−I_prev, −1).
+template <int K, bool Warp, int E>
 void accumulateK(const PassInput& in, const float* y, PassOutput& out)
 {
-  constexpr int K2 = 2 * K;
-  constexpr int NH = K * (K + 1) / 2;
+  constexpr int N = K + E;
+  constexpr int NH = N * (N + 1) / 2;
   const int w = in.size.width, h = in.size.height, B = in.border;
   const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
   const cv::Mat &cb = in.cur->blurred, &cgx = in.cur->gx, &cgy = in.cur->gy;
   const size_t cstep = cb.step1();
-  double H[NH] = {}, b[K] = {}, dt2 = 0.0;
+  const float ga = in.gain, gb = in.offset;
+  double H[NH] = {}, b[N] = {}, dt2 = 0.0, wsum = 0.0;
   int pixels = 0, textured = 0;
   for (int r = B; r < h - B; ++r)
   {
@@ -137,11 +184,12 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
     const float* qb = cb.ptr<float>(r);
     const float* qgx = cgx.ptr<float>(r);
     const float* qgy = cgy.ptr<float>(r);
-    float Hr[NH] = {}, br[K] = {}, dtr = 0.f;
+    float* wrow = in.weights ? in.weights + static_cast<size_t>(r) * w : nullptr;
+    float Hr[NH] = {}, br[N] = {}, dtr = 0.f, wr = 0.f;
     for (int c = B; c < w - B; ++c)
     {
-      const float* wp = in.W + (static_cast<size_t>(r) * w + c) * K2;
-      float gx, gy, dt;
+      const float* wp = in.W + (static_cast<size_t>(r) * w + c) * 2 * K;
+      float gx, gy, cur;
       if (Warp)
       {
         float u = 0.f, v = 0.f;
@@ -168,14 +216,15 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
         // Symmetric gradient: mean of the previous frame's and the warped current frame's.
         gx = 0.5f * (pgx[c] + sample(cgx));
         gy = 0.5f * (pgy[c] + sample(cgy));
-        dt = sample(cb) - pb[c];
+        cur = sample(cb);
       }
       else
       {
         gx = 0.5f * (pgx[c] + qgx[c]);
         gy = 0.5f * (pgy[c] + qgy[c]);
-        dt = qb[c] - pb[c];
+        cur = qb[c];
       }
+      const float dt = E ? cur - (ga * pb[c] + gb) : cur - pb[c];
       const float grad2 = gx * gx + gy * gy;
       float flow_var = in.su2;
       if (Warp && in.relvar)
@@ -190,54 +239,77 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
         }
         flow_var += in.relvar[static_cast<size_t>(r) * w + c] * (ut * ut + vt * vt);
       }
-      const float inv_j = 1.f / (flow_var * grad2 + in.si2);
-      float g[K];
+      float inv_j = 1.f / (flow_var * grad2 + in.si2);
+      float wt = 1.f;
+      if (in.loss != RobustLoss::L2)
+      {
+        const float e2 = dt * dt * inv_j * in.inv_c2;
+        if (in.loss == RobustLoss::Cauchy)
+          wt = 1.f / (1.f + e2);
+        else
+          wt = e2 < 1.f ? (1.f - e2) * (1.f - e2) : 0.f;
+        inv_j *= wt;
+      }
+      if (wrow)
+        wrow[c] = wt;
+      float g[N];
       #pragma GCC unroll 6
       for (int d = 0; d < K; ++d)
         g[d] = gx * wp[2 * d] + gy * wp[2 * d + 1];
+      if (E)
+      {
+        g[K] = -pb[c];
+        g[N - 1] = -1.f;
+      }
       int n = 0;
-      #pragma GCC unroll 6
-      for (int i = 0; i < K; ++i)
+      #pragma GCC unroll 8
+      for (int i = 0; i < N; ++i)
       {
         const float gi = g[i] * inv_j;
         br[i] -= gi * dt;
-        #pragma GCC unroll 6
+        #pragma GCC unroll 8
         for (int j = 0; j <= i; ++j)
           Hr[n++] += gi * g[j];
       }
       ++pixels;
       textured += grad2 >= in.tex2 ? 1 : 0;
       dtr += dt * dt;
+      wr += wt;
     }
     for (int i = 0; i < NH; ++i)
       H[i] += Hr[i];
-    #pragma GCC unroll 6
-    for (int i = 0; i < K; ++i)
+    #pragma GCC unroll 8
+    for (int i = 0; i < N; ++i)
       b[i] += br[i];
     dt2 += dtr;
+    wsum += wr;
   }
-  out.H.resize(K, K);
-  out.b.resize(K);
-  int n = 0;
-  #pragma GCC unroll 6
-  for (int i = 0; i < K; ++i)
-  {
-    out.b[i] = b[i];
-    for (int j = 0; j <= i; ++j, ++n)
-      out.H(i, j) = out.H(j, i) = H[n];
-  }
+  std::copy(H, H + NH, out.H);
+  std::copy(b, b + N, out.b);
   out.pixels = pixels;
   out.textured = textured;
   out.dt2 = dt2;
+  out.wsum = wsum;
+}
+
+using Kernel = void (*)(const PassInput&, const float*, PassOutput&);
+template <int K>
+Kernel kernelFor(bool warp, bool gain)
+{
+  if (gain)
+    return warp ? &accumulateK<K, true, 2> : &accumulateK<K, false, 2>;
+  return warp ? &accumulateK<K, true, 0> : &accumulateK<K, false, 0>;
 }
 }  // namespace
 
-void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur,
-                                    const VectorK& y, Accumulation& acc) const
+void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y,
+                                    double gain, double offset, bool robust, float* weights,
+                                    Accumulation& acc) const
 {
   const int k = basis_.numDofs();
   const double s = std::ldexp(1.0, -level);
   const std::vector<float>& relvar = level_relvar_[static_cast<size_t>(level)];
+  const bool with_gain = config_.gain_compensation;
   PassInput in{ &prev,
                 &cur,
                 level_basis_[static_cast<size_t>(level)].data(),
@@ -248,38 +320,49 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
                 static_cast<float>(config_.texture_gradient * config_.texture_gradient),
                 config_.border_px,
                 translation_dofs_.data(),
-                static_cast<int>(translation_dofs_.size()) };
+                static_cast<int>(translation_dofs_.size()),
+                static_cast<float>(gain),
+                static_cast<float>(offset),
+                robust ? config_.loss : RobustLoss::L2,
+                static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale)),
+                weights };
   float yf[6];
-  for (int d = 0; d < k; ++d)
-    yf[d] = static_cast<float>(y[d]);
-  PassOutput out;
   bool warp = false;
   for (int d = 0; d < k; ++d)
-    warp = warp || yf[d] != 0.f;
-  switch (k * 2 + (warp ? 1 : 0))
   {
-    case 2: accumulateK<1, false>(in, yf, out); break;
-    case 3: accumulateK<1, true>(in, yf, out); break;
-    case 4: accumulateK<2, false>(in, yf, out); break;
-    case 5: accumulateK<2, true>(in, yf, out); break;
-    case 6: accumulateK<3, false>(in, yf, out); break;
-    case 7: accumulateK<3, true>(in, yf, out); break;
-    case 8: accumulateK<4, false>(in, yf, out); break;
-    case 9: accumulateK<4, true>(in, yf, out); break;
-    case 10: accumulateK<5, false>(in, yf, out); break;
-    case 11: accumulateK<5, true>(in, yf, out); break;
-    case 12: accumulateK<6, false>(in, yf, out); break;
-    default: accumulateK<6, true>(in, yf, out); break;
+    yf[d] = static_cast<float>(y[d]);
+    warp = warp || yf[d] != 0.f;
   }
-  acc.H = std::move(out.H);
-  acc.b = std::move(out.b);
+  Kernel kernel = nullptr;
+  switch (k)
+  {
+    case 1: kernel = kernelFor<1>(warp, with_gain); break;
+    case 2: kernel = kernelFor<2>(warp, with_gain); break;
+    case 3: kernel = kernelFor<3>(warp, with_gain); break;
+    case 4: kernel = kernelFor<4>(warp, with_gain); break;
+    case 5: kernel = kernelFor<5>(warp, with_gain); break;
+    default: kernel = kernelFor<6>(warp, with_gain); break;
+  }
+  PassOutput out;
+  kernel(in, yf, out);
+  const int n = k + (with_gain ? 2 : 0);
+  acc.H.resize(n, n);
+  acc.b.resize(n);
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+  {
+    acc.b[i] = out.b[i];
+    for (int j = 0; j <= i; ++j, ++m)
+      acc.H(i, j) = acc.H(j, i) = out.H[m];
+  }
   acc.pixels = out.pixels;
   acc.textured = out.textured;
   acc.dt2 = out.dt2;
+  acc.weight_sum = out.wsum;
 }
 
 MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const FramePyramid& cur,
-                                            const VectorK* prior_mean)
+                                            const VectorK* prior_mean, const MatrixK* prior_information)
 {
   const int k = basis_.numDofs();
   const int levels = config_.pyramidLevels();
@@ -289,7 +372,31 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
     throw std::invalid_argument("frame pyramids do not match the basis image size or the schedule's levels");
   }
   const VectorK y0 = prior_mean ? *prior_mean : VectorK(VectorK::Zero(k));
-  VectorK y = y0;
+  const MatrixK& prior = prior_information ? *prior_information : prior_info_;
+  // The unknowns: motion, then (with gain compensation) gain and offset.
+  const bool with_gain = config_.gain_compensation;
+  const int n = k + (with_gain ? 2 : 0);
+  MatrixN P = MatrixN::Zero(n, n);
+  P.topLeftCorner(k, k) = prior;
+  VectorN z = VectorN::Zero(n), z0 = VectorN::Zero(n);
+  z.head(k) = y0;
+  z0.head(k) = y0;
+  if (with_gain)
+  {
+    P(k, k) = 1.0 / (config_.prior_sigma_gain * config_.prior_sigma_gain);
+    P(k + 1, k + 1) = 1.0 / (config_.prior_sigma_offset * config_.prior_sigma_offset);
+    z[k] = z0[k] = 1.0;
+  }
+  const int finest = config_.schedule.back().level;
+  int passes = 0;
+  for (const auto& step : config_.schedule)
+    passes += step.iterations;
+  float* weights = nullptr;
+  if (keep_weights_)
+  {
+    weights_.create(level_size_[static_cast<size_t>(finest)], CV_32F);
+    weights_.setTo(0.f);
+  }
   Accumulation acc;
   MotionEstimate out;
   int iterations = 0;
@@ -297,28 +404,46 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   {
     for (int it = 0; it < step.iterations; ++it)
     {
-      accumulate(step.level, prev.level(step.level), cur.level(step.level), y, acc);
-      const MatrixK A = acc.H + prior_info_;
-      const VectorK rhs = acc.b - prior_info_ * (y - y0);
-      y += Eigen::LDLT<MatrixK>(A).solve(rhs);
+      if (keep_weights_ && iterations == passes - 1)
+        weights = weights_.ptr<float>();
+      accumulate(step.level, prev.level(step.level), cur.level(step.level), z.head(k), with_gain ? z[k] : 1.0,
+                 with_gain ? z[k + 1] : 0.0, iterations > 0, weights, acc);
+      const MatrixN A = acc.H + P;
+      const VectorN rhs = acc.b - P * (z - z0);
+      z += Eigen::LDLT<MatrixN>(A).solve(rhs);
       ++iterations;
     }
   }
+  VectorK y = z.head(k);
   // Published figures come from the last accumulation (finest level, the estimate before its
-  // last, smallest increment): a further pass would change them only at second order.
-  const int finest = config_.schedule.back().level;
-  out.information = acc.H + prior_info_;
+  // last, smallest increment): a further pass would change them only at second order. The
+  // gain and offset are nuisance parameters: their uncertainty is marginalised (Schur
+  // complement), which removes the information they share with the motion.
+  const MatrixN A = acc.H + P;
+  if (with_gain)
+  {
+    const Eigen::Matrix2d Agg = A.bottomRightCorner(2, 2);
+    out.information = A.topLeftCorner(k, k) - A.topRightCorner(k, 2) * Agg.inverse() * A.bottomLeftCorner(2, k);
+    out.quality.gain = z[k];
+    out.quality.offset = z[k + 1];
+  }
+  else
+  {
+    out.information = A;
+  }
+  const MatrixK Hy = acc.H.topLeftCorner(k, k);
   out.quality.pixels_used = acc.pixels;
   out.quality.textured_pixels = acc.textured;
   out.quality.residual_rms = acc.pixels > 0 ? std::sqrt(acc.dt2 / acc.pixels) : 0.0;
+  out.quality.inlier_fraction = acc.pixels > 0 ? acc.weight_sum / acc.pixels : 0.0;
   out.quality.iterations = iterations;
 
-  const VectorK d = acc.H.diagonal();
+  const VectorK d = Hy.diagonal();
   double cond = std::numeric_limits<double>::infinity();
   if ((d.array() > 0.0).all())
   {
     const VectorK is = d.cwiseSqrt().cwiseInverse();
-    const MatrixK Hs = is.asDiagonal() * acc.H * is.asDiagonal();
+    const MatrixK Hs = is.asDiagonal() * Hy * is.asDiagonal();
     const Eigen::SelfAdjointEigenSolver<MatrixK> es(Hs, Eigen::EigenvaluesOnly);
     const double lmin = es.eigenvalues().minCoeff(), lmax = es.eigenvalues().maxCoeff();
     cond = lmin > 0.0 ? lmax / lmin : std::numeric_limits<double>::infinity();
@@ -328,11 +453,10 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   const cv::Size fs = level_size_[static_cast<size_t>(finest)];
   const double textured_fraction = static_cast<double>(acc.textured) / std::max(1, fs.area());
   out.valid = true;
-  if (!y.allFinite())
+  if (!y.allFinite() || !out.information.allFinite())
   {
     out.valid = false;
     out.reason = "non-finite solution";
-    y = y0;
   }
   else if (textured_fraction < config_.min_textured_fraction)
   {
@@ -348,15 +472,55 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   {
     // Flagged: fall back to the prior, whose covariance is large by construction.
     y = y0;
-    out.information = prior_info_;
+    out.information = prior;
   }
   out.y = y;
   out.covariance = basis_.covariance_model.covariance(out.information, y);
   if (!out.covariance.allFinite())
   {
-    out.covariance = prior_info_.inverse();
+    out.covariance = prior.inverse();
   }
   return out;
+}
+
+MotionPrior::MotionPrior(const std::vector<Dof>& dofs, const EstimatorConfig& config,
+                         const MatrixK& default_information)
+  : default_info_(default_information)
+{
+  const int k = static_cast<int>(dofs.size());
+  q_.resize(k);
+  for (int d = 0; d < k; ++d)
+  {
+    const double s = isTranslation(dofs[static_cast<size_t>(d)]) ? config.process_noise_translation
+                                                                 : config.process_noise_rotation;
+    q_[d] = s * s;
+  }
+  enabled_ = (q_.array() > 0.0).all();
+}
+
+bool MotionPrior::predict(double dt, VectorK& mean, MatrixK& information) const
+{
+  if (!enabled_ || !have_ || !(dt > 0.0) || !std::isfinite(dt))
+    return false;
+  MatrixK cov = velocity_cov_;
+  cov.diagonal() += q_ * dt;
+  cov *= dt * dt;
+  const MatrixK predicted = cov.inverse();
+  information = predicted + default_info_;
+  mean = information.ldlt().solve(predicted * (velocity_ * dt));
+  return information.allFinite() && mean.allFinite();
+}
+
+void MotionPrior::update(const MotionEstimate& est, double dt)
+{
+  if (!enabled_ || !est.valid || !(dt > 0.0) || !std::isfinite(dt))
+  {
+    have_ = false;
+    return;
+  }
+  velocity_ = est.y / dt;
+  velocity_cov_ = est.covariance / (dt * dt);
+  have_ = true;
 }
 
 }  // namespace hfr_egomotion
@@ -426,6 +590,20 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.texture_gradient = static_cast<double>(n);
     else if (key == "max_condition")
       c.max_condition = static_cast<double>(n);
+    else if (key == "loss")
+      c.loss = parseRobustLoss(static_cast<std::string>(n));
+    else if (key == "loss_scale")
+      c.loss_scale = static_cast<double>(n);
+    else if (key == "gain_compensation")
+      c.gain_compensation = static_cast<int>(n) != 0;
+    else if (key == "prior_sigma_gain")
+      c.prior_sigma_gain = static_cast<double>(n);
+    else if (key == "prior_sigma_offset")
+      c.prior_sigma_offset = static_cast<double>(n);
+    else if (key == "process_noise_translation")
+      c.process_noise_translation = static_cast<double>(n);
+    else if (key == "process_noise_rotation")
+      c.process_noise_rotation = static_cast<double>(n);
     else
       throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
   }

@@ -286,4 +286,85 @@ JsonObject toJson(const Summary& s, const std::vector<Dof>& dofs)
   return j;
 }
 
+namespace
+{
+double median(std::vector<double> v)
+{
+  if (v.empty())
+    return -1.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt)
+{
+  return logSO3(R_est.transpose() * R_gt).norm() * 180.0 / M_PI;
+}
+
+PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eigen::Isometry3d>& truth,
+                      const std::vector<double>& ms, double min_translation_m, bool always_metric)
+{
+  if (est.size() != truth.size())
+    throw std::invalid_argument("scorePairs: estimates and ground truth differ in number");
+  PairScores s;
+  s.frames = static_cast<int>(est.size());
+  std::vector<double> rot, dir;
+  double rot2 = 0.0, trans2 = 0.0;
+  bool metric = always_metric;
+  int answered = 0, metric_answers = 0;
+  for (size_t i = 0; i < est.size(); ++i)
+  {
+    const PairMotion& e = est[i];
+    const Eigen::Matrix3d R = e.ok ? e.R : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d t = e.ok ? e.t : Eigen::Vector3d::Zero();
+    s.failures += e.ok ? 0 : 1;
+    answered += e.ok ? 1 : 0;
+    metric_answers += e.ok && e.metric ? 1 : 0;
+    const double r = rotationErrorDeg(R, truth[i].linear());
+    rot.push_back(r);
+    rot2 += r * r;
+    s.rotation_error_deg_mean += r;
+    s.rotation_fail_fraction += r > 1.0 ? 1.0 : 0.0;
+    const Eigen::Vector3d tg = truth[i].translation();
+    if (tg.norm() >= min_translation_m && !always_metric)
+    {
+      // A failed pair or a zero translation has no direction: scored as 90°.
+      const double c = t.norm() > 0.0 ? t.normalized().dot(tg.normalized()) : 0.0;
+      dir.push_back(std::acos(std::max(-1.0, std::min(1.0, c))) * 180.0 / M_PI);
+    }
+    trans2 += (t - tg).squaredNorm();
+  }
+  metric = metric || (answered > 0 && metric_answers == answered);
+  if (s.frames > 0)
+  {
+    s.rotation_error_deg_median = median(rot);
+    s.rotation_error_deg_mean /= s.frames;
+    s.rotation_error_deg_rmse = std::sqrt(rot2 / s.frames);
+    s.rotation_fail_fraction /= s.frames;
+    if (!dir.empty())
+      s.translation_direction_deg_median = median(dir);
+    if (metric)
+      s.translation_rmse_mm = 1e3 * std::sqrt(trans2 / s.frames);
+  }
+  s.ms_per_frame_median = ms.empty() ? 0.0 : median(ms);
+  return s;
+}
+
+JsonObject toJson(const PairScores& s)
+{
+  JsonObject j;
+  j.set("frames", s.frames)
+      .set("failures", s.failures)
+      .set("rotation_error_deg_median", s.rotation_error_deg_median)
+      .set("rotation_error_deg_mean", s.rotation_error_deg_mean)
+      .set("rotation_error_deg_rmse", s.rotation_error_deg_rmse)
+      .set("rotation_fail_fraction", s.rotation_fail_fraction)
+      .set("translation_direction_deg_median",
+           s.translation_direction_deg_median < 0 ? NAN : s.translation_direction_deg_median)
+      .set("translation_rmse_mm", s.translation_rmse_mm < 0 ? NAN : s.translation_rmse_mm)
+      .set("ms_per_frame_median", s.ms_per_frame_median);
+  return j;
+}
+
 }  // namespace hfr_egomotion

@@ -1,0 +1,351 @@
+// evaluate: runs the package's estimator and the methods a user would otherwise pick on the
+// same frames of a real or rendered sequence, single-threaded, and scores them against ground
+// truth (JSON keys in the README). `scripts/evaluate` wraps it and draws the plots.
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include <opencv2/core/utility.hpp>
+
+#include "cli.h"
+#include "hfr_egomotion/baselines.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/evaluation.h"
+#include "hfr_egomotion/sequence_io.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
+  --format F         render (default), 7scenes, tum, kitti or euroc
+  --frames A:B       frames evaluated (inclusive; default all)
+  --fps N            frame rate of formats without stamps (default 30)
+  --depth M          constant depth of the analytic translational basis, m (default 2.0)
+  --depth-spread S   relative std of the inverse depth around it, a basis uncertainty that grows
+                     with the translational flow (default 2.0; 0: none)
+  --basis FILE       a basis file instead of the analytic one (6 DOF or fewer)
+  --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
+  --schedule S       override the level schedule, e.g. 2:3,1:3
+  --methods LIST     comma-separated subset of hfr_egomotion,orb_essential,klt_basis_ls,zero_motion
+  --pairs-csv FILE   per-pair estimates, errors and integrated positions (for the plots)
+  --grid CxR         basis grid nodes of the analytic basis (default 33x33)
+)";
+
+const std::vector<std::string> kMethods = { "hfr_egomotion", "orb_essential", "klt_basis_ls", "zero_motion" };
+
+double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b)
+{
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+// One frame pair of the evaluation: previous distinct frame, current frame.
+struct Pair
+{
+  int prev, cur;
+};
+
+struct MethodRun
+{
+  std::vector<PairMotion> est;
+  std::vector<double> ms;
+  std::vector<int> valid;  // the package's own validity flag (others: ok)
+};
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    const cli::Args args(argc, argv,
+                         { "format", "frames", "fps", "depth", "basis", "config", "schedule", "methods", "json",
+                           "pairs-csv", "grid", "depth-spread" },
+                         {});
+    if (args.help() || args.positional().size() != 1 || !args.has("json"))
+    {
+      std::cout << kUsage;
+      return args.help() ? 0 : 2;
+    }
+    cv::setNumThreads(1);
+    const std::string dir = args.positional()[0];
+    const std::unique_ptr<FrameSource> source = openSequence(dir, args.str("format", "render"), args.num("fps", 30.0));
+    const FrameSource& seq = *source;
+    const SequenceInfo& info = seq.info();
+    int a = 0, b = seq.size() - 1;
+    if (args.has("frames"))
+      cli::parseRange(args.str("frames"), a, b);
+    b = std::min(b, seq.size() - 1);
+    if (b <= a)
+      throw std::invalid_argument("need at least two frames in the range");
+    std::vector<std::string> methods = kMethods;
+    if (args.has("methods"))
+    {
+      methods.clear();
+      std::stringstream ss(args.str("methods"));
+      std::string m;
+      while (std::getline(ss, m, ','))
+      {
+        if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end())
+          throw std::invalid_argument("unknown method '" + m + "'");
+        methods.push_back(m);
+      }
+    }
+
+    // The basis: analytic rotation and constant-depth translation, never fitted to these frames.
+    BasisFlowField basis;
+    if (args.has("basis"))
+    {
+      basis = BasisFlowField::load(args.str("basis"));
+      if (basis.imageWidth() != info.camera.width || basis.imageHeight() != info.camera.height)
+        throw std::invalid_argument("the basis is for another image size");
+    }
+    else
+    {
+      int cols = 33, rows = 33;
+      if (args.has("grid") && std::sscanf(args.str("grid").c_str(), "%dx%d", &cols, &rows) != 2)
+        throw std::invalid_argument("--grid expects COLSxROWS");
+      const double depth = args.num("depth", 2.0);
+      if (!(depth > 0.0))
+        throw std::invalid_argument("--depth must be > 0");
+      basis = BasisFlowField::analytic(info.camera, info.T_base_camera, allDofs(), cols, rows,
+                                       constantInverseDepth(depth),
+                                       "analytic flows, constant depth " + args.str("depth", "2.0") + " m");
+      const double rel = args.num("depth-spread", 2.0);
+      if (rel > 0.0)
+        basis.translation_rel_var.assign(static_cast<size_t>(cols) * rows, static_cast<float>(rel * rel));
+    }
+    const double fps = info.fps > 0.0 ? info.fps : args.num("fps", 30.0);
+    EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps);
+    if (args.has("schedule"))
+      config.schedule = parseSchedule(args.str("schedule"));
+
+    // Frames in memory, and byte-identical repeats: they are skipped by every method, and
+    // the next pair spans the merged interval.
+    std::vector<cv::Mat> images;
+    std::vector<Pair> pairs;
+    int duplicates = 0;
+    {
+      cli::Progress progress("reading " + dir, b - a + 1);
+      int last = a;
+      for (int k = a; k <= b; ++k)
+      {
+        images.push_back(seq.image(k));
+        const cv::Mat& im = images.back();
+        if (k > a)
+        {
+          const cv::Mat& lm = images[static_cast<size_t>(last - a)];
+          const bool same = im.size() == lm.size() && im.isContinuous() && lm.isContinuous() &&
+                            std::memcmp(im.data, lm.data, im.total() * im.elemSize()) == 0;
+          if (same)
+            ++duplicates;
+          else
+          {
+            pairs.push_back({ last, k });
+            last = k;
+          }
+        }
+        progress.update(k - a + 1);
+      }
+    }
+    if (pairs.empty())
+      throw std::invalid_argument("no two distinct frames in the range");
+    auto img = [&](int k) -> const cv::Mat& { return images[static_cast<size_t>(k - a)]; };
+    auto cameraPose = [&](int k) { return info.frames[static_cast<size_t>(k)].T_odom_base * info.T_base_camera; };
+    std::vector<Eigen::Isometry3d> truth;
+    for (const Pair& p : pairs)
+      truth.push_back(cameraPose(p.prev).inverse() * cameraPose(p.cur));
+
+    std::map<std::string, MethodRun> runs;
+    for (const std::string& m : methods)
+    {
+      MethodRun& run = runs[m];
+      cli::Progress progress(m, static_cast<int>(pairs.size()));
+      if (m == "hfr_egomotion")
+      {
+        EgomotionEstimator estimator(basis, config);
+        MotionPrior prior(basis.dofs(), config, estimator.defaultPriorInformation());
+        FramePyramid prev, cur;
+        cv::Mat gray;
+        toGrayFloat(img(pairs[0].prev), PixelEncoding::Mono8, gray);
+        prev.build(gray, config.pyramidLevels());
+        for (const Pair& p : pairs)
+        {
+          const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
+          const auto t0 = std::chrono::steady_clock::now();
+          toGrayFloat(img(p.cur), PixelEncoding::Mono8, gray);
+          cur.build(gray, config.pyramidLevels());
+          VectorK mean;
+          MatrixK info_prior;
+          const bool has_prior = prior.predict(dt, mean, info_prior);
+          const MotionEstimate e =
+              has_prior ? estimator.estimate(prev, cur, &mean, &info_prior) : estimator.estimate(prev, cur);
+          prior.update(e, dt);
+          const auto t1 = std::chrono::steady_clock::now();
+          PairMotion pm;
+          const Eigen::Isometry3d T = cameraMotion(e.y, basis.dofs(), info.T_base_camera);
+          pm.ok = true;  // a flagged frame still publishes its (prior) answer
+          pm.R = T.linear();
+          pm.t = T.translation();
+          pm.metric = true;
+          pm.support = e.quality.pixels_used;
+          run.est.push_back(pm);
+          run.valid.push_back(e.valid ? 1 : 0);
+          run.ms.push_back(ms(t0, t1));
+          std::swap(prev, cur);
+          progress.update(static_cast<int>(run.est.size()));
+        }
+      }
+      else if (m == "orb_essential")
+      {
+        OrbEssentialBaseline orb(info.camera);
+        for (const Pair& p : pairs)
+        {
+          const auto t0 = std::chrono::steady_clock::now();
+          run.est.push_back(orb.estimate(img(p.prev), img(p.cur)));
+          run.ms.push_back(ms(t0, std::chrono::steady_clock::now()));
+          run.valid.push_back(run.est.back().ok ? 1 : 0);
+          progress.update(static_cast<int>(run.est.size()));
+        }
+      }
+      else if (m == "klt_basis_ls")
+      {
+        KltBasisBaseline klt(basis);
+        for (const Pair& p : pairs)
+        {
+          const auto t0 = std::chrono::steady_clock::now();
+          run.est.push_back(klt.estimate(img(p.prev), img(p.cur)));
+          run.ms.push_back(ms(t0, std::chrono::steady_clock::now()));
+          run.valid.push_back(run.est.back().ok ? 1 : 0);
+          progress.update(static_cast<int>(run.est.size()));
+        }
+      }
+      else
+      {
+        for (size_t i = 0; i < pairs.size(); ++i)
+        {
+          PairMotion z;
+          z.ok = true;
+          z.metric = true;
+          run.est.push_back(z);
+          run.ms.push_back(0.0);
+          run.valid.push_back(1);
+        }
+      }
+    }
+
+    JsonObject jm;
+    std::cout << std::fixed << std::setprecision(3) << std::left << std::setw(15) << "method" << std::right
+              << std::setw(9) << "rot med" << std::setw(9) << "rot mean" << std::setw(9) << "rot rmse" << std::setw(8)
+              << ">1deg" << std::setw(9) << "dir med" << std::setw(10) << "t rmse mm" << std::setw(9) << "ms med"
+              << "\n";
+    for (const std::string& m : methods)
+    {
+      const MethodRun& run = runs[m];
+      const PairScores s = scorePairs(run.est, truth, run.ms, 0.005, m == "zero_motion");
+      JsonObject j = toJson(s);
+      if (m == "hfr_egomotion")
+      {
+        int flagged = 0;
+        for (int v : run.valid)
+          flagged += v ? 0 : 1;
+        j.set("flagged_frames", flagged);
+      }
+      jm.set(m, j);
+      auto fig = [](double v, int w) {
+        std::ostringstream o;
+        o << std::fixed << std::setprecision(3) << std::setw(w);
+        if (v < 0)
+          o << "-";
+        else
+          o << v;
+        return o.str();
+      };
+      std::cout << std::left << std::setw(15) << m << std::right << fig(s.rotation_error_deg_median, 9)
+                << fig(s.rotation_error_deg_mean, 9) << fig(s.rotation_error_deg_rmse, 9)
+                << fig(s.rotation_fail_fraction, 8) << fig(s.translation_direction_deg_median, 9)
+                << fig(s.translation_rmse_mm, 10) << fig(s.ms_per_frame_median, 9) << "\n";
+    }
+    std::cout << "duplicate frames: " << duplicates << " of " << (b - a + 1) << "\n";
+
+    JsonObject root;
+    root.set("methods", jm)
+        .set("duplicate_frames", duplicates)
+        .set("dataset", dir)
+        .set("format", args.str("format", "render"))
+        .set("frames", args.str("frames", std::to_string(a) + ":" + std::to_string(b)))
+        .set("pairs", static_cast<int>(pairs.size()))
+        .set("basis_provenance", basis.provenance)
+        .set("schedule", formatSchedule(config.schedule))
+        .set("loss", robustLossName(config.loss))
+        .set("loss_scale", config.loss_scale)
+        .set("gain_compensation", config.gain_compensation ? 1 : 0)
+        .set("sigma_intensity", config.sigma_intensity)
+        .set("sigma_flow_px", config.sigma_flow_px)
+        .set("process_noise_translation", config.process_noise_translation)
+        .set("process_noise_rotation", config.process_noise_rotation)
+        .set("threads", 1);
+    std::ofstream js(args.str("json"));
+    root.write(js);
+    js << "\n";
+    if (!js)
+      throw std::runtime_error("cannot write " + args.str("json"));
+
+    if (args.has("pairs-csv"))
+    {
+      std::ofstream csv(args.str("pairs-csv"));
+      csv << "method,frame,stamp,dt,ok,vx,vy,vz,wx,wy,wz,gt_vx,gt_vy,gt_vz,gt_wx,gt_wy,gt_wz,rot_err_deg,"
+             "dir_err_deg,metric,px,py,pz,gt_px,gt_py,gt_pz,ms\n"
+          << std::setprecision(9);
+      const Eigen::Isometry3d& T_bc = info.T_base_camera;
+      for (const std::string& m : methods)
+      {
+        const MethodRun& run = runs[m];
+        Eigen::Isometry3d pose = info.frames[static_cast<size_t>(pairs[0].prev)].T_odom_base;
+        for (size_t i = 0; i < pairs.size(); ++i)
+        {
+          const Pair& p = pairs[i];
+          const SequenceFrame& f = info.frames[static_cast<size_t>(p.cur)];
+          const double dt = f.stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
+          const PairMotion& e = run.est[i];
+          Eigen::Isometry3d Tc = Eigen::Isometry3d::Identity();
+          if (e.ok)
+          {
+            Tc.linear() = e.R;
+            // Directions are scaled to the true distance, for the plots only.
+            Tc.translation() = e.metric ? e.t : e.t * truth[i].translation().norm();
+          }
+          const Eigen::Isometry3d Tb = T_bc * Tc * T_bc.inverse();
+          const Eigen::Isometry3d Tg = T_bc * truth[i] * T_bc.inverse();
+          pose = pose * Tb;
+          const Vector6d v = logSE3(Tb) / dt, g = logSE3(Tg) / dt;
+          const Eigen::Vector3d tg = truth[i].translation();
+          double dir = -1.0;
+          if (tg.norm() >= 0.005 && Tc.translation().norm() > 0.0)
+            dir = std::acos(std::max(-1.0, std::min(1.0, Tc.translation().normalized().dot(tg.normalized())))) *
+                  180.0 / M_PI;
+          csv << m << "," << p.cur << "," << f.stamp << "," << dt << "," << (e.ok ? 1 : 0);
+          for (int d = 0; d < 6; ++d)
+            csv << "," << v[d];
+          for (int d = 0; d < 6; ++d)
+            csv << "," << g[d];
+          csv << "," << rotationErrorDeg(Tc.linear(), truth[i].linear()) << "," << dir << "," << (e.metric ? 1 : 0)
+              << "," << pose.translation().x() << "," << pose.translation().y() << "," << pose.translation().z()
+              << "," << f.T_odom_base.translation().x() << "," << f.T_odom_base.translation().y() << ","
+              << f.T_odom_base.translation().z() << "," << run.ms[i] << "\n";
+        }
+      }
+      if (!csv)
+        throw std::runtime_error("cannot write " + args.str("pairs-csv"));
+    }
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "evaluate: " << e.what() << "\n";
+    return 1;
+  }
+}
