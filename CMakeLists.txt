@@ -51,6 +51,7 @@ include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 add_library(hfr_egomotion_core
   src/core/basis_flow.cpp
   src/core/camera.cpp
+  src/core/dataset_readers.cpp
   src/core/estimator.cpp
   src/core/evaluation.cpp
   src/core/geometry.cpp
@@ -116,6 +117,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_renderer.cpp
     test/test_estimator.cpp
     test/test_sequence_io.cpp
+    test/test_dataset_readers.cpp
     test/test_main.cpp
   )
   target_link_libraries(test_core hfr_egomotion_core)

@@ -129,5 +129,5 @@ TEST(SequenceIo, SevenScenesFolderIsReadWithItsConventions)
       EXPECT_GT(f.motion[0], 0.0);
     }
   }
-  EXPECT_THROW(openSequence(dir, "kitti", 10.0), SequenceError);
+  EXPECT_THROW(openSequence(dir, "nonsense", 10.0), SequenceError);
 }

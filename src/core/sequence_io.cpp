@@ -293,7 +293,13 @@ std::unique_ptr<FrameSource> openSequence(const std::string& dir, const std::str
     return std::unique_ptr<FrameSource>(new SequenceReader(dir));
   if (format == "7scenes")
     return std::unique_ptr<FrameSource>(new SevenScenesReader(dir, fps));
-  throw SequenceError("unknown sequence format '" + format + "' (render or 7scenes)");
+  if (format == "tum")
+    return std::unique_ptr<FrameSource>(new TumReader(dir));
+  if (format == "kitti")
+    return std::unique_ptr<FrameSource>(new KittiReader(dir));
+  if (format == "euroc")
+    return std::unique_ptr<FrameSource>(new EurocReader(dir));
+  throw SequenceError("unknown sequence format '" + format + "' (render, 7scenes, tum, kitti or euroc)");
 }
 
 cv::Mat SequenceReader::depth(int k) const
