@@ -13,7 +13,7 @@ namespace
 {
 const char* const kUsage = R"(usage: make_basis SEQUENCE_DIR --out FILE [options]
   The camera intrinsics and the base-to-camera transform come from SEQUENCE_DIR.
-  --format F                     render (default) or 7scenes
+  --format F                     render (default), 7scenes, tum, kitti or euroc
   --dof pioneer|6dof|LIST        degrees of freedom (default pioneer = vx,wy,wz)
   --grid COLSxROWS               grid nodes (default 33x33: 32x32 cells)
   translational scene, one of:

@@ -15,7 +15,7 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: run_sequence SEQUENCE_DIR --basis FILE [options]
-  --format F           render (default) or 7scenes
+  --format F           render (default), 7scenes, tum, kitti or euroc
   --fps N              frame rate of formats without stamps (default 30)
   --config FILE        estimator parameters (YAML, see config/); default: built-in 120 Hz set
   --schedule S         override the level schedule, e.g. 1:3,0:1

@@ -1,6 +1,7 @@
-// sequence_to_bag: converts a sequence folder (the renderer's format or 7-Scenes) into a rosbag
-// with Image (mono8), CameraInfo, ground-truth Odometry, depth where present and the static
-// base-to-camera transform, so that any sequence can be replayed through the chain.
+// sequence_to_bag: converts a sequence folder (the renderer's format or a public dataset's:
+// 7-Scenes, TUM RGB-D, KITTI odometry, EuRoC MAV) into a rosbag with Image (mono8),
+// CameraInfo, ground-truth Odometry, depth where present and the static base-to-camera
+// transform, so that any sequence can be replayed through the chain.
 #include <iostream>
 
 #include "bag_writer.h"
@@ -12,7 +13,7 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: sequence_to_bag SEQUENCE_DIR --bag FILE [options]
-  --format render|7scenes   folder format (default render)
+  --format F                render (default), 7scenes, tum, kitti or euroc
   --fps N                   frame rate of formats without stamps (default 30)
   --frames A:B              frame range, inclusive (default all)
   --no-depth                leave depth out of the bag
