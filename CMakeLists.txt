@@ -121,6 +121,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_renderer.cpp
     test/test_estimator.cpp
     test/test_sequence_io.cpp
+    test/test_robustness.cpp
     test/test_dataset_readers.cpp
     test/test_main.cpp
   )

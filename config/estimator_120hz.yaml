@@ -24,3 +24,16 @@ min_textured_fraction: 0.01
 texture_gradient: 0.00392156862745098
 # Condition number of the Jacobi-scaled Hessian above which a frame is flagged; > 1.
 max_condition: 1.0e7
+# Robust loss on the residual in units of its modelled std: l2, cauchy or tukey, and its
+# scale (> 0). Weights apply from a frame's second pass on.
+loss: l2
+loss_scale: 2.385
+# Global gain and offset between the two frames (auto-exposure), estimated with the motion and
+# marginalised out of the published covariance; 0 or 1. Their prior stds (> 0).
+gain_compensation: 0
+prior_sigma_gain: 0.1
+prior_sigma_offset: 0.05
+# Constant-velocity prior: std of the velocity's random walk, m/s and rad/s per √s (>= 0);
+# 0 disables it.
+process_noise_translation: 0.0
+process_noise_rotation: 0.0

@@ -28,5 +28,10 @@ egomotion:
   prior_sigma_rotation: 0.1     # rad per frame, > 0
   min_textured_fraction: 0.01   # below: frame flagged, [0, 1]
   max_condition: 1.0e7          # scaled-Hessian condition above which: flagged, > 1
+  loss: l2                 # robust loss on the brightness residual: l2, cauchy or tukey
+  loss_scale: 2.385        # its scale, in residual standard deviations, > 0
+  gain_compensation: false # estimate a global gain and offset per frame pair (auto-exposure)
+  process_noise_translation: 0.0  # constant-velocity prior, m/s per √s; 0 = off
+  process_noise_rotation: 0.0     # rad/s per √s; 0 = off
   expected_min_rate: 100.0 # Hz, diagnostics
   expected_max_rate: 200.0

@@ -45,15 +45,8 @@ status=1
   exit $ok
 ) > "$log" 2>&1 && status=0
 cat "$log"
-mkdir -p "$(dirname "$result")"
-if [ $status -eq 0 ]; then
-  body='<testcase classname="installed" name="chain_from_install_space"/>'
-  failures=0
-else
-  body="<testcase classname=\"installed\" name=\"chain_from_install_space\"><failure message=\"see log\"><![CDATA[$(tail -40 "$log")]]></failure></testcase>"
-  failures=1
-fi
-printf '<?xml version="1.0" encoding="UTF-8"?>\n<testsuite name="installed" tests="1" failures="%d" errors="0">%s</testsuite>\n' \
-  "$failures" "$body" > "$result"
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"
+write_junit installed chain_from_install_space "$status" "$log" "$result"
 rm -rf "$tmp"
 exit $status

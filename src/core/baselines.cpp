@@ -68,8 +68,11 @@ PairMotion OrbEssentialBaseline::estimate(const cv::Mat& prev8, const cv::Mat& c
       if (E.rows == 3 && E.cols == 3)
       {
         cv::Mat R, t;
-        const int inliers = cv::recoverPose(E, p0, p1, K, R, t, mask);
-        if (inliers >= 5)
+        const int ransac_inliers = cv::countNonZero(mask);
+        // Near-pure rotation leaves few points that triangulate in front of both cameras;
+        // the decomposition recoverPose picks is still its best answer, and it is used.
+        cv::recoverPose(E, p0, p1, K, R, t, mask);
+        if (ransac_inliers >= 5 && !R.empty())
         {
           // recoverPose gives x_cur = R x_prev + t: T_cur_prev. The camera motion is its inverse.
           Eigen::Matrix3d Rc;
@@ -79,7 +82,7 @@ PairMotion OrbEssentialBaseline::estimate(const cv::Mat& prev8, const cv::Mat& c
           out.ok = true;
           out.R = Rc.transpose();
           out.t = -(Rc.transpose() * tc).normalized();
-          out.support = inliers;
+          out.support = ransac_inliers;
         }
       }
     }

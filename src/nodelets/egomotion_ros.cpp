@@ -45,6 +45,13 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param("prior_sigma_rotation", config_.prior_sigma_rotation, config_.prior_sigma_rotation);
   pnh_.param("min_textured_fraction", config_.min_textured_fraction, config_.min_textured_fraction);
   pnh_.param("max_condition", config_.max_condition, config_.max_condition);
+  std::string loss;
+  pnh_.param<std::string>("loss", loss, robustLossName(config_.loss));
+  config_.loss = parseRobustLoss(loss);
+  pnh_.param("loss_scale", config_.loss_scale, config_.loss_scale);
+  pnh_.param("gain_compensation", config_.gain_compensation, config_.gain_compensation);
+  pnh_.param("process_noise_translation", config_.process_noise_translation, config_.process_noise_translation);
+  pnh_.param("process_noise_rotation", config_.process_noise_rotation, config_.process_noise_rotation);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
   const std::string err = config_.validate();
@@ -90,6 +97,8 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
 void EgomotionRos::restart()
 {
   prev_.reset();
+  if (motion_prior_)
+    motion_prior_->reset();
   ++restarts_;
 }
 
@@ -187,6 +196,7 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
                                        "analytic, " + translation_model_ + " (ROS parameters)");
     }
     estimator_.reset(new EgomotionEstimator(basis.resampled(d), config_));
+    motion_prior_.reset(new MotionPrior(estimator_->basis().dofs(), config_, estimator_->defaultPriorInformation()));
     basis_error_.clear();
     ROS_INFO_STREAM("hfr_egomotion egomotion: basis ready: " << estimator_->basis().provenance << ", "
                                                               << estimator_->basis().numDofs() << " DOF");
@@ -263,10 +273,26 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       diag_.update();
       return;
     }
+    // A repeated frame (cameras and bags repeat frames) carries no motion: skipped, so the
+    // next frame is estimated over the merged interval instead of a zero-velocity spike.
+    const auto& b0 = msg->levels[0].blurred;
+    const auto& p0 = prev_->levels[0].blurred;
+    if (b0.size() == p0.size() && std::equal(b0.begin(), b0.end(), p0.begin()))
+    {
+      ++duplicates_;
+      drops_.drop("duplicate frame", "frame identical to the previous one; skipped");
+      diag_.update();
+      return;
+    }
     const auto t0 = std::chrono::steady_clock::now();
     view(*prev_, prev_view_);
     view(*msg, cur_view_);
-    const MotionEstimate est = estimator_->estimate(prev_view_, cur_view_);
+    VectorK prior_mean;
+    MatrixK prior_info;
+    const bool has_prior = motion_prior_->predict(dt, prior_mean, prior_info);
+    const MotionEstimate est = has_prior ? estimator_->estimate(prev_view_, cur_view_, &prior_mean, &prior_info)
+                                         : estimator_->estimate(prev_view_, cur_view_);
+    motion_prior_->update(est, dt);
     last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     publish(*msg, est, dt);
     prev_ = msg;
@@ -379,6 +405,7 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("estimates", estimates_);
   stat.add("flagged (texture-less or ill-conditioned)", flagged_);
   stat.add("restarts (first frame, time jump)", restarts_);
+  stat.add("duplicate frames (skipped)", duplicates_);
   stat.add("processing time (ms)", last_ms_);
   if (!latencies_ms_.empty())
   {

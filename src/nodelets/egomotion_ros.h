@@ -61,6 +61,8 @@ private:
   std::unique_ptr<RateDiagnostics> rates_;
 
   std::unique_ptr<EgomotionEstimator> estimator_;
+  std::unique_ptr<MotionPrior> motion_prior_;
+  uint64_t duplicates_ = 0;
   std::string basis_error_;  // why no estimator could be built (diagnostics)
   std::string refused_for_;  // the camera a basis file was refused for
   SpatioTemporalGradients::ConstPtr prev_;

@@ -1,0 +1,40 @@
+%YAML:1.0
+# Estimator parameters for a 30 Hz camera (hand-held; the built-in set below 90 Hz, chosen on
+# 7-Scenes RedKitchen frames 0-349, README). Read by `run_sequence --config`. Units and ranges:
+
+# σ_I: standard deviation of the temporal gradient's noise, intensity scaled to [0, 1];
+# range (0, 1). Sets the floor of every pixel's weight.
+sigma_intensity: 0.02
+# √Σu: flow uncertainty of the basis in full-resolution pixels (isotropic); range [0, 10].
+# A basis built from training data adds its own per-pixel uncertainty on top.
+sigma_flow_px: 1.0
+# Coarse-to-fine schedule "LEVEL:ITERATIONS,..." (level 0 = full resolution, each level halves
+# the size). Each iteration warps the current frame by the estimate (bilinear, floating point)
+# and solves for the increment. Levels 0..6, iterations 1..50, coarse first.
+schedule: "2:3,1:3"
+# Prior on the per-frame motion N(0, diag(σ²)): metres and radians per frame; > 0. The
+# translation prior is far below the true motion on purpose: with a constant-depth basis the
+# data trade vertical translation against pitch, and the prior keeps the rotation (README).
+prior_sigma_translation: 0.001
+prior_sigma_rotation: 0.1
+# Pixels ignored at each border of every level; >= 1.
+border_px: 2
+# A frame with fewer than this share of textured pixels is flagged (estimate = prior); [0, 1].
+min_textured_fraction: 0.01
+# |∇I| counted as textured, intensity per pixel (1/255: one grey level per pixel); > 0.
+texture_gradient: 0.00392156862745098
+# Condition number of the Jacobi-scaled Hessian above which a frame is flagged; > 1.
+max_condition: 1.0e7
+# Robust loss on the residual in units of its modelled std: l2, cauchy or tukey, and its
+# scale (> 0). Weights apply from a frame's second pass on.
+loss: cauchy
+loss_scale: 2.385
+# Global gain and offset between the two frames (auto-exposure), estimated with the motion and
+# marginalised out of the published covariance; 0 or 1. Their prior stds (> 0).
+gain_compensation: 1
+prior_sigma_gain: 0.1
+prior_sigma_offset: 0.05
+# Constant-velocity prior: std of the velocity's random walk, m/s and rad/s per √s (>= 0);
+# 0 disables it.
+process_noise_translation: 0.0
+process_noise_rotation: 0.0

@@ -1,0 +1,297 @@
+// What real cameras bring, on rendered sequences with known motion: auto-exposure (gain and
+// offset), a moving object (robust weights), the constant-velocity prior, the pair scoring of
+// the evaluation and the baselines. Each accuracy claim runs its negative control (the same
+// data without the feature) and asserts that it fails the same tolerance. Tolerances come from
+// the measured figures printed as "[ measured ]", with margin.
+#include <cmath>
+#include <iostream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "hfr_egomotion/baselines.h"
+#include "test_support.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+// Runs the estimator over the pairs (k−1, k), the current frame passed through `alter(k, img)`.
+template <typename Alter>
+std::vector<FrameResult> runAltered(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
+                                    const EstimatorConfig& config, Alter alter, std::vector<MotionEstimate>* all = nullptr,
+                                    std::vector<cv::Mat>* weights = nullptr)
+{
+  EgomotionEstimator est(basis, config);
+  est.keepInlierWeights(weights != nullptr);
+  FramePyramid prev, cur;
+  std::vector<FrameResult> out;
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    cv::Mat p = frames[k - 1].intensity.clone(), c = frames[k].intensity.clone();
+    alter(static_cast<int>(k), p, c);
+    prev.build(p, config.pyramidLevels());
+    cur.build(c, config.pyramidLevels());
+    const MotionEstimate e = est.estimate(prev, cur);
+    FrameResult r;
+    r.dt = frames[k].stamp - frames[k - 1].stamp;
+    r.y = e.y;
+    r.information = e.information;
+    r.covariance = e.covariance;
+    r.truth = frames[k].motion;
+    r.valid = e.valid;
+    out.push_back(r);
+    if (all)
+      all->push_back(e);
+    if (weights)
+      weights->push_back(est.inlierWeights().clone());
+  }
+  return out;
+}
+
+double worstRelative(const Summary& s)
+{
+  const auto rel = test::relativeErrors(s);
+  return *std::max_element(rel.begin(), rel.end());
+}
+}  // namespace
+
+TEST(Robustness, GainAndOffsetChangesAreCompensated)
+{
+  const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 31, 41);
+  const auto frames = test::render(c, true);
+  const std::vector<Dof> dofs = pioneerDofs();
+  const BasisFlowField basis = test::meanDepthBasis(c, frames, dofs);
+  // Auto-exposure: every other frame 8% brighter with an offset of 2% of the range.
+  auto exposure = [](int k, cv::Mat&, cv::Mat& cur) {
+    if (k % 2 == 1)
+      cur = cur * 1.08 + 0.02;
+  };
+  EstimatorConfig with = test::testConfig();
+  with.gain_compensation = true;
+  std::vector<MotionEstimate> est;
+  const Summary on = summarize(runAltered(basis, frames, with, exposure, &est), dofs);
+  const Summary off = summarize(runAltered(basis, frames, test::testConfig(), exposure), dofs);
+  const Summary clean = summarize(test::run(basis, frames), dofs);
+  double gain_err = 0.0;
+  for (size_t i = 0; i < est.size(); ++i)
+  {
+    const bool brighter = (i + 1) % 2 == 1;
+    gain_err = std::max(gain_err, std::abs(est[i].quality.gain - (brighter ? 1.08 : 1.0)));
+  }
+  std::cout << "[ measured ] worst relative rmse: compensated " << worstRelative(on) << ", uncompensated "
+            << worstRelative(off) << ", unaltered " << worstRelative(clean) << "; worst gain error " << gain_err
+            << std::endl;
+  EXPECT_LT(worstRelative(on), 1.5 * worstRelative(clean) + 0.01);
+  EXPECT_LT(gain_err, 0.01);
+  // Negative control: without compensation the same frames fail the tolerance.
+  EXPECT_GT(worstRelative(off), 1.5 * worstRelative(clean) + 0.01);
+}
+
+TEST(Robustness, MovingObjectIsDownweighted)
+{
+  const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 32, 41);
+  const auto frames = test::render(c, true);
+  const std::vector<Dof> dofs = pioneerDofs();
+  const BasisFlowField basis = test::meanDepthBasis(c, frames, dofs);
+  // A textured 64×64 object in the middle that moves 4 px right and down per frame, against
+  // the scene's motion.
+  cv::Mat texture(64, 64, CV_32F);
+  cv::randu(texture, 0.0, 1.0);
+  cv::GaussianBlur(texture, texture, cv::Size(0, 0), 1.5);
+  const cv::Rect box(96, 96, 64, 64);
+  auto object = [&](int k, cv::Mat& prev, cv::Mat& cur) {
+    auto paste = [&](cv::Mat& img, double shift) {
+      const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, shift, 0, 1, shift);
+      cv::Mat moved;
+      cv::warpAffine(texture, moved, M, texture.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+      moved.copyTo(img(box));
+    };
+    paste(prev, 4.0 * (k - 1) - 40.0);
+    paste(cur, 4.0 * k - 40.0);
+  };
+  EstimatorConfig robust = test::testConfig();
+  robust.loss = RobustLoss::Cauchy;
+  std::vector<cv::Mat> weights;
+  const Summary on = summarize(runAltered(basis, frames, robust, object, nullptr, &weights), dofs);
+  const Summary off = summarize(runAltered(basis, frames, test::testConfig(), object), dofs);
+  const Summary clean = summarize(test::run(basis, frames), dofs);
+  double inside = 0.0, outside = 0.0;
+  for (const cv::Mat& w : weights)
+  {
+    cv::Mat mask = cv::Mat::zeros(w.size(), CV_8U);
+    mask(box).setTo(255);
+    cv::Mat used = w > 0.f;
+    inside += cv::mean(w, mask & used)[0];
+    outside += cv::mean(w, ~mask & used)[0];
+  }
+  inside /= weights.size();
+  outside /= weights.size();
+  std::cout << "[ measured ] worst relative rmse: Cauchy " << worstRelative(on) << ", L2 " << worstRelative(off)
+            << ", no object " << worstRelative(clean) << "; mean weight on the object " << inside << ", elsewhere "
+            << outside << std::endl;
+  EXPECT_LT(worstRelative(on), 0.6 * worstRelative(off));
+  EXPECT_LT(inside, 0.75 * outside);
+}
+
+TEST(Robustness, ConstantVelocityPriorPredictsAndCombines)
+{
+  const std::vector<Dof> dofs{ Dof::Vx, Dof::Wz };
+  EstimatorConfig c;
+  c.process_noise_translation = 0.5;
+  c.process_noise_rotation = 1.0;
+  MatrixK zero_info = MatrixK::Zero(2, 2);
+  zero_info.diagonal() << 100.0, 100.0;
+  MotionPrior prior(dofs, c, zero_info);
+  ASSERT_TRUE(prior.enabled());
+  VectorK mean;
+  MatrixK info;
+  EXPECT_FALSE(prior.predict(0.01, mean, info));  // nothing to predict from yet
+  MotionEstimate e;
+  e.valid = true;
+  e.y = VectorK(2);
+  e.y << 0.01, 0.002;  // 1 m/s, 0.2 rad/s over 10 ms
+  e.covariance = MatrixK::Identity(2, 2) * 1e-8;
+  prior.update(e, 0.01);
+  ASSERT_TRUE(prior.predict(0.02, mean, info));
+  // Prediction v·Δt with variance (Σ_v + qΔt)Δt², combined with the zero-motion prior.
+  const double var_v = 1e-8 / 1e-4 + 0.25 * 0.02, var_w = 1e-8 / 1e-4 + 1.0 * 0.02;
+  const double pv = 1.0 / (var_v * 4e-4), pw = 1.0 / (var_w * 4e-4);
+  EXPECT_NEAR(info(0, 0), pv + 100.0, 1e-6 * pv);
+  EXPECT_NEAR(info(1, 1), pw + 100.0, 1e-6 * pw);
+  EXPECT_NEAR(mean[0], pv * 0.02 / (pv + 100.0), 1e-12);
+  EXPECT_NEAR(mean[1], pw * 0.004 / (pw + 100.0), 1e-12);
+  // A flagged frame resets it.
+  e.valid = false;
+  prior.update(e, 0.01);
+  EXPECT_FALSE(prior.predict(0.01, mean, info));
+  // Disabled without process noise.
+  EXPECT_FALSE(MotionPrior(dofs, EstimatorConfig(), zero_info).enabled());
+}
+
+TEST(Robustness, ConfigurationKeysAreReadAndChecked)
+{
+  EXPECT_EQ(parseRobustLoss("cauchy"), RobustLoss::Cauchy);
+  EXPECT_EQ(parseRobustLoss("tukey"), RobustLoss::Tukey);
+  EXPECT_THROW(parseRobustLoss("huber?"), std::invalid_argument);
+  EstimatorConfig c;
+  c.loss_scale = 0.0;
+  EXPECT_NE(c.validate().find("loss_scale"), std::string::npos);
+  c = EstimatorConfig();
+  c.process_noise_rotation = -1.0;
+  EXPECT_NE(c.validate().find("process noises"), std::string::npos);
+  // Defaults per frame rate: 120 Hz keeps the package default; 30 Hz starts deeper.
+  EXPECT_EQ(formatSchedule(EstimatorConfig::forFrameRate(120.0).schedule), "1:2");
+  const EstimatorConfig slow = EstimatorConfig::forFrameRate(30.0);
+  EXPECT_EQ(formatSchedule(slow.schedule), "2:3,1:3");
+  EXPECT_EQ(slow.loss, RobustLoss::Cauchy);
+  EXPECT_TRUE(slow.gain_compensation);
+  EXPECT_TRUE(slow.validate().empty());
+}
+
+TEST(Evaluation, PairScoresFollowTheirDefinitions)
+{
+  std::vector<Eigen::Isometry3d> truth(4, Eigen::Isometry3d::Identity());
+  std::vector<PairMotion> est(4);
+  for (int i = 0; i < 4; ++i)
+  {
+    truth[static_cast<size_t>(i)].linear() = expSO3(Eigen::Vector3d(0.0, 0.01 * (i + 1), 0.0));
+    truth[static_cast<size_t>(i)].translation() = Eigen::Vector3d(0.0, 0.0, 0.01);
+    est[static_cast<size_t>(i)].ok = true;
+    est[static_cast<size_t>(i)].metric = true;
+    est[static_cast<size_t>(i)].R = truth[static_cast<size_t>(i)].linear();
+    est[static_cast<size_t>(i)].t = Eigen::Vector3d(0.0, 0.01, 0.01);  // 45° off, 10 mm error
+  }
+  est[3].R = Eigen::Matrix3d::Identity();  // 0.04 rad = 2.29° off
+  est[2].ok = false;                       // scored as the identity: 0.03 rad = 1.72° off
+  const PairScores s = scorePairs(est, truth, { 1.0, 2.0, 3.0, 4.0 });
+  const double d2 = 0.03 * 180.0 / M_PI, d3 = 0.04 * 180.0 / M_PI;
+  EXPECT_EQ(s.frames, 4);
+  EXPECT_EQ(s.failures, 1);
+  EXPECT_NEAR(s.rotation_error_deg_mean, (d2 + d3) / 4.0, 1e-9);
+  EXPECT_NEAR(s.rotation_error_deg_rmse, std::sqrt((d2 * d2 + d3 * d3) / 4.0), 1e-9);
+  EXPECT_NEAR(s.rotation_fail_fraction, 0.5, 1e-12);
+  EXPECT_NEAR(s.rotation_error_deg_median, d2, 1e-9);  // upper median of {0, 0, d2, d3}
+  EXPECT_NEAR(s.translation_direction_deg_median, 45.0, 1e-9);  // the failure counts as 90°
+  EXPECT_NEAR(s.translation_rmse_mm, std::sqrt((3 * 100.0 + 100.0) / 4.0), 1e-9);
+  EXPECT_NEAR(s.ms_per_frame_median, 3.0, 1e-12);
+  // Directions only: no metric figure.
+  for (auto& e : est)
+    e.metric = false;
+  EXPECT_LT(scorePairs(est, truth, {}).translation_rmse_mm, 0.0);
+}
+
+TEST(Baselines, FlowFitsRecoverTheRotationOfARenderedSequence)
+{
+  RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 33, 12);
+  c.width = c.height = 384;
+  c.fps = 30.0;  // larger motion per frame, as the baselines are used
+  const auto frames = test::render(c, true);
+  const BasisFlowField basis = test::meanDepthBasis(c, frames, allDofs());
+  KltBasisBaseline klt(basis);
+  DenseFlowBasisBaseline dis(basis);
+  double truth = 0.0, e_klt = 0.0, e_dis = 0.0;
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    const Eigen::Isometry3d T = cameraMotion(VectorK(frames[k].motion), allDofs(), c.baseToCamera());
+    truth += rotationErrorDeg(Eigen::Matrix3d::Identity(), T.linear());
+    e_klt += rotationErrorDeg(klt.estimate(frames[k - 1].image, frames[k].image).R, T.linear());
+    e_dis += rotationErrorDeg(dis.estimate(frames[k - 1].image, frames[k].image).R, T.linear());
+  }
+  std::cout << "[ measured ] mean rotation per pair " << truth / 11 << " deg; errors: klt " << e_klt / 11
+            << ", dense " << e_dis / 11 << std::endl;
+  EXPECT_LT(e_klt, 0.2 * truth);
+  EXPECT_LT(e_dis, 0.2 * truth);
+}
+
+TEST(Baselines, OrbEssentialRecoversAPlanarScenesMotion)
+{
+  // The renderer's smooth textures have few FAST corners; ORB gets a scene of rectangles on
+  // planes seen before and after a known motion: x_cur = K Rᵀ(I − t nᵀ/d) K⁻¹ x_prev.
+  PinholeCamera cam;
+  cam.width = cam.height = 384;
+  cam.fx = cam.fy = 300.0;
+  cam.cx = cam.cy = 191.5;
+  cv::Mat prev(384, 384, CV_8U, cv::Scalar(128));
+  cv::RNG rng(7);
+  for (int i = 0; i < 400; ++i)
+  {
+    const cv::Point p(rng.uniform(0, 384), rng.uniform(0, 384));
+    cv::rectangle(prev, p, p + cv::Point(rng.uniform(4, 30), rng.uniform(4, 30)), cv::Scalar(rng.uniform(0, 256)),
+                  cv::FILLED);
+  }
+  const Eigen::Matrix3d R = expSO3(Eigen::Vector3d(0.02, 0.05, 0.03));
+  const Eigen::Vector3d t(0.3, -0.05, 0.1);  // a wide baseline: the test checks conventions
+  Eigen::Matrix3d K;
+  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
+  // Two planes (a single one is a degenerate case of the essential matrix): the upper half of
+  // the first image lies 4 m away, the lower half 2 m.
+  auto homography = [&](double depth) {
+    const Eigen::Matrix3d H =
+        K * R.transpose() * (Eigen::Matrix3d::Identity() - t * Eigen::Vector3d(0, 0, 1.0 / depth).transpose()) * K.inverse();
+    cv::Mat h(3, 3, CV_64F);
+    for (int r = 0; r < 3; ++r)
+      for (int q = 0; q < 3; ++q)
+        h.at<double>(r, q) = H(r, q);
+    return h;
+  };
+  cv::Mat far_img, near_img, near_mask;
+  cv::warpPerspective(prev, far_img, homography(4.0), prev.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::warpPerspective(prev, near_img, homography(2.0), prev.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::Mat lower = cv::Mat::zeros(prev.size(), CV_8U);
+  lower.rowRange(192, 384).setTo(255);
+  cv::warpPerspective(lower, near_mask, homography(2.0), prev.size(), cv::INTER_NEAREST);
+  cv::Mat cur = far_img.clone();
+  near_img.copyTo(cur, near_mask);
+  OrbEssentialBaseline orb(cam);
+  const PairMotion m = orb.estimate(prev, cur, false);
+  const double truth_deg = rotationErrorDeg(Eigen::Matrix3d::Identity(), R);
+  const double err = rotationErrorDeg(m.R, R);
+  const double dir = std::acos(std::min(1.0, m.t.dot(t.normalized()))) * 180.0 / M_PI;
+  std::cout << "[ measured ] orb: rotation " << truth_deg << " deg, error " << err << " deg; direction error " << dir
+            << " deg; " << m.support << " inliers" << std::endl;
+  ASSERT_TRUE(m.ok);
+  EXPECT_FALSE(m.metric);
+  EXPECT_LT(err, 0.2 * truth_deg);
+  EXPECT_LT(dir, 10.0);
+}
