@@ -59,11 +59,15 @@ def main():
             d = data[m]
             label = m if d["metric"].min() > 0 or name[0] == "w" else m + " (direction × true distance)"
             ax[i].plot(t, d[name], color=COLOURS.get(m), lw=0.8, alpha=0.85, label=label)
+        # Gross failures (a flipped rotation) would flatten the axis: clip to the truth's range.
+        g = first["gt_" + name]
+        span = max(float(np.abs(g).max()), 1e-6)
+        ax[i].set_ylim(-3.0 * span, 3.0 * span)
         ax[i].set_ylabel("%s (%s)" % (name, UNITS[name[0]]))
         ax[i].grid(alpha=0.3)
     ax[0].legend(loc="upper right", fontsize=8, ncol=2)
     ax[-1].set_xlabel("time (s)")
-    fig.suptitle("base_link velocity per axis against ground truth")
+    fig.suptitle("base_link velocity per axis against ground truth (axes clipped at 3x the truth's range)")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "velocities.png"), dpi=90)
     plt.close(fig)

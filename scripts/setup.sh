@@ -34,6 +34,7 @@ HFR_PACKAGES=(
   libopencv-dev                        # images, blur, I/O in the core
   googletest libgtest-dev              # gtest for catkin_add_gtest
   python3-numpy python3-yaml           # Python readers of the basis and sequence files
+  python3-matplotlib                   # plots of scripts/evaluate
 )
 
 hfr_install_missing() {
