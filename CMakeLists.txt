@@ -29,7 +29,7 @@ find_package(catkin REQUIRED COMPONENTS
   tf2_ros
 )
 find_package(Eigen3 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS calib3d core features2d imgcodecs imgproc video)
+find_package(OpenCV REQUIRED COMPONENTS calib3d core features2d imgcodecs imgproc optflow video)
 find_package(OpenMP REQUIRED)
 
 add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)
@@ -57,6 +57,7 @@ add_library(hfr_egomotion_core
   src/core/evaluation.cpp
   src/core/geometry.cpp
   src/core/gradients.cpp
+  src/core/learner.cpp
   src/core/renderer.cpp
   src/core/sequence_io.cpp
 )
@@ -98,6 +99,10 @@ target_link_libraries(make_basis hfr_egomotion_core)
 add_executable(run_sequence src/tools/run_sequence.cpp)
 target_link_libraries(run_sequence hfr_egomotion_core)
 
+add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
+target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(learn_basis hfr_egomotion_core ${catkin_LIBRARIES})
+
 add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate hfr_egomotion_core)
 
@@ -105,7 +110,7 @@ install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS egomotion_node evaluate gradient_node make_basis render_sequence run_sequence sequence_to_bag
+install(TARGETS egomotion_node evaluate gradient_node learn_basis make_basis render_sequence run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/
@@ -122,6 +127,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_estimator.cpp
     test/test_sequence_io.cpp
     test/test_robustness.cpp
+    test/test_learner.cpp
     test/test_dataset_readers.cpp
     test/test_main.cpp
   )

@@ -31,7 +31,7 @@ HFR_PACKAGES=(
   libdiagnostic-updater-dev                # diagnostics of every nodelet
   python3-std-srvs python3-diagnostic-msgs # Python test nodes
   libeigen3-dev                        # linear algebra in the core
-  libopencv-dev                        # images, blur, I/O in the core
+  libopencv-dev libopencv-contrib-dev  # images, blur, I/O, optical flow (DIS; TV-L1 from contrib)
   googletest libgtest-dev              # gtest for catkin_add_gtest
   python3-numpy python3-yaml           # Python readers of the basis and sequence files
   python3-matplotlib                   # plots of scripts/evaluate

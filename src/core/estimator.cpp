@@ -33,7 +33,7 @@ std::string robustLossName(RobustLoss l)
   return l == RobustLoss::Cauchy ? "cauchy" : l == RobustLoss::Tukey ? "tukey" : "l2";
 }
 
-EstimatorConfig EstimatorConfig::forFrameRate(double fps)
+EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translation)
 {
   EstimatorConfig c;
   if (fps >= 90.0)
@@ -44,8 +44,9 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps)
   // Far below the true per-frame translation (about 8 mm at 30 Hz hand-held): with an analytic
   // constant-depth basis the pixels' errors are correlated, the data are overconfident, and
   // vertical translation and pitch (lateral and yaw) trade off freely; the prior keeps the
-  // rotation. Chosen on 7-Scenes RedKitchen frames 0-349 (README).
-  c.prior_sigma_translation = 0.001;
+  // rotation. A learned basis needs no such help: its prior is the true scale of hand-held
+  // motion. Both chosen on 7-Scenes RedKitchen frames 0-349 (README).
+  c.prior_sigma_translation = learned_translation ? 0.01 : 0.001;
   return c;
 }
 

@@ -10,11 +10,13 @@
 #include <sstream>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
 #include "hfr_egomotion/baselines.h"
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/evaluation.h"
+#include "hfr_egomotion/learner.h"
 #include "hfr_egomotion/sequence_io.h"
 
 using namespace hfr_egomotion;
@@ -29,6 +31,10 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --depth-spread S   relative std of the inverse depth around it, a basis uncertainty that grows
                      with the translational flow (default 2.0; 0: none)
   --basis FILE       a basis file instead of the analytic one (6 DOF or fewer)
+  --train-frames A:B learn the translational bases on these frames (analytic rotation), then
+                     evaluate with them; they must not overlap --frames
+  --learner L        flow (default: dense optical flow, DIS) or gradients (no optical flow)
+  --save-basis FILE  keep the learned basis (and its picture and report next to it)
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
   --schedule S       override the level schedule, e.g. 2:3,1:3
   --methods LIST     comma-separated subset of hfr_egomotion,orb_essential,klt_basis_ls,zero_motion
@@ -63,7 +69,7 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "format", "frames", "fps", "depth", "basis", "config", "schedule", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread" },
+                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
     {
@@ -97,7 +103,43 @@ int main(int argc, char** argv)
 
     // The basis: analytic rotation and constant-depth translation, never fitted to these frames.
     BasisFlowField basis;
-    if (args.has("basis"))
+    bool learned = false;
+    if (args.has("train-frames"))
+    {
+      int ta = 0, tb = seq.size() - 1;
+      cli::parseRange(args.str("train-frames"), ta, tb);
+      tb = std::min(tb, seq.size() - 1);
+      if (tb <= ta)
+        throw std::invalid_argument("need at least two training frames");
+      if (!(tb < a || ta > b))
+        throw std::invalid_argument("--train-frames " + args.str("train-frames") + " overlap the evaluated frames " +
+                                    std::to_string(a) + ":" + std::to_string(b));
+      LearnerConfig lc;
+      lc.dofs = allDofs();
+      std::unique_ptr<BasisLearnerBase> learner;
+      const std::string method = args.str("learner", "flow");
+      if (method == "flow")
+        learner.reset(new FlowBasisLearner(info.camera, info.T_base_camera, lc));
+      else if (method == "gradients")
+        learner.reset(new GradientBasisLearner(info.camera, info.T_base_camera, lc));
+      else
+        throw std::invalid_argument("--learner must be flow or gradients");
+      cli::Progress progress("learning (" + method + ")", tb - ta);
+      learnFromSequence(seq, ta, tb, 0.0, *learner, [&](int done, int) { progress.update(done); });
+      LearnReport report;
+      basis = learner->finish("translation learned (" + method + ") from frames " + std::to_string(ta) + "-" +
+                                  std::to_string(tb) + " of " + dir + ", analytic rotation",
+                              report);
+      std::cerr << report.text();
+      if (args.has("save-basis"))
+      {
+        basis.save(args.str("save-basis"));
+        cv::imwrite(args.str("save-basis") + ".png", basisPicture(basis, 0.01, 0.01));
+        std::ofstream(args.str("save-basis") + ".report.txt") << report.text();
+      }
+      learned = true;
+    }
+    else if (args.has("basis"))
     {
       basis = BasisFlowField::load(args.str("basis"));
       if (basis.imageWidth() != info.camera.width || basis.imageHeight() != info.camera.height)
@@ -119,7 +161,7 @@ int main(int argc, char** argv)
         basis.translation_rel_var.assign(static_cast<size_t>(cols) * rows, static_cast<float>(rel * rel));
     }
     const double fps = info.fps > 0.0 ? info.fps : args.num("fps", 30.0);
-    EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps);
+    EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps, learned);
     if (args.has("schedule"))
       config.schedule = parseSchedule(args.str("schedule"));
 
@@ -279,6 +321,7 @@ int main(int argc, char** argv)
         .set("frames", args.str("frames", std::to_string(a) + ":" + std::to_string(b)))
         .set("pairs", static_cast<int>(pairs.size()))
         .set("basis_provenance", basis.provenance)
+        .set("train_frames", args.str("train-frames", ""))
         .set("schedule", formatSchedule(config.schedule))
         .set("loss", robustLossName(config.loss))
         .set("loss_scale", config.loss_scale)
