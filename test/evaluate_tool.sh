@@ -2,7 +2,8 @@
 # scripts/evaluate as a user runs it, on a sequence the package renders (30 Hz, 6 DOF) with one
 # frame repeated: the JSON must hold the four methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
-# rotation. The plots must be written. Writes a JUnit result for catkin_test_results.
+# rotation. The plots must be written. Then --train-frames: learned on other frames, and
+# refused when they overlap the evaluated ones. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
 set -uo pipefail
 root="$1"
@@ -36,6 +37,26 @@ print("evaluate: rotation median %.3f deg (zero motion %.3f)" % (h["rotation_err
       z["rotation_error_deg_median"]))
 PY
   for f in velocities errors trajectory; do test -s "$tmp/plots/$f.png"; done
+  # Learning the translational bases on other frames of the same drive first (a corridor: the
+  # structure a learned basis captures stays the same along the drive).
+  "$bin/render_sequence" --out "$tmp/long" --scene corridor --trajectory pioneer --fps 30 --frames 60 \
+    --width 256 --height 192 --no-depth --seed 6 > /dev/null
+  "$root/scripts/evaluate" "$tmp/long" --format render --frames 40:59 --train-frames 0:39 \
+    --dof pioneer --json "$tmp/learned.json" --methods hfr_egomotion,zero_motion
+  if "$root/scripts/evaluate" "$tmp/long" --format render --frames 30:59 --train-frames 0:39 \
+      --json "$tmp/overlap.json" 2> "$tmp/overlap.txt"; then
+    echo "overlapping training and evaluation frames were accepted"; exit 1
+  fi
+  grep -q "overlap" "$tmp/overlap.txt"
+  /usr/bin/python3 - "$tmp/learned.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
+assert j["train_frames"] == "0:39" and "learned" in j["basis_provenance"], j["basis_provenance"]
+assert h["rotation_error_deg_median"] < 0.5 * z["rotation_error_deg_median"], (h, z)
+print("evaluate with a learned basis: rotation median %.3f deg, translation rmse %.2f mm (zero motion %.2f)"
+      % (h["rotation_error_deg_median"], h["translation_rmse_mm"], z["translation_rmse_mm"]))
+PY
 ) > "$log" 2>&1 && status=0
 cat "$log"
 # shellcheck disable=SC1091

@@ -12,11 +12,12 @@
 ///   (W constant over a node's cell), at a pyramid level where the residual flow after the
 ///   known rotational flow is small.
 ///
-/// By default the camera-rotation part of every DOF's flow stays analytic (exact given the
-/// intrinsics) and is subtracted first; what is learned is the scene-dependent flow of the
-/// camera's translation, for the translational DOF and for rotational DOF of a camera mounted
-/// off the rotation axis (lever arm). A camera at base_link's origin keeps its rotational
-/// bases exactly analytic. Nodes with
+/// By default the camera-rotation part of the flow stays analytic (exact given the intrinsics)
+/// and is subtracted first; what is learned per node is the 2×3 map from the camera's
+/// translation (optical frame) to the remaining flow, the scene-dependent part. Each output
+/// DOF's basis follows through the adjoint of the mounting, so the rotational DOF of a camera
+/// mounted off the rotation axis (the lever arm) get their scene-dependent part too, and a
+/// camera at base_link's origin keeps its rotational bases exactly analytic. Nodes with
 /// too few textured samples are filled from their neighbours and counted. The learned field
 /// carries per-node relative variances of the translational flow (learning residuals), which
 /// the estimator adds to Σu.
@@ -90,7 +91,10 @@ public:
 protected:
   /// Camera-rotation flow of the motion at full-resolution pixel (x, y) (zero when rotation is learned).
   Eigen::Vector2d knownFlow(double x, double y, const Vector6d& motion) const;
+  /// The regressors of a pair: the camera's translation per frame (optical frame), or its
+  /// whole twist when rotation is learned too.
   VectorK learnedMotion(const Vector6d& motion) const;
+  Vector6d cameraTwist(const Vector6d& motion) const;
   virtual void solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count, std::vector<double>& rms,
                           double ridge) const = 0;
   double nodeX(int i) const;
@@ -100,7 +104,9 @@ protected:
   Eigen::Isometry3d T_base_camera_;
   LearnerConfig config_;
   BasisFlowField analytic_;            ///< camera-rotation flows on the learning grid (scene at infinity)
-  std::vector<int> learned_;           ///< indices into config_.dofs
+  BasisFlowField camera_rot_;          ///< flows of the camera's own rotation (optical axes)
+  int regressors_ = 3;
+  std::vector<int> learned_;           ///< output DOF with a learned part (indices into config_.dofs)
   std::vector<Vector6d> ys_;
   std::string residual_unit_;          ///< "px": solveNodes reports flow residuals
   std::string method_;
@@ -144,13 +150,14 @@ private:
 };
 
 class FrameSource;
-/// Feeds frames a..b of `seq` to `learner`: each pair of consecutive distinct frames (a repeated,
-/// byte-identical frame is skipped and the pair spans the merged interval) with base_link's
+/// Feeds frames a..b of `seq` to `learner`: pairs `step` frames apart (a high-frame-rate
+/// recording learns better from the larger flows of frames a few intervals apart); a repeated,
+/// byte-identical frame is skipped and the pair spans the merged interval; with base_link's
 /// motion between the poses at (stamp + time_offset_s), interpolated in the sequence's own
 /// poses. Pairs whose shifted stamps fall outside the poses are skipped. `progress(done, total)`
 /// is called per pair. Returns the pairs used; throws LearnerError when none could be used.
 int learnFromSequence(const FrameSource& seq, int a, int b, double time_offset_s, BasisLearnerBase& learner,
-                      const std::function<void(int, int)>& progress = {});
+                      const std::function<void(int, int)>& progress = {}, int step = 1);
 
 /// Colour-coded picture of each basis flow (hue = direction, saturation = magnitude, one
 /// panel per DOF, a colour wheel as the legend), for the flow of a unit motion scaled to a

@@ -62,38 +62,45 @@ BasisLearnerBase::BasisLearnerBase(const PinholeCamera& camera, const Eigen::Iso
   if (learned_.empty())
     throw LearnerError("nothing to learn: the DOF are all rotational and rotation stays analytic "
                        "(learn rotation too, or add translational DOF)");
+  // Flows of the camera's own twist (optical frame): rotation columns exact, translation
+  // columns zero (scene at infinity). The learner fits, per node, the map from the camera's
+  // translation (or whole twist) to the remaining flow; every output DOF then follows from the
+  // adjoint, so a base rotation's lever arm is covered without learning it separately.
+  camera_rot_ = BasisFlowField::analytic(camera_, Eigen::Isometry3d::Identity(), allDofs(), config_.grid_cols,
+                                         config_.grid_rows, [](double, double) { return 0.0; }, "camera rotation");
+  regressors_ = config_.learn_rotation ? 6 : 3;
 }
 
 double BasisLearnerBase::nodeX(int i) const { return analytic_.nodeX(i); }
 double BasisLearnerBase::nodeY(int j) const { return analytic_.nodeY(j); }
 
+Vector6d BasisLearnerBase::cameraTwist(const Vector6d& motion) const
+{
+  return logSE3(T_base_camera_.inverse() * expSE3(motion) * T_base_camera_);
+}
+
 Eigen::Vector2d BasisLearnerBase::knownFlow(double x, double y, const Vector6d& motion) const
 {
-  const int k = analytic_.numDofs();
-  float w[12];
-  analytic_.sample(x, y, w);
   Eigen::Vector2d u = Eigen::Vector2d::Zero();
   if (config_.learn_rotation)
     return u;
-  for (int d = 0; d < k; ++d)
-  {
-    const double m = motion[static_cast<int>(config_.dofs[static_cast<size_t>(d)])];
-    u += Eigen::Vector2d(w[2 * d], w[2 * d + 1]) * m;
-  }
+  float w[12];
+  camera_rot_.sample(x, y, w);
+  const Vector6d xi = cameraTwist(motion);
+  for (int d = 3; d < 6; ++d)
+    u += Eigen::Vector2d(w[2 * d], w[2 * d + 1]) * xi[d];
   return u;
 }
 
 VectorK BasisLearnerBase::learnedMotion(const Vector6d& motion) const
 {
-  VectorK y(static_cast<int>(learned_.size()));
-  for (size_t q = 0; q < learned_.size(); ++q)
-    y[static_cast<int>(q)] = motion[static_cast<int>(config_.dofs[static_cast<size_t>(learned_[q])])];
-  return y;
+  const Vector6d xi = cameraTwist(motion);
+  return config_.learn_rotation ? VectorK(xi) : VectorK(xi.head<3>());
 }
 
 BasisFlowField BasisLearnerBase::finish(const std::string& provenance, LearnReport& report) const
 {
-  const int L = static_cast<int>(learned_.size());
+  const int L = regressors_;
   const int n = static_cast<int>(ys_.size());
   if (n < std::max(10, 2 * L))
     throw LearnerError("too few frame pairs with motion to learn from: " + std::to_string(n) + " (needs at least " +
@@ -101,14 +108,15 @@ BasisFlowField BasisLearnerBase::finish(const std::string& provenance, LearnRepo
   report = LearnReport();
   report.pairs = n;
   double power = 0.0;
-  for (int q = 0; q < L; ++q)
+  for (const Vector6d& m : ys_)
+    power += learnedMotion(m).squaredNorm() / n;
+  for (int q : learned_)
   {
-    const Dof dof = config_.dofs[static_cast<size_t>(learned_[static_cast<size_t>(q)])];
+    const Dof dof = config_.dofs[static_cast<size_t>(q)];
     double s2 = 0.0;
     for (const Vector6d& y : ys_)
       s2 += y[static_cast<int>(dof)] * y[static_cast<int>(dof)];
     const double rms = std::sqrt(s2 / n);
-    power += s2 / n;
     report.learned.push_back(dofName(dof));
     report.excitation.push_back(rms);
     const double need = isTranslation(dof) ? config_.min_excitation_translation : config_.min_excitation_rotation;
@@ -124,7 +132,7 @@ BasisFlowField BasisLearnerBase::finish(const std::string& provenance, LearnRepo
   std::vector<Eigen::MatrixXd> W(static_cast<size_t>(nodes));
   std::vector<int> count(static_cast<size_t>(nodes), 0);
   std::vector<double> rms(static_cast<size_t>(nodes), 0.0);
-  solveNodes(W, count, rms, config_.ridge * power / L);
+  solveNodes(W, count, rms, config_.ridge * power);
 
   // Nodes without enough samples take the mean of their filled neighbours, ring by ring.
   std::vector<uchar> ok(static_cast<size_t>(nodes));
@@ -183,12 +191,16 @@ BasisFlowField BasisLearnerBase::finish(const std::string& provenance, LearnRepo
       const size_t id = static_cast<size_t>(j) * cols + i;
       auto node = out.node(i, j);
       node = analytic_.node(i, j);
-      // A learned column is the known camera-rotation part plus the learned scene-dependent part.
-      for (int q = 0; q < L; ++q)
+      // A learned column: the exact camera-rotation part plus the learned map of the camera
+      // twist that a unit motion of that DOF causes (the adjoint of the mounting).
+      for (int d : learned_)
       {
-        const int d = learned_[static_cast<size_t>(q)];
+        Vector6d e = Vector6d::Zero();
+        e[static_cast<int>(config_.dofs[static_cast<size_t>(d)])] = 1.0;
+        const Vector6d xi = adjoint(T_base_camera_.inverse()) * e;
+        const Eigen::Vector2d learned = W[id] * (config_.learn_rotation ? Eigen::VectorXd(xi) : Eigen::VectorXd(xi.head<3>()));
         node.col(d) = (config_.learn_rotation ? Eigen::Vector2f::Zero() : Eigen::Vector2f(node.col(d))) +
-                      W[id].col(q).cast<float>();
+                      learned.cast<float>();
       }
       r2 += rms[id] * rms[id];
       if (!flow_residual)
@@ -297,7 +309,7 @@ void FlowBasisLearner::addFlow(const cv::Mat& flow, const cv::Mat& prev8, const 
 void FlowBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count, std::vector<double>& rms,
                                   double ridge) const
 {
-  const int L = static_cast<int>(learned_.size());
+  const int L = regressors_;
   const int n = static_cast<int>(ys_.size());
   std::vector<VectorK> y(static_cast<size_t>(n));
   for (int p = 0; p < n; ++p)
@@ -356,7 +368,7 @@ GradientBasisLearner::GradientBasisLearner(const PinholeCamera& camera, const Ei
   if (config_.gradient_level < 0 || config_.gradient_level > 4)
     throw LearnerError("the gradient learner's level must be in 0..4");
   const size_t nodes = static_cast<size_t>(config_.grid_cols) * config_.grid_rows;
-  const int L2 = 2 * static_cast<int>(learned_.size());
+  const int L2 = 2 * regressors_;
   A_.assign(nodes, Eigen::MatrixXd::Zero(L2, L2));
   b_.assign(nodes, Eigen::VectorXd::Zero(L2));
   c_.assign(nodes, 0.0);
@@ -379,7 +391,7 @@ void GradientBasisLearner::addPair(const cv::Mat& prev8, const cv::Mat& cur8, co
   pc.build(gc, level + 1);
   const PyramidLevel &P = pp.level(level), &C = pc.level(level);
   const double s = std::ldexp(1.0, level);
-  const int L = static_cast<int>(learned_.size());
+  const int L = regressors_;
   const VectorK y = learnedMotion(motion);
   const int cols = config_.grid_cols, rows = config_.grid_rows;
   const double sx = (camera_.width - 1.0) / (cols - 1), sy = (camera_.height - 1.0) / (rows - 1);
@@ -427,7 +439,7 @@ void GradientBasisLearner::addPair(const cv::Mat& prev8, const cv::Mat& cur8, co
 void GradientBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count,
                                       std::vector<double>& rms, double /*ridge*/) const
 {
-  const int L = static_cast<int>(learned_.size());
+  const int L = regressors_;
   for (size_t id = 0; id < W.size(); ++id)
   {
     count[id] = n_[id];
@@ -447,8 +459,10 @@ void GradientBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vect
 
 // ---------------------------------------------------------------------------------------------
 int learnFromSequence(const FrameSource& seq, int a, int b, double time_offset_s, BasisLearnerBase& learner,
-                      const std::function<void(int, int)>& progress)
+                      const std::function<void(int, int)>& progress, int step)
 {
+  if (step < 1)
+    throw LearnerError("the frame step must be >= 1");
   const SequenceInfo& info = seq.info();
   std::vector<StampedPose> poses;
   for (const SequenceFrame& f : info.frames)
@@ -466,7 +480,7 @@ int learnFromSequence(const FrameSource& seq, int a, int b, double time_offset_s
   };
   cv::Mat prev = seq.image(a), cur;
   int last = a, used = 0, skipped = 0;
-  for (int k = a + 1; k <= b; ++k)
+  for (int k = a + step; k <= b; k += step)
   {
     cur = seq.image(k);
     if (cur.size() == prev.size() && cv::norm(cur, prev, cv::NORM_INF) == 0.0)

@@ -27,6 +27,7 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --format F         render (default), 7scenes, tum, kitti or euroc
   --frames A:B       frames evaluated (inclusive; default all)
   --fps N            frame rate of formats without stamps (default 30)
+  --dof D            DOF of the estimator: 6dof (default), pioneer (vx, wy, wz) or a list
   --depth M          constant depth of the analytic translational basis, m (default 2.0)
   --depth-spread S   relative std of the inverse depth around it, a basis uncertainty that grows
                      with the translational flow (default 2.0; 0: none)
@@ -69,7 +70,7 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "format", "frames", "fps", "depth", "basis", "config", "schedule", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis" },
+                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis", "dof" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
     {
@@ -115,7 +116,7 @@ int main(int argc, char** argv)
         throw std::invalid_argument("--train-frames " + args.str("train-frames") + " overlap the evaluated frames " +
                                     std::to_string(a) + ":" + std::to_string(b));
       LearnerConfig lc;
-      lc.dofs = allDofs();
+      lc.dofs = parseDofs(args.str("dof", "6dof"));
       std::unique_ptr<BasisLearnerBase> learner;
       const std::string method = args.str("learner", "flow");
       if (method == "flow")
@@ -153,7 +154,7 @@ int main(int argc, char** argv)
       const double depth = args.num("depth", 2.0);
       if (!(depth > 0.0))
         throw std::invalid_argument("--depth must be > 0");
-      basis = BasisFlowField::analytic(info.camera, info.T_base_camera, allDofs(), cols, rows,
+      basis = BasisFlowField::analytic(info.camera, info.T_base_camera, parseDofs(args.str("dof", "6dof")), cols, rows,
                                        constantInverseDepth(depth),
                                        "analytic flows, constant depth " + args.str("depth", "2.0") + " m");
       const double rel = args.num("depth-spread", 2.0);

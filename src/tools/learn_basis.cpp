@@ -32,6 +32,8 @@ const char* const kUsage = R"(usage: learn_basis RECORDING --out FILE [options]
   --grid CxR           learning grid nodes (default 32x32)
   --frames A:B         frame subset (inclusive; default all)
   --time-offset S      pose time minus image time, s (the poses are interpolated; default 0)
+  --step N             learn from frame pairs N frames apart (default 1; a 120 Hz recording
+                       learns better from the larger flows of every 4th frame)
   --gradient-level L   pyramid level of the gradient learner (default 1)
 )";
 }
@@ -42,7 +44,7 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "format", "fps", "out", "dof", "method", "flow", "grid", "frames", "time-offset",
-                           "gradient-level", "image-topic", "info-topic", "odom-topic", "camera-mount" },
+                           "gradient-level", "step", "image-topic", "info-topic", "odom-topic", "camera-mount" },
                          { "learn-rotation" });
     if (args.help() || args.positional().size() != 1 || !args.has("out"))
     {
@@ -85,7 +87,8 @@ int main(int argc, char** argv)
       throw std::invalid_argument("need at least two frames in the range");
     const double offset = args.num("time-offset", 0.0);
     cli::Progress progress(method == "flow" ? "measuring flow and learning" : "learning from gradients", b - a);
-    learnFromSequence(seq, a, b, offset, *learner, [&](int done, int) { progress.update(done); });
+    const int step = args.integer("step", 1);
+    learnFromSequence(seq, a, b, offset, *learner, [&](int done, int) { progress.update(done); }, step);
 
     LearnReport report;
     const std::string provenance = "learned (" + method + ") from frames " + std::to_string(a) + "-" +
@@ -98,7 +101,7 @@ int main(int argc, char** argv)
       throw std::runtime_error("cannot move " + tmp + " to " + out);
     cv::imwrite(out + ".png", basisPicture(basis, 0.01, 0.01));
     std::ofstream(out + ".report.txt") << "basis: " << out << "\nrecording: " << rec << " (frames " << a << "-" << b
-                                       << ", time offset " << offset << " s)\n"
+                                       << ", step " << step << ", time offset " << offset << " s)\n"
                                        << report.text();
     std::cout << report.text() << "wrote " << out << ", " << out << ".png, " << out << ".report.txt\n";
     return 0;

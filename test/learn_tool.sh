@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# learn_basis as a user runs it: from a rendered bag (images, camera_info, odometry, tf_static)
+# and through launch/learn_basis.launch, and its refusals: a corrupt bag, a bag without the pose
+# topic, poses that do not cover the images' stamps, and a recording without motion on a learned
+# DOF each give a clear message and leave no basis file behind. Writes a JUnit result.
+# Usage: learn_tool.sh BIN_DIR RESULT_XML
+set -uo pipefail
+bin="$1"
+result="$2"
+tmp="$(mktemp -d)"
+log="$tmp/log.txt"
+status=1
+expect_failure() {  # expect_failure WHAT PATTERN OUT -- command...
+  local what="$1" pattern="$2" out="$3"
+  shift 4
+  if "$@" > "$tmp/msg.txt" 2>&1; then
+    echo "FAIL: $what was accepted"; return 1
+  fi
+  if ! grep -q "$pattern" "$tmp/msg.txt"; then
+    echo "FAIL: $what: message lacks '$pattern':"; cat "$tmp/msg.txt"; return 1
+  fi
+  if [ -e "$out" ] || [ -e "$out.partial" ]; then
+    echo "FAIL: $what left $out behind"; return 1
+  fi
+  echo "ok: $what: $(tail -1 "$tmp/msg.txt")"
+}
+(
+  set -e
+  "$bin/render_sequence" --out "$tmp/seq" --fps 30 --frames 40 --width 256 --height 192 --no-depth \
+    --seed 3 --bag "$tmp/seq.bag" > /dev/null
+  "$bin/learn_basis" "$tmp/seq.bag" --out "$tmp/basis.json" --dof pioneer --odom-topic /ground_truth/odom \
+    > "$tmp/learn.txt"
+  grep -q "frame pairs used: 39" "$tmp/learn.txt"
+  for f in basis.json basis.json.png basis.json.report.txt; do test -s "$tmp/$f"; done
+  /usr/bin/python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['format']=='hfr_egomotion_basis' and j['dofs']==['vx','wy','wz'], j['dofs']" "$tmp/basis.json"
+  echo "ok: learned from the bag"
+  # The launch file, as a ROS user runs it (roslaunch starts its own master).
+  roslaunch hfr_egomotion learn_basis.launch bag:="$tmp/seq.bag" out:="$tmp/launch.json" \
+    odom_topic:=/ground_truth/odom > "$tmp/launch.txt" 2>&1
+  test -s "$tmp/launch.json"
+  echo "ok: learned through learn_basis.launch"
+  head -c 20000 "$tmp/seq.bag" > "$tmp/corrupt.bag"
+  expect_failure "a truncated bag" "bag" "$tmp/c.json" -- "$bin/learn_basis" "$tmp/corrupt.bag" --out "$tmp/c.json"
+  expect_failure "a bag without the pose topic" "no poses on /odom" "$tmp/c.json" -- \
+    "$bin/learn_basis" "$tmp/seq.bag" --out "$tmp/c.json" --odom-topic /odom
+  expect_failure "poses 100 s off the images" "no frame pair has poses" "$tmp/c.json" -- \
+    "$bin/learn_basis" "$tmp/seq.bag" --out "$tmp/c.json" --odom-topic /ground_truth/odom --time-offset 100
+  "$bin/render_sequence" --out "$tmp/rot" --trajectory rotation --fps 30 --frames 30 --width 256 --height 192 \
+    --no-depth --seed 4 > /dev/null
+  expect_failure "no motion on vx" "no motion on vx" "$tmp/c.json" -- \
+    "$bin/learn_basis" "$tmp/rot" --out "$tmp/c.json" --dof vx,wz
+) > "$log" 2>&1 && status=0
+cat "$log"
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"
+write_junit learn learn_basis_command "$status" "$log" "$result"
+rm -rf "$tmp"
+exit $status
