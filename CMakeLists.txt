@@ -103,6 +103,9 @@ add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
 target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(learn_basis hfr_egomotion_core ${catkin_LIBRARIES})
 
+add_executable(benchmark src/tools/benchmark.cpp)
+target_link_libraries(benchmark hfr_egomotion_core)
+
 add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate hfr_egomotion_core)
 
@@ -110,7 +113,7 @@ install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS egomotion_node evaluate gradient_node learn_basis make_basis render_sequence run_sequence sequence_to_bag
+install(TARGETS benchmark egomotion_node evaluate gradient_node learn_basis make_basis render_sequence run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/

@@ -94,6 +94,19 @@ hfr_source_workspace() {
   set -u
 }
 
+# Set-up and build without the build's output (for commands whose output is their result);
+# on failure the log's tail and its path. Usage: hfr_setup_quiet NAME (log: .ws/NAME_build.log).
+hfr_setup_quiet() {
+  mkdir -p "$HFR_WS"
+  local log="$HFR_WS/$1_build.log"
+  if ! { hfr_install_missing && hfr_build; } >"$log" 2>&1; then
+    tail -n 40 "$log" >&2
+    echo "$1: set-up or build failed (log: $log)" >&2
+    exit 1
+  fi
+  hfr_source_workspace
+}
+
 hfr_setup() {
   hfr_install_missing
   hfr_build "$@"

@@ -295,3 +295,22 @@ TEST(Baselines, OrbEssentialRecoversAPlanarScenesMotion)
   EXPECT_LT(err, 0.2 * truth_deg);
   EXPECT_LT(dir, 10.0);
 }
+
+TEST(Estimator, RowBandThreadsAreRepeatableAndAgreeWithOneThread)
+{
+  const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 34, 6);
+  const auto frames = test::render(c, false);
+  const BasisFlowField basis =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(2.0), "test");
+  EstimatorConfig one = test::testConfig(), two = test::testConfig();
+  two.threads = 2;
+  const auto r1 = test::run(basis, frames, one), r2 = test::run(basis, frames, two), r2b = test::run(basis, frames, two);
+  for (size_t i = 0; i < r1.size(); ++i)
+  {
+    EXPECT_EQ(r2[i].y, r2b[i].y);  // bitwise: the bands are reduced in order
+    EXPECT_LT((r2[i].y - r1[i].y).norm(), 1e-9 * std::max(1e-6, r1[i].y.norm()) + 1e-12);
+  }
+  EstimatorConfig bad = test::testConfig();
+  bad.threads = 99;
+  EXPECT_NE(bad.validate().find("threads"), std::string::npos);
+}

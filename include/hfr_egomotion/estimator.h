@@ -66,6 +66,9 @@ struct EstimatorConfig
   /// second, m/s and rad/s (a random walk); 0 disables it (the zero-motion prior above is used).
   double process_noise_translation = 0.0;
   double process_noise_rotation = 0.0;
+  /// Threads over row bands of each accumulation pass (1: none; 0: all hardware threads),
+  /// reduced in band order so a run is repeatable for a given count.
+  int threads = 1;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
@@ -76,6 +79,9 @@ struct EstimatorConfig
 
   /// Number of pyramid levels the schedule needs.
   int pyramidLevels() const;
+  /// The finest level the schedule uses: pyramids need gradients from there on
+  /// (FramePyramid::build's first_gradient_level).
+  int finestLevel() const { return schedule.empty() ? 0 : schedule.back().level; }
   /// Empty string when valid, else what is wrong.
   std::string validate() const;
 };
@@ -153,6 +159,7 @@ private:
   std::vector<cv::Size> level_size_;
   MatrixK prior_info_;
   bool keep_weights_ = false;
+  int threads_ = 1;
   cv::Mat weights_;
 };
 

@@ -53,7 +53,9 @@ class FramePyramid
 {
 public:
   /// Builds `levels` levels (≥ 1) from a CV_32F grey frame; reuses this object's buffers.
-  void build(const cv::Mat& gray, int levels);
+  /// Spatial gradients are computed from level `first_gradient_level` on (the levels below keep
+  /// only their blurred image: an estimator whose schedule stops above them never reads them).
+  void build(const cv::Mat& gray, int levels, int first_gradient_level = 0);
   /// Makes this pyramid a view of existing level images (e.g. a message's buffers), no copy;
   /// reuses its level array, so nothing is allocated when the level count stays the same. The
   /// caller keeps the memory alive and consistent (level l+1 half the size of level l).
@@ -72,7 +74,8 @@ private:
 /// Fills `levels` (its size is the level count) from a CV_32F grey frame. Mats that already
 /// have the right size and type are written in place, so they may wrap external memory; with
 /// the same scratch and sizes as the frame before, nothing is allocated.
-void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch);
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch,
+                  int first_gradient_level = 0);
 
 /// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders; `row` is working memory.
 void blur3x3(const cv::Mat& in, cv::Mat& out, std::vector<float>& row);

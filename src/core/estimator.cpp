@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include <Eigen/Eigenvalues>
 
@@ -74,6 +75,8 @@ std::string EstimatorConfig::validate() const
     os << "min_textured_fraction must be in [0, 1]; ";
   if (!(max_condition > 1.0))
     os << "max_condition must be > 1; ";
+  if (threads < 0 || threads > 16)
+    os << "threads must be in [0, 16] (0: all hardware threads); ";
   if (!(loss_scale > 0.0) || !std::isfinite(loss_scale))
     os << "loss_scale must be > 0; ";
   if (!(prior_sigma_gain > 0.0) || !(prior_sigma_offset > 0.0))
@@ -116,6 +119,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
           rv[static_cast<size_t>(r) * w + c] = basis_.sampleRelVar((c + 0.5) * s - 0.5, (r + 0.5) * s - 0.5);
     }
   }
+  threads_ = config_.threads > 0 ? config_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)
     if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
@@ -147,6 +151,7 @@ struct PassInput
   RobustLoss loss;      // L2 on a frame's first pass
   float inv_c2;         // 1 / loss_scale²
   float* weights;       // h·w robust weights out, or null
+  int r0, r1;           // rows [r0, r1) of this band
 };
 
 constexpr int kMaxN = 8;
@@ -177,7 +182,9 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
   const float ga = in.gain, gb = in.offset;
   double H[NH] = {}, b[N] = {}, dt2 = 0.0, wsum = 0.0;
   int pixels = 0, textured = 0;
-  for (int r = B; r < h - B; ++r)
+  (void)B;
+  const int r0 = in.r0, r1 = in.r1;
+  for (int r = r0; r < r1; ++r)
   {
     const float* pb = in.prev->blurred.ptr<float>(r);
     const float* pgx = in.prev->gx.ptr<float>(r);
@@ -326,7 +333,9 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
                 static_cast<float>(offset),
                 robust ? config_.loss : RobustLoss::L2,
                 static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale)),
-                weights };
+                weights,
+                config_.border_px,
+                level_size_[static_cast<size_t>(level)].height - config_.border_px };
   float yf[6];
   bool warp = false;
   for (int d = 0; d < k; ++d)
@@ -344,8 +353,39 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     case 5: kernel = kernelFor<5>(warp, with_gain); break;
     default: kernel = kernelFor<6>(warp, with_gain); break;
   }
-  PassOutput out;
-  kernel(in, yf, out);
+  // Row bands, one per thread, reduced in band order: the same result on every run for a
+  // given thread count (different counts change only the order of double-precision sums).
+  constexpr int kMaxBands = 16;
+  const int bands = std::max(1, std::min({ threads_, kMaxBands, (in.r1 - in.r0) / 8 }));
+  PassOutput band[kMaxBands];
+  if (bands == 1)
+  {
+    kernel(in, yf, band[0]);
+  }
+  else
+  {
+    const int rows = in.r1 - in.r0;
+#pragma omp parallel for num_threads(bands) schedule(static, 1)
+    for (int t = 0; t < bands; ++t)
+    {
+      PassInput bi = in;
+      bi.r0 = in.r0 + (rows * t) / bands;
+      bi.r1 = in.r0 + (rows * (t + 1)) / bands;
+      kernel(bi, yf, band[t]);
+    }
+  }
+  PassOutput& out = band[0];
+  for (int t = 1; t < bands; ++t)
+  {
+    for (int i = 0; i < kMaxN * (kMaxN + 1) / 2; ++i)
+      out.H[i] += band[t].H[i];
+    for (int i = 0; i < kMaxN; ++i)
+      out.b[i] += band[t].b[i];
+    out.pixels += band[t].pixels;
+    out.textured += band[t].textured;
+    out.dt2 += band[t].dt2;
+    out.wsum += band[t].wsum;
+  }
   const int n = k + (with_gain ? 2 : 0);
   acc.H.resize(n, n);
   acc.b.resize(n);
@@ -591,6 +631,8 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.texture_gradient = static_cast<double>(n);
     else if (key == "max_condition")
       c.max_condition = static_cast<double>(n);
+    else if (key == "threads")
+      c.threads = static_cast<int>(n);
     else if (key == "loss")
       c.loss = parseRobustLoss(static_cast<std::string>(n));
     else if (key == "loss_scale")

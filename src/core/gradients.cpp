@@ -149,7 +149,8 @@ void downsample2x2(const cv::Mat& in, cv::Mat& out)
   }
 }
 
-void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch)
+void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch,
+                  int first_gradient_level)
 {
   CV_Assert(gray.type() == CV_32FC1 && !levels.empty());
   for (size_t l = 0; l < levels.size(); ++l)
@@ -164,15 +165,16 @@ void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, Pyrami
       downsample2x2(levels[l - 1].blurred, scratch.small);
       blur3x3(scratch.small, L.blurred, scratch.rows);
     }
-    sobelGradients(L.blurred, L.gx, L.gy, scratch.rows);
+    if (static_cast<int>(l) >= first_gradient_level)
+      sobelGradients(L.blurred, L.gx, L.gy, scratch.rows);
   }
 }
 
-void FramePyramid::build(const cv::Mat& gray, int levels)
+void FramePyramid::build(const cv::Mat& gray, int levels, int first_gradient_level)
 {
   CV_Assert(levels >= 1);
   levels_.resize(static_cast<size_t>(levels));
-  buildPyramid(gray, levels_, scratch_);
+  buildPyramid(gray, levels_, scratch_, first_gradient_level);
 }
 
 void FramePyramid::setViews(int levels, const std::function<void(int, PyramidLevel&)>& fill)

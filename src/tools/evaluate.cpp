@@ -214,13 +214,13 @@ int main(int argc, char** argv)
         FramePyramid prev, cur;
         cv::Mat gray;
         toGrayFloat(img(pairs[0].prev), PixelEncoding::Mono8, gray);
-        prev.build(gray, config.pyramidLevels());
+        prev.build(gray, config.pyramidLevels(), config.finestLevel());
         for (const Pair& p : pairs)
         {
           const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
           const auto t0 = std::chrono::steady_clock::now();
           toGrayFloat(img(p.cur), PixelEncoding::Mono8, gray);
-          cur.build(gray, config.pyramidLevels());
+          cur.build(gray, config.pyramidLevels(), config.finestLevel());
           VectorK mean;
           MatrixK info_prior;
           const bool has_prior = prior.predict(dt, mean, info_prior);

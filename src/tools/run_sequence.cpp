@@ -78,7 +78,7 @@ int main(int argc, char** argv)
     cv::Mat gray;
     const int levels = config.pyramidLevels();
     toGrayFloat(seq.image(a), PixelEncoding::Mono8, gray);
-    prev.build(gray, levels);
+    prev.build(gray, levels, config.finestLevel());
     Eigen::Isometry3d pose = seq.info().frames[static_cast<size_t>(a)].T_odom_base;
     if (tum)
       tum << seq.info().frames[static_cast<size_t>(a)].stamp << " " << pose.translation().transpose() << " "
@@ -90,7 +90,7 @@ int main(int argc, char** argv)
       const cv::Mat img = seq.image(k);
       const auto t0 = std::chrono::steady_clock::now();
       toGrayFloat(img, PixelEncoding::Mono8, gray);
-      cur.build(gray, levels);
+      cur.build(gray, levels, config.finestLevel());
       const MotionEstimate est = estimator.estimate(prev, cur);
       const auto t1 = std::chrono::steady_clock::now();
       const SequenceFrame& f = seq.info().frames[static_cast<size_t>(k)];

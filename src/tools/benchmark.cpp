@@ -1,0 +1,307 @@
+// benchmark: per-frame time of the package's core egomotion computation against the methods a
+// user would otherwise pick, on the same frames and in one run, single-threaded unless stated.
+// Each figure is the median over repeated runs of a frame sequence (with the spread as the
+// interquartile range), all measured in this process one after another, so that ratios are
+// comparable on a noisy machine. Prints a table; --json FILE writes the same figures.
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <thread>
+
+#include <opencv2/core/utility.hpp>
+
+#include "cli.h"
+#include "hfr_egomotion/baselines.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/evaluation.h"
+#include "hfr_egomotion/renderer.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+const char* const kUsage = R"(usage: benchmark [--json FILE] [--frames N] [--repeat R] [--quick]
+  --frames N    frames per rendered sequence (default 24)
+  --repeat R    passes over the frames per measurement (default 5)
+  --quick       fewer frames and passes (a smoke run, not for reporting)
+)";
+
+struct Figure
+{
+  std::string key, what;
+  double median = 0.0, q1 = 0.0, q3 = 0.0;
+  int samples = 0;
+};
+
+Figure measure(const std::string& key, const std::string& what, int frames, int repeat,
+               const std::function<void(int)>& step, const std::function<void()>& reset = {})
+{
+  std::vector<double> ms;
+  for (int r = 0; r < repeat; ++r)
+  {
+    if (reset)
+      reset();
+    for (int k = 1; k < frames; ++k)
+    {
+      const auto t0 = std::chrono::steady_clock::now();
+      step(k);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+  }
+  std::sort(ms.begin(), ms.end());
+  Figure f;
+  f.key = key;
+  f.what = what;
+  f.samples = static_cast<int>(ms.size());
+  f.median = ms[ms.size() / 2];
+  f.q1 = ms[ms.size() / 4];
+  f.q3 = ms[(3 * ms.size()) / 4];
+  std::cerr << "  " << std::left << std::setw(44) << key << std::right << std::fixed << std::setprecision(3)
+            << f.median << " ms\n";
+  return f;
+}
+
+struct Frames
+{
+  RenderConfig config;
+  std::vector<cv::Mat> images;
+};
+
+Frames render(int w, int h, double fps, int n)
+{
+  Frames f;
+  f.config.width = w;
+  f.config.height = h;
+  f.config.fps = fps;
+  f.config.frames = n;
+  f.config.trajectory = TrajectoryType::SixDof;
+  f.config.seed = 7;
+  const SequenceRenderer r(f.config);
+  RenderedFrame rf;
+  for (int k = 0; k < n; ++k)
+  {
+    r.render(k, rf, false);
+    f.images.push_back(rf.image.clone());
+  }
+  return f;
+}
+
+std::string instructionSets()
+{
+  std::string s;
+  const std::pair<int, const char*> features[] = { { CV_CPU_SSE2, "SSE2" },       { CV_CPU_SSE4_2, "SSE4.2" },
+                                                   { CV_CPU_AVX, "AVX" },         { CV_CPU_AVX2, "AVX2" },
+                                                   { CV_CPU_FMA3, "FMA3" },       { CV_CPU_AVX_512F, "AVX-512F" },
+                                                   { CV_CPU_NEON, "NEON" } };
+  for (const auto& f : features)
+    if (cv::checkHardwareSupport(f.first))
+      s += std::string(s.empty() ? "" : " ") + f.second;
+  return s;
+}
+
+std::string compiledFor()
+{
+  std::string s = "x86-64 baseline";
+#if defined(__AVX512F__)
+  s = "AVX-512F";
+#elif defined(__AVX2__)
+  s = "AVX2";
+#elif defined(__AVX__)
+  s = "AVX";
+#elif defined(__SSE4_2__)
+  s = "SSE4.2";
+#elif defined(__ARM_NEON)
+  s = "NEON";
+#elif defined(__SSE2__)
+  s = "SSE2 (x86-64 baseline)";
+#endif
+  return s;
+}
+
+std::string cpuModel()
+{
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("model name", 0) == 0)
+      return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    const cli::Args args(argc, argv, { "json", "frames", "repeat" }, { "quick" });
+    if (args.help() || !args.positional().empty())
+    {
+      std::cout << kUsage;
+      return args.help() ? 0 : 2;
+    }
+    const bool quick = args.has("quick");
+    const int n = args.integer("frames", quick ? 6 : 24);
+    const int repeat = args.integer("repeat", quick ? 1 : 5);
+    if (n < 2 || repeat < 1)
+      throw std::invalid_argument("--frames must be >= 2 and --repeat >= 1");
+    const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    std::cerr << "rendering the benchmark frames (512x512 and 1024x1024 at 120 Hz, 640x480 at 30 Hz)\n";
+    const Frames f512 = render(512, 512, 120.0, n), f1024 = render(1024, 1024, 120.0, n), f640 = render(640, 480, 30.0, n);
+    std::vector<Figure> figs;
+
+    // The core per-frame computation: grey conversion and pyramid of the new frame, the
+    // accumulation passes and the solves (the previous frame's pyramid is reused).
+    auto core = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg, const std::string& key,
+                    const std::string& what, int nthreads) {
+      cv::setNumThreads(nthreads);
+      EstimatorConfig c = cfg;
+      c.threads = nthreads;
+      const BasisFlowField basis = BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs, 33, 33,
+                                                            constantInverseDepth(2.0), "benchmark");
+      EgomotionEstimator est(basis, c);
+      FramePyramid pyr[2];
+      cv::Mat gray;
+      int cur = 0;
+      auto reset = [&]() {
+        toGrayFloat(fr.images[0], PixelEncoding::Mono8, gray);
+        pyr[0].build(gray, cfg.pyramidLevels(), cfg.finestLevel());
+        cur = 0;
+      };
+      figs.push_back(measure(key, what, n, repeat,
+                             [&](int k) {
+                               FramePyramid& next = pyr[1 - cur];
+                               toGrayFloat(fr.images[static_cast<size_t>(k)], PixelEncoding::Mono8, gray);
+                               next.build(gray, cfg.pyramidLevels(), cfg.finestLevel());
+                               const MotionEstimate e = est.estimate(pyr[cur], next);
+                               (void)e;
+                               cur = 1 - cur;
+                             },
+                             reset));
+      cv::setNumThreads(1);
+    };
+    const EstimatorConfig hz120;
+    const EstimatorConfig hz30 = EstimatorConfig::forFrameRate(30.0);
+    std::cerr << "core estimator (default 120 Hz configuration, schedule " << formatSchedule(hz120.schedule) << ")\n";
+    core(f512, allDofs(), hz120, "core_512_k6_1thread_ms_median", "core 512x512, K=6, 1 thread", 1);
+    core(f512, pioneerDofs(), hz120, "core_512_k3_1thread_ms_median", "core 512x512, K=3, 1 thread", 1);
+    core(f512, allDofs(), hz120, "core_512_k6_allthreads_ms_median", "core 512x512, K=6, all threads", threads);
+    core(f1024, allDofs(), hz120, "core_1024_k6_1thread_ms_median", "core 1024x1024, K=6, 1 thread", 1);
+    core(f1024, pioneerDofs(), hz120, "core_1024_k3_1thread_ms_median", "core 1024x1024, K=3, 1 thread", 1);
+    core(f1024, allDofs(), hz120, "core_1024_k6_allthreads_ms_median", "core 1024x1024, K=6, all threads", threads);
+    core(f640, allDofs(), hz30, "core_640x480_evaluation_config_ms_median",
+         "core 640x480, K=6, evaluation's 30 Hz set (" + formatSchedule(hz30.schedule) + ", Cauchy, gain)", 1);
+
+    // The floor: reading the new 8-bit frame and the previous blurred float frame once.
+    {
+      cv::Mat blurred;
+      f512.images[0].convertTo(blurred, CV_32F, 1.0 / 255.0);
+      volatile double sink = 0.0;
+      figs.push_back(measure("floor_ms_median", "floor: read the 512x512 frame and the previous blurred frame", n,
+                             repeat, [&](int k) {
+                               sink = sink + cv::sum(f512.images[static_cast<size_t>(k)])[0] + cv::sum(blurred)[0];
+                             }));
+      // Where the core's time goes: the new frame's grey conversion and pyramid alone.
+      FramePyramid p;
+      cv::Mat gray;
+      figs.push_back(measure("pyramid_512_ms_median", "of which: grey conversion and pyramid of the 512x512 frame",
+                             n, repeat, [&](int k) {
+                               toGrayFloat(f512.images[static_cast<size_t>(k)], PixelEncoding::Mono8, gray);
+                               p.build(gray, hz120.pyramidLevels(), hz120.finestLevel());
+                             }));
+    }
+
+    // The alternatives, single-threaded, with the evaluation's parameters, at 512x512.
+    cv::setNumThreads(1);
+    {
+      const BasisFlowField basis = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(), allDofs(),
+                                                            33, 33, constantInverseDepth(2.0), "benchmark");
+      std::cerr << "alternatives (1 thread, 512x512)\n";
+      DenseFlowBasisBaseline ultrafast(basis, 0), fast(basis, 1);
+      figs.push_back(measure("dense_flow_baseline_ms_median", "DIS ULTRAFAST + least squares of the basis flows", n,
+                             repeat, [&](int k) {
+                               (void)ultrafast.estimate(f512.images[static_cast<size_t>(k - 1)],
+                                                        f512.images[static_cast<size_t>(k)]);
+                             }));
+      figs.push_back(measure("dense_flow_fast_baseline_ms_median", "DIS FAST + least squares of the basis flows", n,
+                             repeat, [&](int k) {
+                               (void)fast.estimate(f512.images[static_cast<size_t>(k - 1)],
+                                                   f512.images[static_cast<size_t>(k)]);
+                             }));
+      OrbEssentialBaseline orb(f512.config.camera());
+      figs.push_back(measure("feature_baseline_ms_median", "ORB (2000) + essential matrix (orb_essential)", n, repeat,
+                             [&](int k) {
+                               (void)orb.estimate(f512.images[static_cast<size_t>(k - 1)],
+                                                  f512.images[static_cast<size_t>(k)]);
+                             }));
+      KltBasisBaseline klt(basis);
+      figs.push_back(measure("klt_baseline_ms_median", "KLT (1000) + least squares of the basis flows", n, repeat,
+                             [&](int k) {
+                               (void)klt.estimate(f512.images[static_cast<size_t>(k - 1)],
+                                                  f512.images[static_cast<size_t>(k)]);
+                             }));
+    }
+
+    auto get = [&](const std::string& key) {
+      for (const Figure& f : figs)
+        if (f.key == key)
+          return f.median;
+      return 0.0;
+    };
+    const double c = get("core_512_k6_1thread_ms_median");
+    std::cout << "CPU: " << cpuModel() << "; " << threads << " hardware threads\n"
+              << "instruction sets this CPU has: " << instructionSets() << "; the core is compiled for "
+              << compiledFor() << "\n"
+              << n << " frames x " << repeat << " passes per figure; ms per frame, median [interquartile range]\n\n";
+    std::cout << std::left << std::setw(70) << "what" << std::right << std::setw(9) << "median" << std::setw(20)
+              << "IQR" << std::setw(16) << "core_512_k6 /" << "\n";
+    for (const Figure& f : figs)
+    {
+      std::ostringstream iqr;
+      iqr << std::fixed << std::setprecision(3) << "[" << f.q1 << ", " << f.q3 << "]";
+      std::cout << std::left << std::setw(70) << f.what << std::right << std::fixed << std::setprecision(3)
+                << std::setw(9) << f.median << std::setw(20) << iqr.str() << std::setw(15) << std::setprecision(2)
+                << c / f.median << "x\n";
+    }
+    const double ratio_dense = get("dense_flow_baseline_ms_median") / c, ratio_orb = get("feature_baseline_ms_median") / c;
+    std::cout << "\ncore 512x512 K=6, one thread: " << std::setprecision(3) << c << " ms; "
+              << std::setprecision(1) << ratio_dense << "x faster than DIS ULTRAFAST + fit, " << ratio_orb
+              << "x faster than ORB + essential matrix, " << c / get("floor_ms_median") << "x the floor\n";
+
+    if (args.has("json"))
+    {
+      JsonObject j;
+      for (const Figure& f : figs)
+      {
+        j.set(f.key, f.median);
+        std::string base = f.key.substr(0, f.key.size() - std::string("_median").size());
+        j.set(base + "_q1", f.q1).set(base + "_q3", f.q3);
+      }
+      j.set("core_vs_dense_flow_baseline_speedup", ratio_dense)
+          .set("core_vs_feature_baseline_speedup", ratio_orb)
+          .set("core_vs_floor_ratio", c / get("floor_ms_median"))
+          .set("cpu", cpuModel())
+          .set("instruction_sets_available", instructionSets())
+          .set("core_compiled_for", compiledFor())
+          .set("hardware_threads", threads)
+          .set("frames", n)
+          .set("repeat", repeat)
+          .set("schedule_120hz", formatSchedule(hz120.schedule));
+      std::ofstream js(args.str("json"));
+      j.write(js);
+      js << "\n";
+      if (!js)
+        throw std::runtime_error("cannot write " + args.str("json"));
+      std::cout << "figures: " << args.str("json") << "\n";
+    }
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "benchmark: " << e.what() << "\n";
+    return 1;
+  }
+}
