@@ -58,13 +58,15 @@ add_library(hfr_egomotion_core
   src/core/geometry.cpp
   src/core/gradients.cpp
   src/core/learner.cpp
+  src/core/moment_accumulation.cpp
   src/core/renderer.cpp
   src/core/sequence_io.cpp
 )
 target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::OpenMP_CXX)
 # The per-frame loops (filters, accumulation) vectorise at -O3 (measured: pyramid 1.5 -> 0.6 ms
 # per 512x512 frame); still no -march, so one binary runs on any x86-64 or ARM.
-set_source_files_properties(src/core/gradients.cpp src/core/estimator.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
+  PROPERTIES COMPILE_OPTIONS "-O3")
 
 # Nodelets: thin ROS glue around the core (src/nodelets), and the same classes as nodes.
 add_library(${PROJECT_NAME}_nodelets

@@ -33,5 +33,6 @@ egomotion:
   gain_compensation: false # estimate a global gain and offset per frame pair (auto-exposure)
   process_noise_translation: 0.0  # constant-velocity prior, m/s per √s; 0 = off
   process_noise_rotation: 0.0     # rad/s per √s; 0 = off
+  threads: 1               # row-band threads of the estimator (0: all cores), 0..16
   expected_min_rate: 100.0 # Hz, diagnostics
   expected_max_rate: 200.0

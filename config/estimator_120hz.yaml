@@ -37,3 +37,9 @@ prior_sigma_offset: 0.05
 # 0 disables it.
 process_noise_translation: 0.0
 process_noise_rotation: 0.0
+# Threads over row bands of each pass (1: none; 0: all hardware threads; at most 16). Bands
+# are reduced in order: repeatable for a given count.
+threads: 1
+# Normal equations from per-cell moments of the gradients ("moments", exact for the bilinear
+# basis and faster) or the per-pixel sum ("direct"); gain compensation always uses "direct".
+accumulation: moments

@@ -308,9 +308,48 @@ TEST(Estimator, RowBandThreadsAreRepeatableAndAgreeWithOneThread)
   for (size_t i = 0; i < r1.size(); ++i)
   {
     EXPECT_EQ(r2[i].y, r2b[i].y);  // bitwise: the bands are reduced in order
-    EXPECT_LT((r2[i].y - r1[i].y).norm(), 1e-9 * std::max(1e-6, r1[i].y.norm()) + 1e-12);
+    // Another band split changes only the order of (float) sums.
+    EXPECT_LT((r2[i].y - r1[i].y).norm(), 1e-4 * r1[i].y.norm());
   }
   EstimatorConfig bad = test::testConfig();
   bad.threads = 99;
   EXPECT_NE(bad.validate().find("threads"), std::string::npos);
+}
+
+TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
+{
+  // The per-cell moments are exact for the bilinear basis: the same estimates and information
+  // as the per-pixel sum, up to float rounding, with warping, robust weights and a basis with
+  // uncertainty, at every K.
+  const RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 35, 8);
+  const auto frames = test::render(c, true);
+  for (const std::string dofs : { "wz", "vx,wz", "pioneer", "6dof" })
+  {
+    const BasisFlowField basis = test::meanDepthBasis(c, frames, parseDofs(dofs));
+    for (RobustLoss loss : { RobustLoss::L2, RobustLoss::Cauchy, RobustLoss::Tukey })
+    {
+      EstimatorConfig direct = test::testConfig();
+      direct.loss = loss;
+      direct.moment_accumulation = false;
+      EstimatorConfig moments = direct;
+      moments.moment_accumulation = true;
+      const auto a = test::run(basis, frames, direct), b = test::run(basis, frames, moments);
+      double worst_y = 0.0, worst_info = 0.0;
+      for (size_t i = 0; i < a.size(); ++i)
+      {
+        worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
+        worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
+      }
+      EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss);
+      EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss);
+    }
+  }
+  // Negative control: a basis one node off (shifted grid) changes the estimate far beyond that.
+  const BasisFlowField basis = test::meanDepthBasis(c, frames, allDofs());
+  BasisFlowField shifted = basis;
+  for (int j = 0; j < shifted.gridRows(); ++j)
+    for (int i = shifted.gridCols() - 1; i > 0; --i)
+      shifted.node(i, j) = basis.node(i - 1, j);
+  const auto a = test::run(basis, frames), b = test::run(shifted, frames);
+  EXPECT_GT((a[0].y - b[0].y).norm() / a[0].y.norm(), 1e-3);
 }

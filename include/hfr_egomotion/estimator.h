@@ -9,6 +9,7 @@
 /// at x + W(x) y and the increment solved for, coarse level first.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,9 @@ struct EstimatorConfig
   /// Threads over row bands of each accumulation pass (1: none; 0: all hardware threads),
   /// reduced in band order so a run is repeatable for a given count.
   int threads = 1;
+  /// Normal equations from per-cell moments of the gradients (exact for the bilinear basis,
+  /// the default) or the direct per-pixel sum; gain compensation always uses the direct sum.
+  bool moment_accumulation = true;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
@@ -160,6 +164,8 @@ private:
   MatrixK prior_info_;
   bool keep_weights_ = false;
   int threads_ = 1;
+  struct MomentState;
+  std::shared_ptr<MomentState> moments_;  ///< layouts and per-band working memory
   cv::Mat weights_;
 };
 

@@ -8,8 +8,17 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "moment_accumulation.h"
+
 namespace hfr_egomotion
 {
+struct EgomotionEstimator::MomentState
+{
+  std::vector<detail::MomentLayout> layout;  // per level
+  std::vector<detail::MomentScratch> band;   // per thread band
+  std::vector<double> np;
+};
+
 int EstimatorConfig::pyramidLevels() const
 {
   int m = 0;
@@ -120,6 +129,23 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     }
   }
   threads_ = config_.threads > 0 ? config_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  threads_ = std::min(threads_, 16);
+  if (config_.moment_accumulation && !config_.gain_compensation)
+  {
+    // Working memory for every level of the schedule and every band, allocated once.
+    moments_ = std::make_shared<MomentState>();
+    moments_->layout.resize(static_cast<size_t>(levels));
+    moments_->band.resize(static_cast<size_t>(threads_));
+    for (const auto& step : config_.schedule)
+    {
+      detail::MomentLayout& L = moments_->layout[static_cast<size_t>(step.level)];
+      if (L.w == 0)
+        L.build(basis_, step.level);
+      for (auto& b : moments_->band)
+        b.resize(L);
+    }
+    moments_->np.reserve(static_cast<size_t>(basis_.gridCols()) * basis_.gridRows() * 29);
+  }
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)
     if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
@@ -353,9 +379,54 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     case 5: kernel = kernelFor<5>(warp, with_gain); break;
     default: kernel = kernelFor<6>(warp, with_gain); break;
   }
+  constexpr int kMaxBands = 16;
+  if (moments_)
+  {
+    const detail::MomentLayout& L = moments_->layout[static_cast<size_t>(level)];
+    const int nb = std::max(1, std::min({ threads_, kMaxBands, (in.r1 - in.r0) / 8 }));
+    const int rows = in.r1 - in.r0;
+    auto run = [&](int t) {
+      detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2, in.si2, in.tex2, in.border,
+                              in.r0 + (rows * t) / nb, in.r0 + (rows * (t + 1)) / nb, yf, in.trans, in.ntrans,
+                              in.loss, in.inv_c2, in.weights, warp };
+      detail::accumulateMoments(mi, moments_->band[static_cast<size_t>(t)]);
+    };
+    if (nb == 1)
+      run(0);
+    else
+    {
+#pragma omp parallel for num_threads(nb) schedule(static, 1)
+      for (int t = 0; t < nb; ++t)
+        run(t);
+    }
+    double Hp[21], bp[6];
+    detail::combineMoments(L, moments_->band, nb, Hp, bp, moments_->np);
+    acc.H.resize(k, k);
+    acc.b.resize(k);
+    int m = 0;
+    for (int i = 0; i < k; ++i)
+    {
+      acc.b[i] = bp[i];
+      for (int j = 0; j <= i; ++j, ++m)
+        acc.H(i, j) = acc.H(j, i) = Hp[m];
+    }
+    double px = 0, tx = 0, d2 = 0, ws = 0;
+    for (int t = 0; t < nb; ++t)
+    {
+      const detail::MomentScratch& b = moments_->band[static_cast<size_t>(t)];
+      px += b.pixels;
+      tx += b.textured;
+      d2 += b.dt2;
+      ws += b.wsum;
+    }
+    acc.pixels = static_cast<int>(px);
+    acc.textured = static_cast<int>(tx);
+    acc.dt2 = d2;
+    acc.weight_sum = ws;
+    return;
+  }
   // Row bands, one per thread, reduced in band order: the same result on every run for a
   // given thread count (different counts change only the order of double-precision sums).
-  constexpr int kMaxBands = 16;
   const int bands = std::max(1, std::min({ threads_, kMaxBands, (in.r1 - in.r0) / 8 }));
   PassOutput band[kMaxBands];
   if (bands == 1)
@@ -633,6 +704,13 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.max_condition = static_cast<double>(n);
     else if (key == "threads")
       c.threads = static_cast<int>(n);
+    else if (key == "accumulation")
+    {
+      const std::string v = static_cast<std::string>(n);
+      if (v != "moments" && v != "direct")
+        throw std::invalid_argument("accumulation must be moments or direct in " + path);
+      c.moment_accumulation = v == "moments";
+    }
     else if (key == "loss")
       c.loss = parseRobustLoss(static_cast<std::string>(n));
     else if (key == "loss_scale")

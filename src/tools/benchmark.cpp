@@ -148,6 +148,7 @@ int main(int argc, char** argv)
     const int repeat = args.integer("repeat", quick ? 1 : 5);
     if (n < 2 || repeat < 1)
       throw std::invalid_argument("--frames must be >= 2 and --repeat >= 1");
+    cv::setNumThreads(1);
     const int threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     std::cerr << "rendering the benchmark frames (512x512 and 1024x1024 at 120 Hz, 640x480 at 30 Hz)\n";
     const Frames f512 = render(512, 512, 120.0, n), f1024 = render(1024, 1024, 120.0, n), f640 = render(640, 480, 30.0, n);
@@ -157,7 +158,7 @@ int main(int argc, char** argv)
     // accumulation passes and the solves (the previous frame's pyramid is reused).
     auto core = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg, const std::string& key,
                     const std::string& what, int nthreads) {
-      cv::setNumThreads(nthreads);
+      // The core's own row-band threads; OpenCV stays single-threaded (the core does not use it).
       EstimatorConfig c = cfg;
       c.threads = nthreads;
       const BasisFlowField basis = BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs, 33, 33,
@@ -181,7 +182,6 @@ int main(int argc, char** argv)
                                cur = 1 - cur;
                              },
                              reset));
-      cv::setNumThreads(1);
     };
     const EstimatorConfig hz120;
     const EstimatorConfig hz30 = EstimatorConfig::forFrameRate(30.0);

@@ -1,0 +1,79 @@
+// Normal equations of the estimator from per-cell moments of the gradients (internal to the
+// core library).
+//
+// W lives on a coarse grid and is sampled bilinearly: at a pixel of cell (i, j) with in-cell
+// coordinates (a, b), W(x) = Σ_n φ_n W_n over the cell's four corner nodes n = (i + x, j + y),
+// φ = A_x B_y with A_0 = 1 − a, A_1 = a, B_0 = 1 − b, B_1 = b. With per-pixel weight w,
+// gradient g = ∇Iᵀ W(x) and residual Dt,
+//   H = Σ_i w gᵀg = Σ_{n,n'} W_nᵀ M_{nn'} W_n',   M_{nn'} = Σ_i w φ_n φ_n' ∇I ∇Iᵀ  (2×2),
+//   b = −Σ_i w gᵀ Dt = −Σ_n W_nᵀ V_n,               V_n = Σ_i w φ_n ∇I Dt         (2),
+// exactly. φ_n φ_n' = (A_x A_x')(B_y B_y') takes three values in a (A_0², A_0 A_1, A_1²) and
+// three in b, so a cell needs 3 × 3 × 3 sums of {IxIx, IxIy, IyIy} and 2 × 2 × 2 of {IxDt, IyDt}.
+// b is constant along a row and a along a column: per-column accumulators over the rows of a
+// cell row (elementwise, so they vectorise), reduced across each cell's columns when the cell
+// row ends. The pixels' flows for warping are the same bilinear interpolation of the nodes'
+// flows W_n y. Nothing of size h·w·2K is read per frame.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "hfr_egomotion/basis_flow.h"
+#include "hfr_egomotion/estimator.h"
+#include "hfr_egomotion/gradients.h"
+
+namespace hfr_egomotion
+{
+namespace detail
+{
+/// Grid geometry of one pyramid level.
+struct MomentLayout
+{
+  int w = 0, h = 0;        ///< level image size
+  int cols = 0, rows = 0;  ///< grid nodes
+  int k = 0;
+  std::vector<int> col_cell, row_cell;  ///< cell index of each column and row
+  std::vector<float> col_a, row_b;      ///< in-cell coordinates
+  std::vector<int> cell_begin;          ///< first column of each cell (cols − 1 cells, + end)
+  std::vector<float> nodes;             ///< cols·rows·2K, flows in this level's pixels
+  void build(const BasisFlowField& basis, int level);
+};
+
+/// Per-band working memory, allocated once.
+struct MomentScratch
+{
+  std::vector<float> col;    ///< 13 per-column accumulators (+ 4 counters), 17·w
+  std::vector<float> row;    ///< per-row pixel data, 10·w
+  std::vector<double> cell;  ///< 35 sums per cell
+  double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
+  void resize(const MomentLayout& L);
+};
+
+struct MomentInput
+{
+  const PyramidLevel* prev;
+  const PyramidLevel* cur;
+  const MomentLayout* layout;
+  const float* relvar;  ///< h·w basis uncertainty, or null
+  float su2, si2, tex2;
+  int border, r0, r1;
+  const float* y;       ///< K
+  const int* trans;
+  int ntrans;
+  RobustLoss loss;
+  float inv_c2;
+  float* weights;       ///< h·w out, or null
+  bool warp;
+};
+
+/// Accumulates rows [r0, r1) into `s` (its cell sums and counters are zeroed first).
+void accumulateMoments(const MomentInput& in, MomentScratch& s);
+
+/// H (K×K, packed lower triangle row by row: (0,0), (1,0), (1,1), …) and b from the bands' sums,
+/// added in band order.
+/// `np` is working memory.
+void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H,
+                    double* b, std::vector<double>& np);
+}  // namespace detail
+}  // namespace hfr_egomotion
