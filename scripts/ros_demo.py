@@ -2,9 +2,12 @@
 """The ROS part of scripts/demo: replays a rendered 120 Hz bag through the nodelet chain with
 `rosbag play -r 1 --wait-for-subscribers` (wall time, no sim time) and adds a `ros` section to
 the demo's JSON summary, measured from inside the process (the nodelets' diagnostics) and from
-the published topics. Usage: ros_demo.py BAG BASIS CONFIG SUMMARY_JSON (needs a running master)."""
+the published topics, with the CPU time and memory of the chain's processes (/proc) during the
+replay; a second replay checks that the memory does not grow. Usage: ros_demo.py BAG BASIS
+CONFIG SUMMARY_JSON (needs a running master)."""
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -14,6 +17,46 @@ import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
+
+
+def nodelet_processes():
+    """PIDs of the nodelet manager and loaders (the chain's processes)."""
+    pids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open("/proc/%s/cmdline" % d, "rb") as f:
+                    cmd = f.read().split(b"\0")
+            except OSError:
+                continue
+            if any(c.endswith(b"/nodelet") or c == b"nodelet" for c in cmd):
+                pids.append(int(d))
+    return pids
+
+
+def cpu_seconds(pids):
+    total = 0.0
+    for p in pids:
+        try:
+            with open("/proc/%d/stat" % p) as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+        except OSError:
+            pass
+    return total
+
+
+def memory_kib(pids, key):
+    total = 0
+    for p in pids:
+        try:
+            with open("/proc/%d/status" % p) as f:
+                for line in f:
+                    if line.startswith(key + ":"):
+                        total += int(line.split()[1])
+        except OSError:
+            pass
+    return total
 
 
 def main():
@@ -38,9 +81,21 @@ def main():
             time.sleep(0.2)
         time.sleep(2.0)
         print("[demo] replaying %s through the nodelet chain at 120 Hz (rosbag play -r 1)" % bag, flush=True)
+        pids = nodelet_processes()
+        cpu0, wall0, rss0 = cpu_seconds(pids), time.monotonic(), memory_kib(pids, "VmRSS")
         subprocess.run(["rosbag", "play", "-q", "-r", "1", "--wait-for-subscribers", bag], check=True,
                        stdin=subprocess.DEVNULL, timeout=600)
+        # CPU over the replay itself, as a share of one core; memory of the chain's processes.
+        cpu1, wall1, rss1 = cpu_seconds(pids), time.monotonic(), memory_kib(pids, "VmRSS")
         time.sleep(2.5)  # last messages and one more diagnostics period
+        first = len(twists)
+        diag_first = {k: dict(v) for k, v in diag.items()}
+        # A second replay: the chain's memory after it must equal the memory after the first
+        # (no growth over time); the accuracy and rates below come from the first replay.
+        subprocess.run(["rosbag", "play", "-q", "-r", "1", bag], check=True, stdin=subprocess.DEVNULL, timeout=600)
+        time.sleep(1.0)
+        rss2 = memory_kib(pids, "VmRSS")
+        peak = memory_kib(pids, "VmHWM")
     finally:
         chain.send_signal(2)
         try:
@@ -49,8 +104,9 @@ def main():
             chain.kill()
             chain.wait()
 
-    grad = next((v for k, v in diag.items() if k.endswith("gradients")), {})
-    ego = next((v for k, v in diag.items() if k.endswith("egomotion")), {})
+    del twists[first:]
+    grad = next((v for k, v in diag_first.items() if k.endswith("gradients")), {})
+    ego = next((v for k, v in diag_first.items() if k.endswith("egomotion")), {})
     with rosbag.Bag(bag) as b:
         images = b.get_message_count(topic_filters=["/camera/image_raw"])
     n = len(twists)
@@ -76,6 +132,14 @@ def main():
         "egomotion_processing_ms_last": float(ego.get("processing time (ms)", "nan")),
         "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / max(1e-30, st["wy"] + st["wz"])),
         "forward_velocity_rmse_rel": math.sqrt(se["vx"] / max(1e-30, st["vx"])),
+        # CPU time of the chain's processes during the replay, per second of 120 Hz output (the
+        # span from the first to the last twist; the replay's wall time is a little longer).
+        "chain_cpu_percent_of_one_core": 100.0 * (cpu1 - cpu0) / max(1e-9, span),
+        "replay_wall_s": wall1 - wall0,
+        "chain_rss_mib_start": rss0 / 1024.0,
+        "chain_rss_mib_after_replay": rss1 / 1024.0,
+        "chain_rss_mib_after_second_replay": rss2 / 1024.0,
+        "chain_peak_rss_mib": peak / 1024.0,
     }
     with open(summary_path) as f:
         summary = json.load(f)

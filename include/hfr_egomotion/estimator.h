@@ -78,7 +78,8 @@ struct EstimatorConfig
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
   /// sequences (deeper coarse-to-fine start, Cauchy weights, gain compensation, and a
   /// translation prior of 1 mm per frame for an analytic constant-depth basis or 1 cm per frame,
-  /// the true scale of hand-held motion, for a learned one: `learned_translation`).
+  /// the true scale of hand-held motion, with the constant-velocity prior, for a learned one:
+  /// `learned_translation`).
   static EstimatorConfig forFrameRate(double fps, bool learned_translation = false);
 
   /// Number of pyramid levels the schedule needs.

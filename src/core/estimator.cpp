@@ -57,6 +57,13 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translati
   // rotation. A learned basis needs no such help: its prior is the true scale of hand-held
   // motion. Both chosen on 7-Scenes RedKitchen frames 0-349 (README).
   c.prior_sigma_translation = learned_translation ? 0.01 : 0.001;
+  if (learned_translation)
+  {
+    // Hand-held motion is smooth: the constant-velocity prior (chosen on frames 0-249 -> 250-349
+    // of the same sequence: translation RMSE 6.57 -> 5.77 mm, rotation unchanged).
+    c.process_noise_translation = 0.01;
+    c.process_noise_rotation = 1.0;
+  }
   return c;
 }
 
