@@ -16,39 +16,6 @@ using namespace hfr_egomotion;
 
 namespace
 {
-// Runs the estimator over the pairs (k−1, k), the current frame passed through `alter(k, img)`.
-template <typename Alter>
-std::vector<FrameResult> runAltered(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
-                                    const EstimatorConfig& config, Alter alter, std::vector<MotionEstimate>* all = nullptr,
-                                    std::vector<cv::Mat>* weights = nullptr)
-{
-  EgomotionEstimator est(basis, config);
-  est.keepInlierWeights(weights != nullptr);
-  FramePyramid prev, cur;
-  std::vector<FrameResult> out;
-  for (size_t k = 1; k < frames.size(); ++k)
-  {
-    cv::Mat p = frames[k - 1].intensity.clone(), c = frames[k].intensity.clone();
-    alter(static_cast<int>(k), p, c);
-    prev.build(p, config.pyramidLevels());
-    cur.build(c, config.pyramidLevels());
-    const MotionEstimate e = est.estimate(prev, cur);
-    FrameResult r;
-    r.dt = frames[k].stamp - frames[k - 1].stamp;
-    r.y = e.y;
-    r.information = e.information;
-    r.covariance = e.covariance;
-    r.truth = frames[k].motion;
-    r.valid = e.valid;
-    out.push_back(r);
-    if (all)
-      all->push_back(e);
-    if (weights)
-      weights->push_back(est.inlierWeights().clone());
-  }
-  return out;
-}
-
 double worstRelative(const Summary& s)
 {
   const auto rel = test::relativeErrors(s);
@@ -70,8 +37,8 @@ TEST(Robustness, GainAndOffsetChangesAreCompensated)
   EstimatorConfig with = test::testConfig();
   with.gain_compensation = true;
   std::vector<MotionEstimate> est;
-  const Summary on = summarize(runAltered(basis, frames, with, exposure, &est), dofs);
-  const Summary off = summarize(runAltered(basis, frames, test::testConfig(), exposure), dofs);
+  const Summary on = summarize(test::runWith(basis, frames, with, exposure, &est), dofs);
+  const Summary off = summarize(test::runWith(basis, frames, test::testConfig(), exposure), dofs);
   const Summary clean = summarize(test::run(basis, frames), dofs);
   double gain_err = 0.0;
   for (size_t i = 0; i < est.size(); ++i)
@@ -113,8 +80,8 @@ TEST(Robustness, MovingObjectIsDownweighted)
   EstimatorConfig robust = test::testConfig();
   robust.loss = RobustLoss::Cauchy;
   std::vector<cv::Mat> weights;
-  const Summary on = summarize(runAltered(basis, frames, robust, object, nullptr, &weights), dofs);
-  const Summary off = summarize(runAltered(basis, frames, test::testConfig(), object), dofs);
+  const Summary on = summarize(test::runWith(basis, frames, robust, object, nullptr, &weights), dofs);
+  const Summary off = summarize(test::runWith(basis, frames, test::testConfig(), object), dofs);
   const Summary clean = summarize(test::run(basis, frames), dofs);
   double inside = 0.0, outside = 0.0;
   for (const cv::Mat& w : weights)

@@ -2,6 +2,7 @@
 // estimator over it. Every test builds its own data (no state shared through globals).
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -58,17 +59,30 @@ inline EstimatorConfig testConfig()
   return c;
 }
 
-/// Runs the estimator over consecutive frames.
-inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
-                                    const EstimatorConfig& config = testConfig())
+/// Runs the estimator over the pairs (k−1, k) of `frames`, both images of each pair first passed
+/// through `alter(k, prev, cur)` (copies; may be empty); optionally keeps every estimate and the
+/// per-pixel robust weights of each pair.
+inline std::vector<FrameResult> runWith(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
+                                        const EstimatorConfig& config,
+                                        const std::function<void(int, cv::Mat&, cv::Mat&)>& alter,
+                                        std::vector<MotionEstimate>* all = nullptr,
+                                        std::vector<cv::Mat>* weights = nullptr)
 {
   EgomotionEstimator est(basis, config);
+  est.keepInlierWeights(weights != nullptr);
   FramePyramid prev, cur;
-  prev.build(frames[0].intensity, config.pyramidLevels());
   std::vector<FrameResult> out;
   for (size_t k = 1; k < frames.size(); ++k)
   {
-    cur.build(frames[k].intensity, config.pyramidLevels());
+    cv::Mat p = frames[k - 1].intensity, c = frames[k].intensity;
+    if (alter)
+    {
+      p = p.clone();
+      c = c.clone();
+      alter(static_cast<int>(k), p, c);
+    }
+    prev.build(p, config.pyramidLevels());
+    cur.build(c, config.pyramidLevels());
     const MotionEstimate e = est.estimate(prev, cur);
     FrameResult r;
     r.dt = frames[k].stamp - frames[k - 1].stamp;
@@ -78,9 +92,19 @@ inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vect
     r.truth = frames[k].motion;
     r.valid = e.valid;
     out.push_back(r);
-    std::swap(prev, cur);
+    if (all)
+      all->push_back(e);
+    if (weights)
+      weights->push_back(est.inlierWeights().clone());
   }
   return out;
+}
+
+/// Runs the estimator over consecutive frames.
+inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
+                                    const EstimatorConfig& config = testConfig())
+{
+  return runWith(basis, frames, config, {});
 }
 
 /// Per-DOF RMS error relative to the RMS of the ground truth on that DOF.

@@ -91,6 +91,33 @@ void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy);
 /// Temporal gradient Dt = cur.blurred − prev.blurred at a level.
 void temporalGradient(const PyramidLevel& prev, const PyramidLevel& cur, cv::Mat& dt);
 
+/// Bilinear weights at (x, y), x ∈ [0, w − 1], y ∈ [0, h − 1], computed once and applied to
+/// several CV_32F images of the same size and row step (floating point, no quantisation).
+struct BilinearTap
+{
+  BilinearTap(float x, float y, int w, int h, size_t step) : step_(step)
+  {
+    int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    x0 = x0 < w - 1 ? x0 : w - 2;
+    y0 = y0 < h - 1 ? y0 : h - 2;
+    const float a = x - x0, b = y - y0;
+    w00_ = (1.f - a) * (1.f - b);
+    w10_ = a * (1.f - b);
+    w01_ = (1.f - a) * b;
+    w11_ = a * b;
+    offset_ = static_cast<size_t>(y0) * step + x0;
+  }
+  float operator()(const cv::Mat& m) const
+  {
+    const float* p = m.ptr<float>() + offset_;
+    return w00_ * p[0] + w10_ * p[1] + w01_ * p[step_] + w11_ * p[step_ + 1];
+  }
+
+private:
+  size_t step_, offset_;
+  float w00_, w10_, w01_, w11_;
+};
+
 /// Bilinear sample of a CV_32F image in floating point (no 1/32-pixel quantisation).
 /// Caller guarantees 0 ≤ x ≤ cols−1 and 0 ≤ y ≤ rows−1.
 inline float bilinear(const cv::Mat& img, float x, float y)

@@ -244,16 +244,7 @@ void accumulateK(const PassInput& in, const float* y, PassOutput& out)
         if (!(xs >= 0.f && xs <= xmax && ys >= 0.f && ys <= ymax))
           continue;
         // Bilinear weights once, for the three images of the current frame.
-        int x0 = static_cast<int>(xs), y0 = static_cast<int>(ys);
-        x0 = x0 < w - 1 ? x0 : w - 2;
-        y0 = y0 < h - 1 ? y0 : h - 2;
-        const float a = xs - x0, bb = ys - y0;
-        const float w00 = (1.f - a) * (1.f - bb), w10 = a * (1.f - bb), w01 = (1.f - a) * bb, w11 = a * bb;
-        const size_t o = static_cast<size_t>(y0) * cstep + x0;
-        auto sample = [&](const cv::Mat& m) {
-          const float* p = m.ptr<float>() + o;
-          return w00 * p[0] + w10 * p[1] + w01 * p[cstep] + w11 * p[cstep + 1];
-        };
+        const BilinearTap sample(xs, ys, w, h, cstep);
         // Symmetric gradient: mean of the previous frame's and the warped current frame's.
         gx = 0.5f * (pgx[c] + sample(cgx));
         gy = 0.5f * (pgy[c] + sample(cgy));

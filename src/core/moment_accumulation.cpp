@@ -275,16 +275,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
           gxr[c] = gyr[c] = dtr[c] = valr[c] = 0.f;
           continue;
         }
-        int x0 = static_cast<int>(xs), y0 = static_cast<int>(ys);
-        x0 = x0 < w - 1 ? x0 : w - 2;
-        y0 = y0 < h - 1 ? y0 : h - 2;
-        const float ax = xs - x0, ay = ys - y0;
-        const float w00 = (1.f - ax) * (1.f - ay), w10 = ax * (1.f - ay), w01 = (1.f - ax) * ay, w11 = ax * ay;
-        const size_t o = static_cast<size_t>(y0) * cstep + x0;
-        auto sample = [&](const cv::Mat& m) {
-          const float* p = m.ptr<float>() + o;
-          return w00 * p[0] + w10 * p[1] + w01 * p[cstep] + w11 * p[cstep + 1];
-        };
+        const BilinearTap sample(xs, ys, w, h, cstep);
         gxr[c] = 0.5f * (pgx[c] + sample(cgx));
         gyr[c] = 0.5f * (pgy[c] + sample(cgy));
         dtr[c] = sample(cb) - pb[c];

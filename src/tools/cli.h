@@ -2,6 +2,7 @@
 // arguments, a usage text, and clear errors for unknown options or bad numbers.
 #pragma once
 
+#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 #include <map>
@@ -99,6 +100,19 @@ inline void parseRange(const std::string& s, int& a, int& b)
     b = std::stoi(s.substr(colon + 1));
   if (a < 0 || b < a)
     throw std::invalid_argument("invalid frame range '" + s + "'");
+}
+
+/// The inclusive frame range of option `key` ("A:B", default all) of a sequence of `size`
+/// frames, clipped to it; at least `min_frames` frames or std::invalid_argument.
+inline void frameRange(const Args& args, const std::string& key, int size, int& a, int& b, int min_frames = 2)
+{
+  a = 0;
+  b = size - 1;
+  if (args.has(key))
+    parseRange(args.str(key), a, b);
+  b = std::min(b, size - 1);
+  if (b - a + 1 < min_frames)
+    throw std::invalid_argument("need at least " + std::to_string(min_frames) + " frames in the range of --" + key);
 }
 
 /// Progress line on stderr (throttled to whole percent steps).

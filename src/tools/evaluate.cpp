@@ -82,12 +82,8 @@ int main(int argc, char** argv)
     const std::unique_ptr<FrameSource> source = openSequence(dir, args.str("format", "render"), args.num("fps", 30.0));
     const FrameSource& seq = *source;
     const SequenceInfo& info = seq.info();
-    int a = 0, b = seq.size() - 1;
-    if (args.has("frames"))
-      cli::parseRange(args.str("frames"), a, b);
-    b = std::min(b, seq.size() - 1);
-    if (b <= a)
-      throw std::invalid_argument("need at least two frames in the range");
+    int a = 0, b = 0;
+    cli::frameRange(args, "frames", seq.size(), a, b);
     std::vector<std::string> methods = kMethods;
     if (args.has("methods"))
     {
@@ -107,11 +103,8 @@ int main(int argc, char** argv)
     bool learned = false;
     if (args.has("train-frames"))
     {
-      int ta = 0, tb = seq.size() - 1;
-      cli::parseRange(args.str("train-frames"), ta, tb);
-      tb = std::min(tb, seq.size() - 1);
-      if (tb <= ta)
-        throw std::invalid_argument("need at least two training frames");
+      int ta = 0, tb = 0;
+      cli::frameRange(args, "train-frames", seq.size(), ta, tb);
       if (!(tb < a || ta > b))
         throw std::invalid_argument("--train-frames " + args.str("train-frames") + " overlap the evaluated frames " +
                                     std::to_string(a) + ":" + std::to_string(b));
@@ -242,25 +235,15 @@ int main(int argc, char** argv)
           progress.update(static_cast<int>(run.est.size()));
         }
       }
-      else if (m == "orb_essential")
+      else if (m == "orb_essential" || m == "klt_basis_ls")
       {
         OrbEssentialBaseline orb(info.camera);
-        for (const Pair& p : pairs)
-        {
-          const auto t0 = std::chrono::steady_clock::now();
-          run.est.push_back(orb.estimate(img(p.prev), img(p.cur)));
-          run.ms.push_back(ms(t0, std::chrono::steady_clock::now()));
-          run.valid.push_back(run.est.back().ok ? 1 : 0);
-          progress.update(static_cast<int>(run.est.size()));
-        }
-      }
-      else if (m == "klt_basis_ls")
-      {
         KltBasisBaseline klt(basis);
         for (const Pair& p : pairs)
         {
           const auto t0 = std::chrono::steady_clock::now();
-          run.est.push_back(klt.estimate(img(p.prev), img(p.cur)));
+          run.est.push_back(m == "orb_essential" ? orb.estimate(img(p.prev), img(p.cur))
+                                                 : klt.estimate(img(p.prev), img(p.cur)));
           run.ms.push_back(ms(t0, std::chrono::steady_clock::now()));
           run.valid.push_back(run.est.back().ok ? 1 : 0);
           progress.update(static_cast<int>(run.est.size()));

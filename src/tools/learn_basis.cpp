@@ -79,12 +79,8 @@ int main(int argc, char** argv)
     else
       throw std::invalid_argument("--method must be flow or gradients");
 
-    int a = 0, b = seq.size() - 1;
-    if (args.has("frames"))
-      cli::parseRange(args.str("frames"), a, b);
-    b = std::min(b, seq.size() - 1);
-    if (b <= a)
-      throw std::invalid_argument("need at least two frames in the range");
+    int a = 0, b = 0;
+    cli::frameRange(args, "frames", seq.size(), a, b);
     const double offset = args.num("time-offset", 0.0);
     cli::Progress progress(method == "flow" ? "measuring flow and learning" : "learning from gradients", b - a);
     const int step = args.integer("step", 1);

@@ -49,10 +49,8 @@ int main(int argc, char** argv)
     std::string provenance;
     if (args.has("mean-depth"))
     {
-      int a = 0, b = seq.size() - 1;
-      if (args.has("frames"))
-        cli::parseRange(args.str("frames"), a, b);
-      b = std::min(b, seq.size() - 1);
+      int a = 0, b = 0;
+      cli::frameRange(args, "frames", seq.size(), a, b, 1);
       InverseDepthGrid grid(cols, rows, cam.width, cam.height);
       cli::Progress progress("mean inverse depth", b - a + 1);
       for (int k = a; k <= b; ++k)

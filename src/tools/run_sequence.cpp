@@ -52,12 +52,8 @@ int main(int argc, char** argv)
       config.schedule = parseSchedule(args.str("schedule"));
     const std::vector<Dof> dofs = basis.dofs();
     EgomotionEstimator estimator(basis, config);
-    int a = 0, b = seq.size() - 1;
-    if (args.has("frames"))
-      cli::parseRange(args.str("frames"), a, b);
-    b = std::min(b, seq.size() - 1);
-    if (b <= a)
-      throw std::invalid_argument("need at least two frames");
+    int a = 0, b = 0;
+    cli::frameRange(args, "frames", seq.size(), a, b);
 
     std::ofstream csv, tum;
     if (args.has("csv"))
