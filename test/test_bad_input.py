@@ -129,6 +129,44 @@ class BadInput(unittest.TestCase):
         ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
         self.assertGreaterEqual(int(ego["restarts (first frame, time jump)"]), 1)
 
+    def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
+        # A camera that repeats a frame: the copy carries a new stamp but the old image. The
+        # texture moves 0.5 px per frame; after the copy the true motion continues.
+        t, shift = 300.0, 0.0
+        self.send(t, shift=shift)
+        time.sleep(0.3)  # a jump in time: the chain restarts on this frame
+        n0 = len(self.odom)
+        for k in range(8):
+            t += 0.01
+            shift += 0.5
+            if k == 4:
+                self.send(t, shift=shift - 0.5)  # the repeated frame
+            else:
+                self.send(t, shift=shift)
+        self.wait_odom(n0 + 7)
+        time.sleep(0.3)
+        twists = self.odom[n0:]
+        self.assertEqual(len(twists), 7)  # eight frames, one skipped
+        speeds = []
+        for m in twists:
+            v, w = m.twist.twist.linear, m.twist.twist.angular
+            speeds.append(np.sqrt(v.x ** 2 + v.y ** 2 + v.z ** 2 + w.x ** 2 + w.y ** 2 + w.z ** 2))
+        # No zero-velocity spike for the copy and no doubled one after it: the pair after the copy
+        # spans two intervals and two steps of motion.
+        med = float(np.median(speeds))
+        self.assertGreater(med, 0.0)
+        for s in speeds:
+            self.assertGreater(s, 0.6 * med, speeds)
+            self.assertLess(s, 1.4 * med, speeds)
+        deadline = time.time() + 5
+        while time.time() < deadline:
+            ego = [v for k, v in self.diag.items() if k.endswith("egomotion")]
+            if ego and int(ego[0][1].get("duplicate frames (skipped)", "0")) >= 1:
+                break
+            time.sleep(0.2)
+        ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
+        self.assertEqual(int(ego["duplicate frames (skipped)"]), 1)
+
 
 if __name__ == "__main__":
     rospy.init_node("test_bad_input")
