@@ -56,6 +56,8 @@ void MomentScratch::resize(const MomentLayout& L)
     col.assign(static_cast<size_t>(kCol * L.w), 0.f);
   if (row.size() < static_cast<size_t>(kRow * L.w) + 4 * static_cast<size_t>(L.cols))
     row.assign(static_cast<size_t>(kRow * L.w) + 4 * static_cast<size_t>(L.cols), 0.f);
+  if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
+    nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
   const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kCell;
   if (cell.size() < cells)
     cell.assign(cells, 0.0);
@@ -203,6 +205,31 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   float* utr = valr + w;
   const float* zeros = utr + w;  // never written: the basis uncertainty of a basis without one
   float* nodeflow = utr + 2 * w;  // per node column of the current row: u, v, translational u, v
+  if (in.warp)
+  {
+    // Per node: the flow of the current estimate and of its translational part (level px).
+    for (int n = 0; n < L.cols * L.rows; ++n)
+    {
+      const float* Wn = &L.nodes[static_cast<size_t>(n) * 2 * K];
+      float u = 0.f, v = 0.f, ut = 0.f, vt = 0.f;
+      for (int d = 0; d < K; ++d)
+      {
+        u += Wn[2 * d] * in.y[d];
+        v += Wn[2 * d + 1] * in.y[d];
+      }
+      for (int q = 0; q < in.ntrans; ++q)
+      {
+        const int d = in.trans[q];
+        ut += Wn[2 * d] * in.y[d];
+        vt += Wn[2 * d + 1] * in.y[d];
+      }
+      float* f = &s.nodeflow[static_cast<size_t>(n) * 4];
+      f[0] = u;
+      f[1] = v;
+      f[2] = ut;
+      f[3] = vt;
+    }
+  }
   const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
   const cv::Mat &cb = in.cur->blurred, &cgx = in.cur->gx, &cgy = in.cur->gy;
   const size_t cstep = cb.step1();
@@ -237,30 +264,11 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
     }
     else
     {
-      // The nodes' flows W_n y interpolated to this row, then to each column.
-      const float* n0 = &L.nodes[static_cast<size_t>(j) * L.cols * 2 * K];
-      const float* n1 = n0 + static_cast<size_t>(L.cols) * 2 * K;
-      for (int i = 0; i < L.cols; ++i)
-      {
-        float u = 0.f, v = 0.f, ut = 0.f, vt = 0.f;
-        for (int d = 0; d < K; ++d)
-        {
-          const float fu = B0 * n0[i * 2 * K + 2 * d] + b * n1[i * 2 * K + 2 * d];
-          const float fv = B0 * n0[i * 2 * K + 2 * d + 1] + b * n1[i * 2 * K + 2 * d + 1];
-          u += fu * in.y[d];
-          v += fv * in.y[d];
-        }
-        for (int q = 0; q < in.ntrans; ++q)
-        {
-          const int d = in.trans[q];
-          ut += (B0 * n0[i * 2 * K + 2 * d] + b * n1[i * 2 * K + 2 * d]) * in.y[d];
-          vt += (B0 * n0[i * 2 * K + 2 * d + 1] + b * n1[i * 2 * K + 2 * d + 1]) * in.y[d];
-        }
-        nodeflow[4 * i] = u;
-        nodeflow[4 * i + 1] = v;
-        nodeflow[4 * i + 2] = ut;
-        nodeflow[4 * i + 3] = vt;
-      }
+      // The nodes' flows W_n y (computed once per pass) interpolated to this row.
+      const float* n0 = &s.nodeflow[static_cast<size_t>(j) * L.cols * 4];
+      const float* n1 = n0 + static_cast<size_t>(L.cols) * 4;
+      for (int q = 0; q < 4 * L.cols; ++q)
+        nodeflow[q] = B0 * n0[q] + b * n1[q];
       for (int c = c0; c < c1; ++c)
       {
         const int i = L.col_cell[static_cast<size_t>(c)];

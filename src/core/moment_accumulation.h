@@ -46,6 +46,7 @@ struct MomentScratch
   std::vector<float> col;    ///< 13 per-column accumulators (+ 4 counters), 17·w
   std::vector<float> row;    ///< per-row pixel data, 10·w
   std::vector<double> cell;  ///< 35 sums per cell
+  std::vector<float> nodeflow;  ///< per node: flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
   void resize(const MomentLayout& L);
 };
