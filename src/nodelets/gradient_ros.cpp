@@ -113,7 +113,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       return;
     }
 
-    SpatioTemporalGradients::Ptr msg(new SpatioTemporalGradients);
+    SpatioTemporalGradients::Ptr msg = pooledMessage();
     msg->header = img->header;
     msg->downsample = static_cast<uint32_t>(downsample_);
     msg->source_width = img->width;
@@ -167,7 +167,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       debug_pub_.publish(s);
     }
     last_ = msg;
-    pub_.publish(SpatioTemporalGradients::ConstPtr(msg));  // never touched again
+    pub_.publish(SpatioTemporalGradients::ConstPtr(msg));  // not touched while anyone else holds it
     ++published_;
     rates_->out.tick();
   }
@@ -207,6 +207,19 @@ bool GradientRos::rectifyInto(const sensor_msgs::CameraInfo& info, PinholeCamera
   cam.cx = cx;
   cam.cy = cy;
   return true;
+}
+
+SpatioTemporalGradients::Ptr GradientRos::pooledMessage()
+{
+  // A message nobody but the pool holds any more (subscribers and last_ released it) is
+  // refilled in place: its buffers keep their size, so nothing is allocated or zeroed per frame.
+  for (const auto& m : pool_)
+    if (m.use_count() == 1)
+      return m;
+  SpatioTemporalGradients::Ptr m(new SpatioTemporalGradients);
+  if (pool_.size() < kPoolSize)
+    pool_.push_back(m);
+  return m;
 }
 
 void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)

@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
@@ -62,6 +63,10 @@ private:
   PyramidScratch scratch_;
   std::vector<PyramidLevel> views_;
   SpatioTemporalGradients::ConstPtr last_;
+  /// Published messages, refilled once every other holder released them (pooledMessage).
+  static constexpr size_t kPoolSize = 6;
+  std::vector<SpatioTemporalGradients::Ptr> pool_;
+  SpatioTemporalGradients::Ptr pooledMessage();
   ros::Time last_stamp_;
   DropCounter drops_{ "gradients" };
   double last_ms_ = 0.0;
