@@ -149,6 +149,11 @@ private:
   std::vector<int> last_pair_;      ///< per node: the last pair that contributed
 };
 
+/// The learner named `method`: "flow" (FlowBasisLearner) or "gradients" (GradientBasisLearner);
+/// throws LearnerError for another name.
+std::unique_ptr<BasisLearnerBase> makeLearner(const std::string& method, const PinholeCamera& camera,
+                                              const Eigen::Isometry3d& T_base_camera, const LearnerConfig& config);
+
 class FrameSource;
 /// Feeds frames a..b of `seq` to `learner`: pairs `step` frames apart (a high-frame-rate
 /// recording learns better from the larger flows of frames a few intervals apart); a repeated,

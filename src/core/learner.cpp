@@ -458,6 +458,16 @@ void GradientBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vect
 }
 
 // ---------------------------------------------------------------------------------------------
+std::unique_ptr<BasisLearnerBase> makeLearner(const std::string& method, const PinholeCamera& camera,
+                                              const Eigen::Isometry3d& T_base_camera, const LearnerConfig& config)
+{
+  if (method == "flow")
+    return std::unique_ptr<BasisLearnerBase>(new FlowBasisLearner(camera, T_base_camera, config));
+  if (method == "gradients")
+    return std::unique_ptr<BasisLearnerBase>(new GradientBasisLearner(camera, T_base_camera, config));
+  throw LearnerError("unknown learner '" + method + "' (flow or gradients)");
+}
+
 int learnFromSequence(const FrameSource& seq, int a, int b, double time_offset_s, BasisLearnerBase& learner,
                       const std::function<void(int, int)>& progress, int step)
 {

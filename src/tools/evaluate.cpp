@@ -110,14 +110,8 @@ int main(int argc, char** argv)
                                     std::to_string(a) + ":" + std::to_string(b));
       LearnerConfig lc;
       lc.dofs = parseDofs(args.str("dof", "6dof"));
-      std::unique_ptr<BasisLearnerBase> learner;
       const std::string method = args.str("learner", "flow");
-      if (method == "flow")
-        learner.reset(new FlowBasisLearner(info.camera, info.T_base_camera, lc));
-      else if (method == "gradients")
-        learner.reset(new GradientBasisLearner(info.camera, info.T_base_camera, lc));
-      else
-        throw std::invalid_argument("--learner must be flow or gradients");
+      const std::unique_ptr<BasisLearnerBase> learner = makeLearner(method, info.camera, info.T_base_camera, lc);
       cli::Progress progress("learning (" + method + ")", tb - ta);
       learnFromSequence(seq, ta, tb, 0.0, *learner, [&](int done, int) { progress.update(done); });
       LearnReport report;

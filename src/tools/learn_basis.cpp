@@ -71,13 +71,7 @@ int main(int argc, char** argv)
     if (args.has("grid") && std::sscanf(args.str("grid").c_str(), "%dx%d", &lc.grid_cols, &lc.grid_rows) != 2)
       throw std::invalid_argument("--grid expects COLSxROWS");
     const std::string method = args.str("method", "flow");
-    std::unique_ptr<BasisLearnerBase> learner;
-    if (method == "flow")
-      learner.reset(new FlowBasisLearner(info.camera, info.T_base_camera, lc));
-    else if (method == "gradients")
-      learner.reset(new GradientBasisLearner(info.camera, info.T_base_camera, lc));
-    else
-      throw std::invalid_argument("--method must be flow or gradients");
+    const std::unique_ptr<BasisLearnerBase> learner = makeLearner(method, info.camera, info.T_base_camera, lc);
 
     int a = 0, b = 0;
     cli::frameRange(args, "frames", seq.size(), a, b);
