@@ -258,6 +258,16 @@ EurocFolder writeEurocFolder(const std::string& name, int frames)
   }
   return f;
 }
+// The camera a reader reports: size and intrinsics.
+void expectCamera(const PinholeCamera& c, int w, int h, double fx, double fy, double cx, double cy)
+{
+  EXPECT_EQ(c.width, w);
+  EXPECT_EQ(c.height, h);
+  EXPECT_DOUBLE_EQ(c.fx, fx);
+  EXPECT_DOUBLE_EQ(c.fy, fy);
+  EXPECT_DOUBLE_EQ(c.cx, cx);
+  EXPECT_DOUBLE_EQ(c.cy, cy);
+}
 }  // namespace
 
 TEST(DatasetReaders, InterpolatePoseIsLinearAndSlerp)
@@ -287,12 +297,7 @@ TEST(DatasetReaders, TumFolderIsReadWithItsConventions)
   EXPECT_EQ(tum->droppedFrames(), 2);  // one before the ground truth, one in its gap
   EXPECT_FALSE(tum->undistorter().active());
   const SequenceInfo& info = s->info();
-  EXPECT_EQ(info.camera.width, 80);
-  EXPECT_EQ(info.camera.height, 60);
-  EXPECT_DOUBLE_EQ(info.camera.fx, 70.5);
-  EXPECT_DOUBLE_EQ(info.camera.fy, 71.5);
-  EXPECT_DOUBLE_EQ(info.camera.cx, 39.5);
-  EXPECT_DOUBLE_EQ(info.camera.cy, 29.25);
+  expectCamera(info.camera, 80, 60, 70.5, 71.5, 39.5, 29.25);
   EXPECT_NEAR(info.fps, 30.0, 0.01);
   EXPECT_EQ(info.trajectory, "tum_seq");
   EXPECT_LT(poseError(info.T_base_camera, cameraMount(0, 0, 0, 0)), 1e-15);
@@ -361,12 +366,7 @@ TEST(DatasetReaders, KittiSequenceIsReadWithItsConventions)
     const std::unique_ptr<FrameSource> s = openSequence(f.dir, "kitti", 0.0);
     ASSERT_EQ(s->size(), 4);
     const SequenceInfo& info = s->info();
-    EXPECT_EQ(info.camera.width, 96);
-    EXPECT_EQ(info.camera.height, 32);
-    EXPECT_DOUBLE_EQ(info.camera.fx, 707.0912);
-    EXPECT_DOUBLE_EQ(info.camera.fy, 707.0912);
-    EXPECT_DOUBLE_EQ(info.camera.cx, 601.8873);
-    EXPECT_DOUBLE_EQ(info.camera.cy, 183.1104);
+    expectCamera(info.camera, 96, 32, 707.0912, 707.0912, 601.8873, 183.1104);
     EXPECT_EQ(info.trajectory, "07");
     EXPECT_FALSE(info.has_depth);
     EXPECT_THROW(s->depth(0), SequenceError);
@@ -414,12 +414,7 @@ TEST(DatasetReaders, EurocSequenceIsReadWithItsConventions)
   const std::unique_ptr<FrameSource> s = openSequence(f.dir, "euroc", 0.0);
   ASSERT_EQ(s->size(), 4);
   const SequenceInfo& info = s->info();
-  EXPECT_EQ(info.camera.width, 64);
-  EXPECT_EQ(info.camera.height, 48);
-  EXPECT_DOUBLE_EQ(info.camera.fx, 64.5);
-  EXPECT_DOUBLE_EQ(info.camera.fy, 63.5);
-  EXPECT_DOUBLE_EQ(info.camera.cx, 31.75);
-  EXPECT_DOUBLE_EQ(info.camera.cy, 24.25);
+  expectCamera(info.camera, 64, 48, 64.5, 63.5, 31.75, 24.25);
   EXPECT_NEAR(info.fps, 20.0, 1e-3);
   EXPECT_EQ(info.trajectory, "MH_test");
   EXPECT_FALSE(info.has_depth);
