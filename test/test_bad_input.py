@@ -117,10 +117,13 @@ class BadInput(unittest.TestCase):
         p = self.odom[-1].pose.pose.position
         self.assertLess(abs(p.x) + abs(p.y) + abs(p.z), 0.5)
         # Diagnostics name the reasons.
+        # Diagnostics come on a timer: wait until both nodelets' statuses include the events.
         deadline = time.time() + 5
         while time.time() < deadline:
             grad = [v for k, v in self.diag.items() if k.endswith("gradients")]
-            if grad and int(grad[0][1].get("dropped: invalid input", "0")) >= 4:
+            ego = [v for k, v in self.diag.items() if k.endswith("egomotion")]
+            if (grad and int(grad[0][1].get("dropped: invalid input", "0")) >= 4 and ego and
+                    int(ego[0][1].get("restarts (first frame, time jump)", "0")) >= 1):
                 break
             time.sleep(0.2)
         level, values = [v for k, v in self.diag.items() if k.endswith("gradients")][0]
