@@ -332,6 +332,43 @@ Kernel kernelFor(bool warp, bool gain)
     return warp ? &accumulateK<K, true, 2> : &accumulateK<K, false, 2>;
   return warp ? &accumulateK<K, true, 0> : &accumulateK<K, false, 0>;
 }
+
+constexpr int kMaxBands = 16;
+
+// Splits rows [r0, r1) into bands, at most one per thread and at least 8 rows each, and runs
+// f(band, first_row, end_row) for each, in parallel when there are several. Returns the count.
+// The callers reduce the bands in band order: the same result on every run for a given thread
+// count (different counts change only the order of the sums).
+template <typename F>
+int forEachBand(int threads, int r0, int r1, const F& f)
+{
+  const int bands = std::max(1, std::min({ threads, kMaxBands, (r1 - r0) / 8 }));
+  const int rows = r1 - r0;
+  if (bands == 1)
+  {
+    f(0, r0, r1);
+    return 1;
+  }
+#pragma omp parallel for num_threads(bands) schedule(static, 1)
+  for (int t = 0; t < bands; ++t)
+    f(t, r0 + (rows * t) / bands, r0 + (rows * (t + 1)) / bands);
+  return bands;
+}
+
+// The symmetric n×n H from its packed lower triangle (row by row) and b.
+template <typename M, typename V>
+void unpack(const double* Hp, const double* bp, int n, M& H, V& b)
+{
+  H.resize(n, n);
+  b.resize(n);
+  int m = 0;
+  for (int i = 0; i < n; ++i)
+  {
+    b[i] = bp[i];
+    for (int j = 0; j <= i; ++j, ++m)
+      H(i, j) = H(j, i) = Hp[m];
+  }
+}
 }  // namespace
 
 void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y,
@@ -367,47 +404,17 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     yf[d] = static_cast<float>(y[d]);
     warp = warp || yf[d] != 0.f;
   }
-  Kernel kernel = nullptr;
-  switch (k)
-  {
-    case 1: kernel = kernelFor<1>(warp, with_gain); break;
-    case 2: kernel = kernelFor<2>(warp, with_gain); break;
-    case 3: kernel = kernelFor<3>(warp, with_gain); break;
-    case 4: kernel = kernelFor<4>(warp, with_gain); break;
-    case 5: kernel = kernelFor<5>(warp, with_gain); break;
-    default: kernel = kernelFor<6>(warp, with_gain); break;
-  }
-  constexpr int kMaxBands = 16;
   if (moments_)
   {
     const detail::MomentLayout& L = moments_->layout[static_cast<size_t>(level)];
-    const int nb = std::max(1, std::min({ threads_, kMaxBands, (in.r1 - in.r0) / 8 }));
-    const int rows = in.r1 - in.r0;
-    auto run = [&](int t) {
-      detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2, in.si2, in.tex2, in.border,
-                              in.r0 + (rows * t) / nb, in.r0 + (rows * (t + 1)) / nb, yf, in.trans, in.ntrans,
-                              in.loss, in.inv_c2, in.weights, warp };
+    const int nb = forEachBand(threads_, in.r0, in.r1, [&](int t, int r0, int r1) {
+      detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2, in.si2, in.tex2, in.border, r0, r1, yf, in.trans,
+                              in.ntrans, in.loss, in.inv_c2, in.weights, warp };
       detail::accumulateMoments(mi, moments_->band[static_cast<size_t>(t)]);
-    };
-    if (nb == 1)
-      run(0);
-    else
-    {
-#pragma omp parallel for num_threads(nb) schedule(static, 1)
-      for (int t = 0; t < nb; ++t)
-        run(t);
-    }
+    });
     double Hp[21], bp[6];
     detail::combineMoments(L, moments_->band, nb, Hp, bp, moments_->np);
-    acc.H.resize(k, k);
-    acc.b.resize(k);
-    int m = 0;
-    for (int i = 0; i < k; ++i)
-    {
-      acc.b[i] = bp[i];
-      for (int j = 0; j <= i; ++j, ++m)
-        acc.H(i, j) = acc.H(j, i) = Hp[m];
-    }
+    unpack(Hp, bp, k, acc.H, acc.b);
     double px = 0, tx = 0, d2 = 0, ws = 0;
     for (int t = 0; t < nb; ++t)
     {
@@ -423,26 +430,23 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     acc.weight_sum = ws;
     return;
   }
-  // Row bands, one per thread, reduced in band order: the same result on every run for a
-  // given thread count (different counts change only the order of double-precision sums).
-  const int bands = std::max(1, std::min({ threads_, kMaxBands, (in.r1 - in.r0) / 8 }));
+  Kernel kernel = nullptr;
+  switch (k)
+  {
+    case 1: kernel = kernelFor<1>(warp, with_gain); break;
+    case 2: kernel = kernelFor<2>(warp, with_gain); break;
+    case 3: kernel = kernelFor<3>(warp, with_gain); break;
+    case 4: kernel = kernelFor<4>(warp, with_gain); break;
+    case 5: kernel = kernelFor<5>(warp, with_gain); break;
+    default: kernel = kernelFor<6>(warp, with_gain); break;
+  }
   PassOutput band[kMaxBands];
-  if (bands == 1)
-  {
-    kernel(in, yf, band[0]);
-  }
-  else
-  {
-    const int rows = in.r1 - in.r0;
-#pragma omp parallel for num_threads(bands) schedule(static, 1)
-    for (int t = 0; t < bands; ++t)
-    {
-      PassInput bi = in;
-      bi.r0 = in.r0 + (rows * t) / bands;
-      bi.r1 = in.r0 + (rows * (t + 1)) / bands;
-      kernel(bi, yf, band[t]);
-    }
-  }
+  const int bands = forEachBand(threads_, in.r0, in.r1, [&](int t, int r0, int r1) {
+    PassInput bi = in;
+    bi.r0 = r0;
+    bi.r1 = r1;
+    kernel(bi, yf, band[t]);
+  });
   PassOutput& out = band[0];
   for (int t = 1; t < bands; ++t)
   {
@@ -455,16 +459,7 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     out.dt2 += band[t].dt2;
     out.wsum += band[t].wsum;
   }
-  const int n = k + (with_gain ? 2 : 0);
-  acc.H.resize(n, n);
-  acc.b.resize(n);
-  int m = 0;
-  for (int i = 0; i < n; ++i)
-  {
-    acc.b[i] = out.b[i];
-    for (int j = 0; j <= i; ++j, ++m)
-      acc.H(i, j) = acc.H(j, i) = out.H[m];
-  }
+  unpack(out.H, out.b, k + (with_gain ? 2 : 0), acc.H, acc.b);
   acc.pixels = out.pixels;
   acc.textured = out.textured;
   acc.dt2 = out.dt2;
