@@ -81,6 +81,10 @@ struct PairScores
 /// Rotation error (degrees) of an estimated relative rotation: angle of R_estᵀ R_gt.
 double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt);
 
+/// Angle (degrees) between an estimated and the true translation; 90 when the estimate is zero
+/// (no direction).
+double directionErrorDeg(const Eigen::Vector3d& t_est, const Eigen::Vector3d& t_gt);
+
 /// Scores `est[i]` against ground truth `truth[i]` (T_prev_cur, optical frame). The direction
 /// is scored on the pairs whose true translation is at least `min_translation_m`; metric
 /// translation only when every answered pair is metric (or the method is `always_metric`,

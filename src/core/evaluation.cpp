@@ -302,6 +302,12 @@ double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_g
   return logSO3(R_est.transpose() * R_gt).norm() * 180.0 / M_PI;
 }
 
+double directionErrorDeg(const Eigen::Vector3d& t_est, const Eigen::Vector3d& t_gt)
+{
+  const double c = t_est.norm() > 0.0 && t_gt.norm() > 0.0 ? t_est.normalized().dot(t_gt.normalized()) : 0.0;
+  return std::acos(std::max(-1.0, std::min(1.0, c))) * 180.0 / M_PI;
+}
+
 PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eigen::Isometry3d>& truth,
                       const std::vector<double>& ms, double min_translation_m, bool always_metric)
 {
@@ -330,8 +336,7 @@ PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eige
     if (tg.norm() >= min_translation_m && !always_metric)
     {
       // A failed pair or a zero translation has no direction: scored as 90°.
-      const double c = t.norm() > 0.0 ? t.normalized().dot(tg.normalized()) : 0.0;
-      dir.push_back(std::acos(std::max(-1.0, std::min(1.0, c))) * 180.0 / M_PI);
+      dir.push_back(directionErrorDeg(t, tg));
     }
     trans2 += (t - tg).squaredNorm();
   }

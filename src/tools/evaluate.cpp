@@ -346,8 +346,7 @@ int main(int argc, char** argv)
           const Eigen::Vector3d tg = truth[i].translation();
           double dir = -1.0;
           if (tg.norm() >= 0.005 && Tc.translation().norm() > 0.0)
-            dir = std::acos(std::max(-1.0, std::min(1.0, Tc.translation().normalized().dot(tg.normalized())))) *
-                  180.0 / M_PI;
+            dir = directionErrorDeg(Tc.translation(), tg);
           csv << m << "," << p.cur << "," << f.stamp << "," << dt << "," << (e.ok ? 1 : 0);
           for (int d = 0; d < 6; ++d)
             csv << "," << v[d];
