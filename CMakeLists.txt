@@ -59,6 +59,7 @@ add_library(hfr_egomotion_core
   src/core/gradients.cpp
   src/core/learner.cpp
   src/core/moment_accumulation.cpp
+  src/core/moment_kernel_generic.cpp
   src/core/renderer.cpp
   src/core/sequence_io.cpp
 )
@@ -66,7 +67,17 @@ target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::O
 # The per-frame loops (filters, accumulation) vectorise at -O3 (measured: pyramid 1.5 -> 0.6 ms
 # per 512x512 frame); still no -march, so one binary runs on any x86-64 or ARM.
 set_source_files_properties(src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
-  PROPERTIES COMPILE_OPTIONS "-O3")
+  src/core/moment_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+# On x86-64 the accumulation's per-row pass is also built for AVX2 and AVX-512F, each in its
+# own translation unit with its own flags, and chosen at run time from what the CPU reports
+# (include/hfr_egomotion/simd.h): one binary, the widest vectors the robot's CPU has.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(hfr_egomotion_core PRIVATE src/core/moment_kernel_avx2.cpp src/core/moment_kernel_avx512.cpp)
+  set_source_files_properties(src/core/moment_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
+  set_source_files_properties(src/core/moment_kernel_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-O3;-mavx512f;-mavx2;-mfma")
+  target_compile_definitions(hfr_egomotion_core PRIVATE HFR_EGOMOTION_X86_KERNELS)
+endif()
 
 # Nodelets: thin ROS glue around the core (src/nodelets), and the same classes as nodes.
 add_library(${PROJECT_NAME}_nodelets

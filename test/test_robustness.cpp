@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hfr_egomotion/baselines.h"
+#include "hfr_egomotion/simd.h"
 #include "test_support.h"
 
 using namespace hfr_egomotion;
@@ -287,9 +288,15 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
 {
   // The per-cell moments are exact for the bilinear basis: the same estimates and information
   // as the per-pixel sum, up to float rounding, with warping, robust weights and a basis with
-  // uncertainty, at every K.
+  // uncertainty, at every K, with every instruction set this CPU runs (simd.h).
   const RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 35, 8);
   const auto frames = test::render(c, true);
+  const std::string initial = simdTarget();
+  const std::vector<std::string> targets = availableSimdTargets();
+  ASSERT_FALSE(targets.empty());
+  EXPECT_EQ(targets.back(), initial);  // the widest is the default (HFR_EGOMOTION_SIMD unset)
+  EXPECT_FALSE(setSimdTarget("no-such-target"));
+  EXPECT_EQ(simdTarget(), initial);
   for (const std::string dofs : { "wz", "vx,wz", "pioneer", "6dof" })
   {
     const BasisFlowField basis = test::meanDepthBasis(c, frames, parseDofs(dofs));
@@ -300,15 +307,29 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
       direct.moment_accumulation = false;
       EstimatorConfig moments = direct;
       moments.moment_accumulation = true;
-      const auto a = test::run(basis, frames, direct), b = test::run(basis, frames, moments);
-      double worst_y = 0.0, worst_info = 0.0;
-      for (size_t i = 0; i < a.size(); ++i)
+      std::vector<cv::Mat> wa, wb;
+      const auto a = test::runWith(basis, frames, direct, {}, nullptr, &wa);
+      ASSERT_FALSE(wa.empty());
+      EXPECT_GT(cv::mean(wa[0])[0], 0.3);  // the maps compared below are filled
+      for (const std::string& target : targets)
       {
-        worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
-        worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
+        ASSERT_TRUE(setSimdTarget(target));
+        wb.clear();
+        const auto b = test::runWith(basis, frames, moments, {}, nullptr, &wb);
+        double worst_weight = 0.0;  // the per-pixel inlier weights of the last pass
+        for (size_t i = 0; i < wa.size(); ++i)
+          worst_weight = std::max(worst_weight, cv::norm(wa[i], wb[i], cv::NORM_INF));
+        EXPECT_LT(worst_weight, 1e-3) << dofs << " " << robustLossName(loss) << " " << target;
+        double worst_y = 0.0, worst_info = 0.0;
+        for (size_t i = 0; i < a.size(); ++i)
+        {
+          worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
+          worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
+        }
+        EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss) << " " << target;
+        EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss) << " " << target;
       }
-      EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss);
-      EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss);
+      ASSERT_TRUE(setSimdTarget(initial));
     }
   }
   // Negative control: a basis one node off (shifted grid) changes the estimate far beyond that.

@@ -1,20 +1,110 @@
 #include "moment_accumulation.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
-#include <cstring>
-#include <type_traits>
+#include <cstdlib>
+#include <iostream>
+#include <stdexcept>
+
+#include "hfr_egomotion/simd.h"
 
 namespace hfr_egomotion
 {
-namespace detail
-{
 namespace
 {
-constexpr int kCol = 17;   // per-column accumulators: 9 P, 4 Q, pixels, textured, Dt², weight
-constexpr int kRow = 6;    // per-row pixel data: gx, gy, Dt, valid, |u_translation|², zeros
-constexpr int kCell = 35;  // per cell: 27 P sums, 8 Q sums
+struct SimdTarget
+{
+  const char* name;
+  detail::MomentKernel kernel;
+  bool (*supported)();
+};
+
+#if defined(__x86_64__) || defined(_M_X64)
+constexpr const char* kBaselineName = "sse2";
+#elif defined(__aarch64__) || defined(__ARM_NEON)
+constexpr const char* kBaselineName = "neon";
+#else
+constexpr const char* kBaselineName = "generic";
+#endif
+
+bool always()
+{
+  return true;
+}
+
+const std::vector<SimdTarget>& simdTargets()
+{
+  static const std::vector<SimdTarget> targets = [] {
+    std::vector<SimdTarget> t{ { kBaselineName, &detail::generic::accumulateRows, &always } };
+#if defined(HFR_EGOMOTION_X86_KERNELS)
+    __builtin_cpu_init();
+    t.push_back({ "avx2", &detail::avx2::accumulateRows,
+                  [] { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); } });
+    t.push_back({ "avx512", &detail::avx512::accumulateRows, [] { return __builtin_cpu_supports("avx512f") != 0; } });
+#endif
+    return t;
+  }();
+  return targets;
+}
+
+// The widest supported target, or the one HFR_EGOMOTION_SIMD names.
+size_t initialTarget()
+{
+  const auto& t = simdTargets();
+  size_t best = 0;
+  for (size_t i = 0; i < t.size(); ++i)
+    if (t[i].supported())
+      best = i;
+  if (const char* env = std::getenv("HFR_EGOMOTION_SIMD"))
+  {
+    const std::string want = env == std::string("generic") ? kBaselineName : env;
+    for (size_t i = 0; i < t.size(); ++i)
+      if (want == t[i].name && t[i].supported())
+        return i;
+    std::cerr << "hfr_egomotion: HFR_EGOMOTION_SIMD=" << env << " is not available on this CPU or build; using "
+              << t[best].name << "\n";
+  }
+  return best;
+}
+
+std::atomic<size_t>& currentTarget()
+{
+  static std::atomic<size_t> current(initialTarget());
+  return current;
+}
 }  // namespace
+
+std::vector<std::string> availableSimdTargets()
+{
+  std::vector<std::string> out;
+  for (const SimdTarget& t : simdTargets())
+    if (t.supported())
+      out.push_back(t.name);
+  return out;
+}
+
+std::string simdTarget()
+{
+  return simdTargets()[currentTarget().load()].name;
+}
+
+bool setSimdTarget(const std::string& name)
+{
+  const std::string want = name == "generic" ? kBaselineName : name;
+  const auto& t = simdTargets();
+  for (size_t i = 0; i < t.size(); ++i)
+    if (want == t[i].name && t[i].supported())
+    {
+      currentTarget().store(i);
+      return true;
+    }
+  return false;
+}
+
+namespace detail
+{
+constexpr int kCell = kMomentCell;
 
 void MomentLayout::build(const BasisFlowField& basis, int level)
 {
@@ -32,7 +122,7 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
     t = static_cast<float>(g - cell);
   };
   col_cell.resize(static_cast<size_t>(w));
-  col_a.resize(static_cast<size_t>(w));
+  col_a.assign(static_cast<size_t>(w + kMomentPad), 0.f);  // padded: read by whole vectors
   row_cell.resize(static_cast<size_t>(h));
   row_b.resize(static_cast<size_t>(h));
   for (int c = 0; c < w; ++c)
@@ -44,18 +134,34 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
     cell_begin[static_cast<size_t>(col_cell[static_cast<size_t>(c)])] = c;
   for (int i = cols - 3; i >= 0; --i)  // cells no column falls in start where the next one does
     cell_begin[static_cast<size_t>(i)] = std::min(cell_begin[static_cast<size_t>(i)], cell_begin[static_cast<size_t>(i + 1)]);
+  cw = w + kMomentPad;
+  col_weights.assign(static_cast<size_t>(5 * cw), 0.f);
+  for (int c = 0; c < w; ++c)
+  {
+    const float a = col_a[static_cast<size_t>(c)], A0 = 1.f - a;
+    const float wt[5] = { A0 * A0, A0 * a, a * a, A0, a };
+    for (int k = 0; k < 5; ++k)
+      col_weights[static_cast<size_t>(k * cw + c)] = wt[k];
+  }
   const float inv_s = static_cast<float>(1.0 / s);
   nodes = basis.data();
   for (float& v : nodes)
     v *= inv_s;
+  nodes_xy.resize(nodes.size());
+  for (size_t n = 0; n < nodes.size() / (2 * static_cast<size_t>(k)); ++n)
+    for (int d = 0; d < k; ++d)
+    {
+      nodes_xy[n * 2 * k + d] = nodes[n * 2 * k + 2 * d];
+      nodes_xy[n * 2 * k + k + d] = nodes[n * 2 * k + 2 * d + 1];
+    }
 }
 
 void MomentScratch::resize(const MomentLayout& L)
 {
-  if (col.size() < static_cast<size_t>(kCol * L.w))
-    col.assign(static_cast<size_t>(kCol * L.w), 0.f);
-  if (row.size() < static_cast<size_t>(kRow * L.w) + 4 * static_cast<size_t>(L.cols))
-    row.assign(static_cast<size_t>(kRow * L.w) + 4 * static_cast<size_t>(L.cols), 0.f);
+  if (col.size() < static_cast<size_t>(kMomentCol * L.cw))
+    col.assign(static_cast<size_t>(kMomentCol * L.cw), 0.f);
+  if (row.size() < static_cast<size_t>(4 * L.cols + 3 * L.cw))
+    row.assign(static_cast<size_t>(4 * L.cols + 3 * L.cw), 0.f);
   if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
     nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
   const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kCell;
@@ -63,148 +169,12 @@ void MomentScratch::resize(const MomentLayout& L)
     cell.assign(cells, 0.0);
 }
 
-namespace
-{
-struct RowWeights
-{
-  float bb0, bb1, bb2, b0, b1;  // (1−b)², (1−b)b, b², 1−b, b of the row
-};
-
-inline float robustWeight(const MomentInput& in, float gx, float gy, float dt, float flow_var)
-{
-  const float inv_j = 1.f / (flow_var * (gx * gx + gy * gy) + in.si2);
-  const float e2 = dt * dt * inv_j * in.inv_c2;
-  if (in.loss == RobustLoss::Cauchy)
-    return 1.f / (1.f + e2);
-  if (in.loss == RobustLoss::Tukey)
-    return e2 < 1.f ? (1.f - e2) * (1.f - e2) : 0.f;
-  return 1.f;
-}
-
-// Four lanes of floats (GCC/Clang vector extensions: SSE2 on x86-64, NEON on ARM).
-typedef float v4 __attribute__((vector_size(16)));
-inline v4 load4(const float* p)
-{
-  v4 v;
-  std::memcpy(&v, p, sizeof(v));
-  return v;
-}
-inline void add4(float* p, v4 v)
-{
-  v4 o;
-  std::memcpy(&o, p, sizeof(o));
-  o += v;
-  std::memcpy(p, &o, sizeof(o));
-}
-
-// The elementwise part: one row's pixels into the per-column accumulators, four columns at a
-// time, then the remaining columns one by one (the same arithmetic).
-template <RobustLoss Loss, typename T>
-inline void pixelAccumulate(const T gx, const T gy, const T dt, const T val, const T rvc, const T ut2, float su2,
-                            float si2, float tex2, float inv_c2, const RowWeights& rw, float* const* acc, int c)
-{
-  const T grad2 = gx * gx + gy * gy;
-  const T fv = su2 + rvc * ut2;
-  const T inv_j = 1.f / (fv * grad2 + si2);
-  T wt = inv_j * 0.f + 1.f;
-  if (Loss == RobustLoss::Cauchy)
-    wt = 1.f / (1.f + dt * dt * inv_j * inv_c2);
-  else if (Loss == RobustLoss::Tukey)
-  {
-    const T e2 = dt * dt * inv_j * inv_c2;
-    const T t = 1.f - e2;
-    wt = e2 < 1.f ? t * t : t * 0.f;
-  }
-  const T ww = inv_j * wt * val;
-  const T pxx = ww * gx * gx, pxy = ww * gx * gy, pyy = ww * gy * gy;
-  const T qx = ww * gx * dt, qy = ww * gy * dt;
-  const T terms[17] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1, pyy * rw.bb1,
-                        pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,   qy * rw.b0,   qx * rw.b1,
-                        qy * rw.b1,   val,          grad2 >= tex2 ? val : val * 0.f, val * dt * dt, val * wt };
-  for (int q = 0; q < 17; ++q)
-  {
-    if constexpr (std::is_same<T, float>::value)
-      acc[q][c] += terms[q];
-    else
-      add4(acc[q] + c, terms[q]);
-  }
-}
-
-template <RobustLoss Loss>
-void rowAccumulate(const MomentInput& in, const RowWeights& rw, const float* rv, MomentScratch& s, int c0, int c1,
-                   int w)
-{
-  const float* gxr = s.row.data();
-  const float* gyr = gxr + w;
-  const float* dtr = gyr + w;
-  const float* valr = dtr + w;
-  const float* utr = valr + w;
-  float* acc[17];
-  for (int q = 0; q < 17; ++q)
-    acc[q] = s.col.data() + static_cast<size_t>(q) * w;
-  int c = c0;
-  for (; c + 4 <= c1; c += 4)
-    pixelAccumulate<Loss, v4>(load4(gxr + c), load4(gyr + c), load4(dtr + c), load4(valr + c), load4(rv + c),
-                              load4(utr + c), in.su2, in.si2, in.tex2, in.inv_c2, rw, acc, c);
-  for (; c < c1; ++c)
-    pixelAccumulate<Loss, float>(gxr[c], gyr[c], dtr[c], valr[c], rv[c], utr[c], in.su2, in.si2, in.tex2, in.inv_c2,
-                                 rw, acc, c);
-}
-
-// Adds the column accumulators of cell row j into the cells' sums and clears them.
-void flush(const MomentLayout& L, int j, int c0, int c1, MomentScratch& s)
-{
-  const int w = L.w;
-  float* col = s.col.data();
-  for (int i = 0; i < L.cols - 1; ++i)
-  {
-    const int a0 = std::max(c0, L.cell_begin[static_cast<size_t>(i)]);
-    const int a1 = std::min(c1, L.cell_begin[static_cast<size_t>(i + 1)]);
-    if (a0 >= a1)
-      continue;
-    double acc[kCell] = {};
-    for (int c = a0; c < a1; ++c)
-    {
-      const float a = L.col_a[static_cast<size_t>(c)], A0 = 1.f - a;
-      const float AA[3] = { A0 * A0, A0 * a, a * a }, A[2] = { A0, a };
-      for (int aa = 0; aa < 3; ++aa)
-        for (int q = 0; q < 9; ++q)
-          acc[aa * 9 + q] += static_cast<double>(col[q * w + c] * AA[aa]);
-      for (int x = 0; x < 2; ++x)
-        for (int q = 0; q < 4; ++q)
-          acc[27 + x * 4 + q] += static_cast<double>(col[(9 + q) * w + c] * A[x]);
-    }
-    double* cell = &s.cell[(static_cast<size_t>(j) * (L.cols - 1) + i) * kCell];
-    for (int m = 0; m < kCell; ++m)
-      cell[m] += acc[m];
-  }
-  double sums[4] = {};
-  for (int q = 0; q < 4; ++q)
-    for (int c = c0; c < c1; ++c)
-      sums[q] += col[(13 + q) * w + c];
-  s.pixels += sums[0];
-  s.textured += sums[1];
-  s.dt2 += sums[2];
-  s.wsum += sums[3];
-  std::fill(s.col.begin(), s.col.begin() + kCol * w, 0.f);
-}
-}  // namespace
-
 void accumulateMoments(const MomentInput& in, MomentScratch& s)
 {
   const MomentLayout& L = *in.layout;
-  const int w = L.w, h = L.h, K = L.k, B = in.border;
-  const int c0 = B, c1 = w - B;
+  const int K = L.k;
   std::fill(s.cell.begin(), s.cell.end(), 0.0);
-  std::fill(s.col.begin(), s.col.begin() + kCol * w, 0.f);
-  s.pixels = s.textured = s.dt2 = s.wsum = 0.0;
-  float* gxr = s.row.data();
-  float* gyr = gxr + w;
-  float* dtr = gyr + w;
-  float* valr = dtr + w;
-  float* utr = valr + w;
-  const float* zeros = utr + w;  // never written: the basis uncertainty of a basis without one
-  float* nodeflow = utr + 2 * w;  // per node column of the current row: u, v, translational u, v
+  std::fill(s.col.begin(), s.col.begin() + kMomentCol * L.cw, 0.f);
   if (in.warp)
   {
     // Per node: the flow of the current estimate and of its translational part (level px).
@@ -230,109 +200,77 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
       f[3] = vt;
     }
   }
-  const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
-  const cv::Mat &cb = in.cur->blurred, &cgx = in.cur->gx, &cgy = in.cur->gy;
-  const size_t cstep = cb.step1();
-  int current = -1;
-  for (int r = in.r0; r < in.r1; ++r)
-  {
-    const int j = L.row_cell[static_cast<size_t>(r)];
-    if (j != current)
-    {
-      if (current >= 0)
-        flush(L, current, c0, c1, s);
-      current = j;
-    }
-    const float b = L.row_b[static_cast<size_t>(r)], B0 = 1.f - b;
-    const float bb0 = B0 * B0, bb1 = B0 * b, bb2 = b * b;
-    const float* pb = in.prev->blurred.ptr<float>(r);
-    const float* pgx = in.prev->gx.ptr<float>(r);
-    const float* pgy = in.prev->gy.ptr<float>(r);
-    if (!in.warp)
-    {
-      const float* qb = cb.ptr<float>(r);
-      const float* qgx = cgx.ptr<float>(r);
-      const float* qgy = cgy.ptr<float>(r);
-      for (int c = c0; c < c1; ++c)
-      {
-        gxr[c] = 0.5f * (pgx[c] + qgx[c]);
-        gyr[c] = 0.5f * (pgy[c] + qgy[c]);
-        dtr[c] = qb[c] - pb[c];
-        valr[c] = 1.f;
-        utr[c] = 0.f;
-      }
-    }
-    else
-    {
-      // The nodes' flows W_n y (computed once per pass) interpolated to this row.
-      const float* n0 = &s.nodeflow[static_cast<size_t>(j) * L.cols * 4];
-      const float* n1 = n0 + static_cast<size_t>(L.cols) * 4;
-      for (int q = 0; q < 4 * L.cols; ++q)
-        nodeflow[q] = B0 * n0[q] + b * n1[q];
-      for (int c = c0; c < c1; ++c)
-      {
-        const int i = L.col_cell[static_cast<size_t>(c)];
-        const float a = L.col_a[static_cast<size_t>(c)], A0 = 1.f - a;
-        const float* f = &nodeflow[4 * i];
-        const float u = A0 * f[0] + a * f[4], v = A0 * f[1] + a * f[5];
-        const float ut = A0 * f[2] + a * f[6], vt = A0 * f[3] + a * f[7];
-        utr[c] = ut * ut + vt * vt;
-        const float xs = c + u, ys = r + v;
-        if (!(xs >= 0.f && xs <= xmax && ys >= 0.f && ys <= ymax))
-        {
-          gxr[c] = gyr[c] = dtr[c] = valr[c] = 0.f;
-          continue;
-        }
-        const BilinearTap sample(xs, ys, w, h, cstep);
-        gxr[c] = 0.5f * (pgx[c] + sample(cgx));
-        gyr[c] = 0.5f * (pgy[c] + sample(cgy));
-        dtr[c] = sample(cb) - pb[c];
-        valr[c] = 1.f;
-      }
-    }
-    // Per pixel: weight, products, and the column accumulators (elementwise over the row).
-    const float* rv = in.relvar ? in.relvar + static_cast<size_t>(r) * w : zeros;
-    const RowWeights rw{ bb0, bb1, bb2, B0, b };
-    switch (in.loss)
-    {
-      case RobustLoss::Cauchy: rowAccumulate<RobustLoss::Cauchy>(in, rw, rv, s, c0, c1, w); break;
-      case RobustLoss::Tukey: rowAccumulate<RobustLoss::Tukey>(in, rw, rv, s, c0, c1, w); break;
-      default: rowAccumulate<RobustLoss::L2>(in, rw, rv, s, c0, c1, w); break;
-    }
-    if (in.weights)
-    {
-      // The robust weight of each pixel used (recomputed: it keeps the loop above store-free).
-      float* wout = in.weights + static_cast<size_t>(r) * w;
-      for (int c = c0; c < c1; ++c)
-        if (valr[c] > 0.f)
-          wout[c] = robustWeight(in, gxr[c], gyr[c], dtr[c], in.su2 + rv[c] * utr[c]);
-    }
-  }
-  if (current >= 0)
-    flush(L, current, c0, c1, s);
+  for (const PyramidLevel* p : { in.prev, in.cur })
+    if (p->gx.step1() != p->blurred.step1() || p->gy.step1() != p->blurred.step1())
+      throw std::invalid_argument("a pyramid level's blurred image and gradients must have the same row step");
+  MomentKernelArgs a{};
+  a.w = L.w;
+  a.h = L.h;
+  a.cols = L.cols;
+  a.c0 = in.border;
+  a.c1 = L.w - in.border;
+  a.r0 = in.r0;
+  a.r1 = in.r1;
+  a.col_cell = L.col_cell.data();
+  a.row_cell = L.row_cell.data();
+  a.row_b = L.row_b.data();
+  a.cell_begin = L.cell_begin.data();
+  a.col_weights = L.col_weights.data();
+  a.col_a = L.col_a.data();
+  a.pb = in.prev->blurred.ptr<float>();
+  a.pgx = in.prev->gx.ptr<float>();
+  a.pgy = in.prev->gy.ptr<float>();
+  a.cb = in.cur->blurred.ptr<float>();
+  a.cgx = in.cur->gx.ptr<float>();
+  a.cgy = in.cur->gy.ptr<float>();
+  a.pstep = in.prev->blurred.step1();
+  a.cstep = in.cur->blurred.step1();
+  a.relvar = in.relvar;
+  a.su2 = in.su2;
+  a.si2 = in.si2;
+  a.tex2 = in.tex2;
+  a.inv_c2 = in.inv_c2;
+  a.loss = in.loss == RobustLoss::Cauchy ? 1 : in.loss == RobustLoss::Tukey ? 2 : 0;
+  a.nodeflow = in.warp ? s.nodeflow.data() : nullptr;
+  a.weights = in.weights;
+  a.cw = L.cw;
+  a.col = s.col.data();
+  a.row = s.row.data();
+  a.cell = s.cell.data();
+  simdTargets()[currentTarget().load(std::memory_order_relaxed)].kernel(a);
+  s.pixels = a.pixels;
+  s.textured = a.textured;
+  s.dt2 = a.dt2;
+  s.wsum = a.wsum;
 }
 
-void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H, double* b,
-                    std::vector<double>& np)
+namespace
 {
-  const int K = L.k, nc = L.cols - 1, nr = L.rows - 1, nodes = L.cols * L.rows;
-  // Node-pair moments M_{nn'} (9 neighbour slots × 3) and V_n (2) per node.
-  np.assign(static_cast<size_t>(nodes) * 29, 0.0);
-  for (int j = 0; j < nr; ++j)
-    for (int i = 0; i < nc; ++i)
+// Per node n: its node-pair moments M_{nn'} (9 neighbour slots × 3) and V_n (2), gathered from
+// the (up to) four cells it is a corner of; then T_n = Σ_{n'} M_{nn'} W_n' and
+// H += W_nᵀ T_n, b −= W_nᵀ V_n. Nothing is stored per node.
+template <int K>
+void combineK(const MomentLayout& L, const double* cells, double* H, double* b)
+{
+  const int nc = L.cols - 1, nr = L.rows - 1;
+  constexpr int NH = K * (K + 1) / 2;
+  double Hl[NH] = {}, bl[K] = {};
+  const double* wxy = L.nodes_xy.data();
+  for (int jn = 0; jn < L.rows; ++jn)
+    for (int in = 0; in < L.cols; ++in)
     {
-      double cell[kCell] = {};
-      for (int t = 0; t < nbands; ++t)
-      {
-        const double* c = &bands[static_cast<size_t>(t)].cell[(static_cast<size_t>(j) * nc + i) * kCell];
-        for (int m = 0; m < kCell; ++m)
-          cell[m] += c[m];
-      }
+      double p[29] = {};
       for (int y = 0; y < 2; ++y)
+      {
+        const int j = jn - y;
+        if (j < 0 || j >= nr)
+          continue;
         for (int x = 0; x < 2; ++x)
         {
-          const int n = (j + y) * L.cols + (i + x);
-          double* p = &np[static_cast<size_t>(n) * 29];
+          const int i = in - x;
+          if (i < 0 || i >= nc)
+            continue;
+          const double* cell = cells + (static_cast<size_t>(j) * nc + i) * kCell;  // n is its corner (x, y)
           for (int y2 = 0; y2 < 2; ++y2)
             for (int x2 = 0; x2 < 2; ++x2)
             {
@@ -344,17 +282,8 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
           p[27] += cell[27 + x * 4 + y * 2];
           p[28] += cell[27 + x * 4 + y * 2 + 1];
         }
-    }
-  const int NH = K * (K + 1) / 2;
-  std::fill(H, H + NH, 0.0);
-  std::fill(b, b + K, 0.0);
-  double T[2][6];
-  for (int jn = 0; jn < L.rows; ++jn)
-    for (int in = 0; in < L.cols; ++in)
-    {
-      const int n = jn * L.cols + in;
-      const double* p = &np[static_cast<size_t>(n) * 29];
-      std::fill(&T[0][0], &T[0][0] + 12, 0.0);
+      }
+      double T0[K] = {}, T1[K] = {};
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx)
         {
@@ -362,24 +291,53 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
           if (i2 < 0 || j2 < 0 || i2 >= L.cols || j2 >= L.rows)
             continue;
           const double* m = &p[((dx + 1) + 3 * (dy + 1)) * 3];
-          if (m[0] == 0.0 && m[1] == 0.0 && m[2] == 0.0)
-            continue;
-          const float* W2 = &L.nodes[(static_cast<size_t>(j2) * L.cols + i2) * 2 * K];
+          const double* W2 = wxy + (static_cast<size_t>(j2) * L.cols + i2) * 2 * K;
           for (int q = 0; q < K; ++q)
           {
-            T[0][q] += m[0] * W2[2 * q] + m[1] * W2[2 * q + 1];
-            T[1][q] += m[1] * W2[2 * q] + m[2] * W2[2 * q + 1];
+            T0[q] += m[0] * W2[q] + m[1] * W2[K + q];
+            T1[q] += m[1] * W2[q] + m[2] * W2[K + q];
           }
         }
-      const float* W1 = &L.nodes[static_cast<size_t>(n) * 2 * K];
+      const double* W1 = wxy + (static_cast<size_t>(jn) * L.cols + in) * 2 * K;
       int idx = 0;
-      for (int pdof = 0; pdof < K; ++pdof)
+      for (int d = 0; d < K; ++d)
       {
-        for (int q = 0; q <= pdof; ++q)
-          H[idx++] += W1[2 * pdof] * T[0][q] + W1[2 * pdof + 1] * T[1][q];
-        b[pdof] -= W1[2 * pdof] * p[27] + W1[2 * pdof + 1] * p[28];
+        for (int q = 0; q <= d; ++q)
+          Hl[idx++] += W1[d] * T0[q] + W1[K + d] * T1[q];
+        bl[d] -= W1[d] * p[27] + W1[K + d] * p[28];
       }
     }
+  std::copy(Hl, Hl + NH, H);
+  std::copy(bl, bl + K, b);
+}
+}  // namespace
+
+void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H, double* b,
+                    std::vector<double>& np)
+{
+  // The bands' cell sums, added in band order.
+  const double* cells = bands[0].cell.data();
+  if (nbands > 1)
+  {
+    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kCell;
+    np.assign(cells, cells + n);
+    for (int t = 1; t < nbands; ++t)
+    {
+      const double* c = bands[static_cast<size_t>(t)].cell.data();
+      for (size_t m = 0; m < n; ++m)
+        np[m] += c[m];
+    }
+    cells = np.data();
+  }
+  switch (L.k)
+  {
+    case 1: combineK<1>(L, cells, H, b); break;
+    case 2: combineK<2>(L, cells, H, b); break;
+    case 3: combineK<3>(L, cells, H, b); break;
+    case 4: combineK<4>(L, cells, H, b); break;
+    case 5: combineK<5>(L, cells, H, b); break;
+    default: combineK<6>(L, cells, H, b); break;
+  }
 }
 }  // namespace detail
 }  // namespace hfr_egomotion

@@ -12,7 +12,8 @@
 // b is constant along a row and a along a column: per-column accumulators over the rows of a
 // cell row (elementwise, so they vectorise), reduced across each cell's columns when the cell
 // row ends. The pixels' flows for warping are the same bilinear interpolation of the nodes'
-// flows W_n y. Nothing of size h·w·2K is read per frame.
+// flows W_n y. Nothing of size h·w·2K is read per frame. The per-row pass is moment_kernel.inc,
+// built per instruction set.
 #pragma once
 
 #include <vector>
@@ -22,6 +23,7 @@
 #include "hfr_egomotion/basis_flow.h"
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/gradients.h"
+#include "moment_kernel.h"
 
 namespace hfr_egomotion
 {
@@ -33,19 +35,22 @@ struct MomentLayout
   int w = 0, h = 0;        ///< level image size
   int cols = 0, rows = 0;  ///< grid nodes
   int k = 0;
+  int cw = 0;              ///< stride of the per-column arrays: w + kMomentPad
   std::vector<int> col_cell, row_cell;  ///< cell index of each column and row
-  std::vector<float> col_a, row_b;      ///< in-cell coordinates
+  std::vector<float> col_a, row_b;      ///< in-cell coordinates (col_a padded to cw)
+  std::vector<float> col_weights;       ///< 5 rows of stride cw: (1−a)², (1−a)a, a², 1−a, a
   std::vector<int> cell_begin;          ///< first column of each cell (cols − 1 cells, + end)
   std::vector<float> nodes;             ///< cols·rows·2K, flows in this level's pixels
+  std::vector<double> nodes_xy;         ///< the same per node as K u's, then K v's
   void build(const BasisFlowField& basis, int level);
 };
 
 /// Per-band working memory, allocated once.
 struct MomentScratch
 {
-  std::vector<float> col;    ///< 13 per-column accumulators (+ 4 counters), 17·w
-  std::vector<float> row;    ///< per-row pixel data, 10·w
-  std::vector<double> cell;  ///< 35 sums per cell
+  std::vector<float> col;       ///< kMomentCol per-column accumulators of stride cw
+  std::vector<float> row;       ///< per-row flows of the warped pass
+  std::vector<double> cell;     ///< kMomentCell sums per cell
   std::vector<float> nodeflow;  ///< per node: flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
   void resize(const MomentLayout& L);
@@ -73,7 +78,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s);
 
 /// H (K×K, packed lower triangle row by row: (0,0), (1,0), (1,1), …) and b from the bands' sums,
 /// added in band order.
-/// `np` is working memory.
+/// `np` is working memory (the bands' sum when there are several).
 void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H,
                     double* b, std::vector<double>& np);
 }  // namespace detail

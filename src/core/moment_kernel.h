@@ -1,0 +1,63 @@
+// The per-row pass of the moment accumulation (moment_accumulation.h), compiled once per
+// instruction set (moment_kernel.inc) and chosen at run time (simd.h). The interface is plain
+// pointers and numbers on purpose: the instruction-set-specific translation units include no
+// library header with inline code, so the linker cannot merge an AVX-512 copy of an inline
+// function into code that runs on a CPU without it.
+#pragma once
+
+#include <cstddef>
+
+namespace hfr_egomotion
+{
+namespace detail
+{
+constexpr int kMomentCol = 17;   ///< per-column accumulators: 9 P, 4 Q, pixels, textured, Dt², weight
+constexpr int kMomentCell = 35;  ///< per cell: 27 P sums, 8 Q sums
+constexpr int kMomentPad = 16;   ///< padding of every per-column array: the widest vector
+
+struct MomentKernelArgs
+{
+  // Level geometry (MomentLayout).
+  int w, h, cols;                  ///< level size, grid node columns
+  int c0, c1, r0, r1;              ///< accumulated columns and this band's rows
+  const int* col_cell;             ///< cell index of each column
+  const int* row_cell;             ///< cell index of each row
+  const float* row_b;              ///< in-cell row coordinate
+  const int* cell_begin;           ///< first column of each cell (cols − 1 cells, + end)
+  const float* col_weights;        ///< 5 rows of stride cw: (1−a)², (1−a)a, a², 1−a, a per column
+  const float* col_a;              ///< in-cell column coordinate
+  // Images of the two frames (floats; steps in floats).
+  const float *pb, *pgx, *pgy;
+  const float *cb, *cgx, *cgy;
+  size_t pstep, cstep;
+  const float* relvar;             ///< h·w basis uncertainty (step w), or null
+  float su2, si2, tex2, inv_c2;
+  int loss;                        ///< 0 L2, 1 Cauchy, 2 Tukey
+  const float* nodeflow;           ///< warped pass: per node u, v, translational u, v; else null
+  float* weights;                  ///< h·w robust weights out (step w), or null
+  // Working memory (MomentScratch) and results.
+  int cw;                          ///< stride of the per-column arrays: w + kMomentPad
+  float* col;                      ///< kMomentCol rows of stride cw, zero on entry
+  float* row;                      ///< 8 rows of stride cw
+  double* cell;                    ///< (cols − 1)·(rows − 1)·kMomentCell, zeroed by the caller
+  double pixels, textured, dt2, wsum;
+};
+
+using MomentKernel = void (*)(MomentKernelArgs&);
+
+namespace generic
+{
+void accumulateRows(MomentKernelArgs& a);
+}
+#if defined(HFR_EGOMOTION_X86_KERNELS)
+namespace avx2
+{
+void accumulateRows(MomentKernelArgs& a);
+}
+namespace avx512
+{
+void accumulateRows(MomentKernelArgs& a);
+}
+#endif
+}  // namespace detail
+}  // namespace hfr_egomotion

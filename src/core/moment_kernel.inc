@@ -1,0 +1,344 @@
+// The per-row pass of the moment accumulation, written once for a vector of HFR_MOMENT_LANES
+// floats (GCC/Clang vector extensions) and compiled once per instruction set: included by
+// moment_kernel_*.cpp, each with its own compiler flags and namespace (HFR_MOMENT_NAMESPACE).
+// Everything here has internal linkage or lives in that namespace, and nothing calls an inline
+// function of another header (moment_kernel.h).
+//
+// Per row: the pixels' gradients, temporal difference and weight, four columns at a time (or
+// eight, sixteen), into per-column accumulators weighted by the row's in-cell coordinate b;
+// when a cell row ends, each cell's columns are reduced with the a-weights into its 35 sums.
+// The warped pass samples the current frame at x + W(x) y bilinearly; where the lanes of a
+// vector share their integer offset (the flow changes slowly across the image) the four taps
+// are vector loads, elsewhere each lane is sampled on its own.
+#include "moment_kernel.h"
+
+#ifndef HFR_MOMENT_LANES
+#error "HFR_MOMENT_LANES must be defined"
+#endif
+
+namespace hfr_egomotion
+{
+namespace detail
+{
+namespace HFR_MOMENT_NAMESPACE
+{
+namespace
+{
+constexpr int V = HFR_MOMENT_LANES;
+typedef float vf __attribute__((vector_size(4 * V)));
+typedef int vi __attribute__((vector_size(4 * V)));
+
+inline vf ld(const float* p)
+{
+  vf v;
+  __builtin_memcpy(&v, p, sizeof(v));
+  return v;
+}
+inline void addTo(float* p, vf v)
+{
+  vf o;
+  __builtin_memcpy(&o, p, sizeof(o));
+  o += v;
+  __builtin_memcpy(p, &o, sizeof(o));
+}
+inline vf splat(float s)
+{
+  return vf{} + s;
+}
+inline vf laneIndex()
+{
+  vf v{};
+  for (int l = 0; l < V; ++l)
+    v[l] = static_cast<float>(l);
+  return v;
+}
+// (a0 + a1, a2 + a3, …, b0 + b1, b2 + b3, …)
+inline vf pairSums(vf a, vf b)
+{
+  vi even, odd;
+  for (int l = 0; l < V; ++l)
+  {
+    even[l] = 2 * l;
+    odd[l] = 2 * l + 1;
+  }
+  return __builtin_shuffle(a, b, even) + __builtin_shuffle(a, b, odd);
+}
+
+// Lane l of the result is the sum of the lanes of x[l], for V vectors x (overwritten): a tree
+// of V − 1 pair sums instead of V horizontal sums.
+inline vf laneSums(vf* x)
+{
+  for (int n = V; n > 1; n /= 2)
+    for (int i = 0; i < n / 2; ++i)
+      x[i] = pairSums(x[2 * i], x[2 * i + 1]);
+  return x[0];
+}
+
+struct RowWeights
+{
+  float bb0, bb1, bb2, b0, b1;  // (1−b)², (1−b)b, b², 1−b, b of the row
+};
+
+// One vector of pixels into the per-column accumulators at column c; returns the robust weight.
+template <int Loss>
+inline vf pixel(vf gx, vf gy, vf dt, vf val, vf rvc, vf ut2, const MomentKernelArgs& a, const RowWeights& rw, int c)
+{
+  const vf grad2 = gx * gx + gy * gy;
+  const vf fv = a.su2 + rvc * ut2;
+  const vf inv_j = 1.f / (fv * grad2 + a.si2);
+  vf wt = splat(1.f);
+  if (Loss == 1)
+    wt = 1.f / (1.f + dt * dt * inv_j * a.inv_c2);
+  else if (Loss == 2)
+  {
+    const vf e2 = dt * dt * inv_j * a.inv_c2;
+    const vf t = 1.f - e2;
+    wt = e2 < 1.f ? t * t : splat(0.f);
+  }
+  const vf ww = inv_j * wt * val;
+  const vf pxx = ww * gx * gx, pxy = ww * gx * gy, pyy = ww * gy * gy;
+  const vf qx = ww * gx * dt, qy = ww * gy * dt;
+  const vf terms[kMomentCol] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1, pyy * rw.bb1,
+                                 pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,   qy * rw.b0,   qx * rw.b1,
+                                 qy * rw.b1,   val,          grad2 >= a.tex2 ? val : splat(0.f),
+                                 val * dt * dt, val * wt };
+  float* col = a.col + c;
+  for (int q = 0; q < kMomentCol; ++q)
+    addTo(col + static_cast<size_t>(q) * a.cw, terms[q]);
+  return wt;
+}
+
+inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
+{
+  float* out = a.weights + static_cast<size_t>(r) * a.w;
+  for (int l = 0; l < V; ++l)
+    if (ok[l])
+      out[c + l] = wt[l];
+}
+
+// A row without warping: both frames at the same pixel.
+template <int Loss>
+void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
+{
+  const float* pb = a.pb + static_cast<size_t>(r) * a.pstep;
+  const float* pgx = a.pgx + static_cast<size_t>(r) * a.pstep;
+  const float* pgy = a.pgy + static_cast<size_t>(r) * a.pstep;
+  const float* qb = a.cb + static_cast<size_t>(r) * a.cstep;
+  const float* qgx = a.cgx + static_cast<size_t>(r) * a.cstep;
+  const float* qgy = a.cgy + static_cast<size_t>(r) * a.cstep;
+  const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
+  const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
+  const float end = static_cast<float>(a.c1);
+  // The last vector may reach past c1 (and the row's end, into the next row of the image):
+  // those lanes are read but weigh nothing.
+  for (int c = a.c0; c < a.c1; c += V)
+  {
+    const vi ok = lane + static_cast<float>(c) < end;
+    const vf val = ok ? one : zero;
+    const vf gx = 0.5f * (ld(pgx + c) + ld(qgx + c));
+    const vf gy = 0.5f * (ld(pgy + c) + ld(qgy + c));
+    const vf dt = ld(qb + c) - ld(pb + c);
+    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ld(rv + c) : zero, zero, a, rw, c);
+    if (a.weights)
+      storeWeights(a, r, c, wt, ok);
+  }
+}
+
+// A row of the warped pass: the current frame sampled at x + W(x) y.
+template <int Loss>
+void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw)
+{
+  const int cols = a.cols;
+  float* nf = a.row;  // per node column of this row: u, v, translational u, v
+  float* ub = nf + 4 * cols;
+  float* vb = ub + a.cw;
+  float* tb = vb + a.cw;
+  const float* n0 = a.nodeflow + static_cast<size_t>(j) * cols * 4;
+  const float* n1 = n0 + static_cast<size_t>(cols) * 4;
+  const float B0 = 1.f - b;
+  for (int q = 0; q < 4 * cols; ++q)
+    nf[q] = B0 * n0[q] + b * n1[q];
+  // The flows are linear in a within a cell: one vector expression per cell's columns. A
+  // vector that runs past its cell's end is overwritten by the next cell (the last one's runs
+  // into the padding).
+  for (int i = 0; i < cols - 1; ++i)
+  {
+    const int e = a.cell_begin[i + 1];
+    const float* f = nf + 4 * i;
+    for (int c = a.cell_begin[i]; c < e; c += V)
+    {
+      const vf x = ld(a.col_a + c), A0 = 1.f - x;
+      const vf u = A0 * f[0] + x * f[4], v = A0 * f[1] + x * f[5];
+      const vf ut = A0 * f[2] + x * f[6], vt = A0 * f[3] + x * f[7];
+      __builtin_memcpy(ub + c, &u, sizeof(u));
+      __builtin_memcpy(vb + c, &v, sizeof(v));
+      const vf t2 = ut * ut + vt * vt;
+      __builtin_memcpy(tb + c, &t2, sizeof(t2));
+    }
+  }
+  for (int c = a.c1; c < a.c1 + V; ++c)
+    ub[c] = vb[c] = tb[c] = 0.f;
+
+  const float* pb = a.pb + static_cast<size_t>(r) * a.pstep;
+  const float* pgx = a.pgx + static_cast<size_t>(r) * a.pstep;
+  const float* pgy = a.pgy + static_cast<size_t>(r) * a.pstep;
+  const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
+  const size_t cs = a.cstep;
+  const float xmax = static_cast<float>(a.w - 1), ymax = static_cast<float>(a.h - 1);
+  const float end = static_cast<float>(a.c1), rf = static_cast<float>(r);
+  const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
+  for (int c = a.c0; c < a.c1; c += V)
+  {
+    const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = rf + ld(vb + c);
+    const vi ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & (lane + static_cast<float>(c) < end);
+    // Clamped into the image (NaN to 0) before the conversion, so every lane has valid taps.
+    const vf xc = xs >= 0.f ? (xs <= xmax ? xs : splat(xmax)) : zero;
+    const vf yc = ys >= 0.f ? (ys <= ymax ? ys : splat(ymax)) : zero;
+    vi x0 = __builtin_convertvector(xc, vi), y0 = __builtin_convertvector(yc, vi);
+    x0 = x0 < a.w - 1 ? x0 : x0 * 0 + (a.w - 2);
+    y0 = y0 < a.h - 1 ? y0 : y0 * 0 + (a.h - 2);
+    const vf ax = xc - __builtin_convertvector(x0, vf), by = yc - __builtin_convertvector(y0, vf);
+    const vf w00 = (1.f - ax) * (1.f - by), w10 = ax * (1.f - by), w01 = (1.f - ax) * by, w11 = ax * by;
+    const int dx = x0[0], dy = y0[0];
+    bool shared = true;
+    for (int l = 0; l < V; ++l)
+      shared = shared && ok[l] && x0[l] == dx + l && y0[l] == dy;
+    vf sb, sgx, sgy;
+    if (shared)
+    {
+      const size_t o = static_cast<size_t>(dy) * cs + static_cast<size_t>(dx);
+      auto tap = [&](const float* m) {
+        const float* p = m + o;
+        return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+      };
+      sb = tap(a.cb);
+      sgx = tap(a.cgx);
+      sgy = tap(a.cgy);
+    }
+    else
+    {
+      sb = sgx = sgy = zero;
+      for (int l = 0; l < V; ++l)
+      {
+        if (!ok[l])
+          continue;
+        const size_t o = static_cast<size_t>(y0[l]) * cs + static_cast<size_t>(x0[l]);
+        auto tap = [&](const float* m) {
+          const float* p = m + o;
+          return w00[l] * p[0] + w10[l] * p[1] + w01[l] * p[cs] + w11[l] * p[cs + 1];
+        };
+        sb[l] = tap(a.cb);
+        sgx[l] = tap(a.cgx);
+        sgy[l] = tap(a.cgy);
+      }
+    }
+    const vf val = ok ? one : zero;
+    const vf gx = ok ? 0.5f * (ld(pgx + c) + sgx) : zero;
+    const vf gy = ok ? 0.5f * (ld(pgy + c) + sgy) : zero;
+    const vf dt = ok ? sb - ld(pb + c) : zero;
+    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ld(rv + c) : zero, ld(tb + c), a, rw, c);
+    if (a.weights)
+      storeWeights(a, r, c, wt, ok);
+  }
+}
+
+// Adds the column accumulators of cell row j into the cells' sums and clears them.
+void flush(MomentKernelArgs& a, int j)
+{
+  const size_t cw = static_cast<size_t>(a.cw);
+  const float* col = a.col;
+  const float* cwt = a.col_weights;
+  const vf lane = laneIndex(), zero = splat(0.f);
+  for (int i = 0; i < a.cols - 1; ++i)
+  {
+    const int a0 = a.c0 > a.cell_begin[i] ? a.c0 : a.cell_begin[i];
+    const int a1 = a.c1 < a.cell_begin[i + 1] ? a.c1 : a.cell_begin[i + 1];
+    if (a0 >= a1)
+      continue;
+    constexpr int kGroups = (kMomentCell + V - 1) / V;
+    vf acc[kGroups * V];
+    for (int m = 0; m < kGroups * V; ++m)
+      acc[m] = zero;
+    for (int c = a0; c < a1; c += V)
+    {
+      const vi in = lane + static_cast<float>(c) < static_cast<float>(a1);
+      vf wgt[5];
+      for (int k = 0; k < 5; ++k)
+        wgt[k] = in ? ld(cwt + k * cw + c) : zero;
+      for (int q = 0; q < 9; ++q)
+      {
+        const vf x = ld(col + q * cw + c);
+        acc[q] += x * wgt[0];
+        acc[9 + q] += x * wgt[1];
+        acc[18 + q] += x * wgt[2];
+      }
+      for (int q = 0; q < 4; ++q)
+      {
+        const vf x = ld(col + (9 + q) * cw + c);
+        acc[27 + q] += x * wgt[3];
+        acc[31 + q] += x * wgt[4];
+      }
+    }
+    double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kMomentCell;
+    for (int g = 0; g < kGroups; ++g)
+    {
+      const vf sums = laneSums(acc + g * V);
+      for (int l = 0; l < V && g * V + l < kMomentCell; ++l)
+        cell[g * V + l] += static_cast<double>(sums[l]);
+    }
+  }
+  double sums[4] = { 0.0, 0.0, 0.0, 0.0 };
+  for (int q = 0; q < 4; ++q)
+  {
+    const float* p = col + (13 + q) * cw;
+    for (int c = a.c0; c < a.c1; ++c)
+      sums[q] += p[c];
+  }
+  a.pixels += sums[0];
+  a.textured += sums[1];
+  a.dt2 += sums[2];
+  a.wsum += sums[3];
+  float* z = a.col;
+  for (size_t n = 0; n < kMomentCol * cw; ++n)
+    z[n] = 0.f;
+}
+
+template <int Loss>
+void row(const MomentKernelArgs& a, int r, int j, float b)
+{
+  const float B0 = 1.f - b;
+  const RowWeights rw{ B0 * B0, B0 * b, b * b, B0, b };
+  if (a.nodeflow)
+    rowWarped<Loss>(a, r, j, b, rw);
+  else
+    rowPlain<Loss>(a, r, rw);
+}
+}  // namespace
+
+void accumulateRows(MomentKernelArgs& a)
+{
+  a.pixels = a.textured = a.dt2 = a.wsum = 0.0;
+  int current = -1;
+  for (int r = a.r0; r < a.r1; ++r)
+  {
+    const int j = a.row_cell[r];
+    if (j != current)
+    {
+      if (current >= 0)
+        flush(a, current);
+      current = j;
+    }
+    const float b = a.row_b[r];
+    switch (a.loss)
+    {
+      case 1: row<1>(a, r, j, b); break;
+      case 2: row<2>(a, r, j, b); break;
+      default: row<0>(a, r, j, b); break;
+    }
+  }
+  if (current >= 0)
+    flush(a, current);
+}
+}  // namespace HFR_MOMENT_NAMESPACE
+}  // namespace detail
+}  // namespace hfr_egomotion
