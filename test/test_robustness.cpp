@@ -4,6 +4,7 @@
 // data without the feature) and asserts that it fails the same tolerance. Tolerances come from
 // the measured figures printed as "[ measured ]", with margin.
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 
 #include <gtest/gtest.h>
@@ -294,7 +295,8 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
   const std::string initial = simdTarget();
   const std::vector<std::string> targets = availableSimdTargets();
   ASSERT_FALSE(targets.empty());
-  EXPECT_EQ(targets.back(), initial);  // the widest is the default (HFR_EGOMOTION_SIMD unset)
+  if (!std::getenv("HFR_EGOMOTION_SIMD"))
+    EXPECT_EQ(targets.back(), initial);  // the widest is the default
   EXPECT_FALSE(setSimdTarget("no-such-target"));
   EXPECT_EQ(simdTarget(), initial);
   for (const std::string dofs : { "wz", "vx,wz", "pioneer", "6dof" })

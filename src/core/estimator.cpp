@@ -16,7 +16,8 @@ struct EgomotionEstimator::MomentState
 {
   std::vector<detail::MomentLayout> layout;  // per level
   std::vector<detail::MomentScratch> band;   // per thread band
-  std::vector<double> np;
+  std::vector<double> np;    // the bands' cell sums
+  std::vector<double> work;  // the combination's per-node-row buffers
 };
 
 int EstimatorConfig::pyramidLevels() const
@@ -151,7 +152,10 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
       for (auto& b : moments_->band)
         b.resize(L);
     }
-    moments_->np.reserve(static_cast<size_t>(basis_.gridCols()) * basis_.gridRows() * 29);
+    const size_t K = static_cast<size_t>(basis_.numDofs());
+    moments_->np.reserve(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) * detail::kMomentCell);
+    moments_->work.reserve((29 + 3 * K + K * (K + 1) / 2 + 2 * detail::kMomentCell) *
+                           static_cast<size_t>(basis_.gridCols()));
   }
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)
@@ -413,7 +417,7 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
       detail::accumulateMoments(mi, moments_->band[static_cast<size_t>(t)]);
     });
     double Hp[21], bp[6];
-    detail::combineMoments(L, moments_->band, nb, Hp, bp, moments_->np);
+    detail::combineMoments(L, moments_->band, nb, Hp, bp, moments_->np, moments_->work);
     unpack(Hp, bp, k, acc.H, acc.b);
     double px = 0, tx = 0, d2 = 0, ws = 0;
     for (int t = 0; t < nb; ++t)

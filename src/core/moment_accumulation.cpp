@@ -17,6 +17,7 @@ struct SimdTarget
 {
   const char* name;
   detail::MomentKernel kernel;
+  detail::MomentCombine combine;
   bool (*supported)();
 };
 
@@ -36,12 +37,13 @@ bool always()
 const std::vector<SimdTarget>& simdTargets()
 {
   static const std::vector<SimdTarget> targets = [] {
-    std::vector<SimdTarget> t{ { kBaselineName, &detail::generic::accumulateRows, &always } };
+    std::vector<SimdTarget> t{ { kBaselineName, &detail::generic::accumulateRows, &detail::generic::combine, &always } };
 #if defined(HFR_EGOMOTION_X86_KERNELS)
     __builtin_cpu_init();
-    t.push_back({ "avx2", &detail::avx2::accumulateRows,
+    t.push_back({ "avx2", &detail::avx2::accumulateRows, &detail::avx2::combine,
                   [] { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); } });
-    t.push_back({ "avx512", &detail::avx512::accumulateRows, [] { return __builtin_cpu_supports("avx512f") != 0; } });
+    t.push_back({ "avx512", &detail::avx512::accumulateRows, &detail::avx512::combine,
+                  [] { return __builtin_cpu_supports("avx512f") != 0; } });
 #endif
     return t;
   }();
@@ -147,13 +149,13 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
   nodes = basis.data();
   for (float& v : nodes)
     v *= inv_s;
-  nodes_xy.resize(nodes.size());
-  for (size_t n = 0; n < nodes.size() / (2 * static_cast<size_t>(k)); ++n)
-    for (int d = 0; d < k; ++d)
-    {
-      nodes_xy[n * 2 * k + d] = nodes[n * 2 * k + 2 * d];
-      nodes_xy[n * 2 * k + k + d] = nodes[n * 2 * k + 2 * d + 1];
-    }
+  w_soa.resize(nodes.size());
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+      for (int d = 0; d < k; ++d)
+        for (int c = 0; c < 2; ++c)
+          w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * cols + i] =
+              nodes[(static_cast<size_t>(j) * cols + i) * 2 * k + 2 * d + c];
 }
 
 void MomentScratch::resize(const MomentLayout& L)
@@ -207,6 +209,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   a.w = L.w;
   a.h = L.h;
   a.cols = L.cols;
+  a.rows = L.rows;
   a.c0 = in.border;
   a.c1 = L.w - in.border;
   a.r0 = in.r0;
@@ -244,76 +247,8 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   s.wsum = a.wsum;
 }
 
-namespace
-{
-// Per node n: its node-pair moments M_{nn'} (9 neighbour slots × 3) and V_n (2), gathered from
-// the (up to) four cells it is a corner of; then T_n = Σ_{n'} M_{nn'} W_n' and
-// H += W_nᵀ T_n, b −= W_nᵀ V_n. Nothing is stored per node.
-template <int K>
-void combineK(const MomentLayout& L, const double* cells, double* H, double* b)
-{
-  const int nc = L.cols - 1, nr = L.rows - 1;
-  constexpr int NH = K * (K + 1) / 2;
-  double Hl[NH] = {}, bl[K] = {};
-  const double* wxy = L.nodes_xy.data();
-  for (int jn = 0; jn < L.rows; ++jn)
-    for (int in = 0; in < L.cols; ++in)
-    {
-      double p[29] = {};
-      for (int y = 0; y < 2; ++y)
-      {
-        const int j = jn - y;
-        if (j < 0 || j >= nr)
-          continue;
-        for (int x = 0; x < 2; ++x)
-        {
-          const int i = in - x;
-          if (i < 0 || i >= nc)
-            continue;
-          const double* cell = cells + (static_cast<size_t>(j) * nc + i) * kCell;  // n is its corner (x, y)
-          for (int y2 = 0; y2 < 2; ++y2)
-            for (int x2 = 0; x2 < 2; ++x2)
-            {
-              const int aa = x == x2 ? 2 * x : 1, bb = y == y2 ? 2 * y : 1;
-              const int slot = (x2 - x + 1) + 3 * (y2 - y + 1);
-              for (int k = 0; k < 3; ++k)
-                p[slot * 3 + k] += cell[(aa * 3 + bb) * 3 + k];
-            }
-          p[27] += cell[27 + x * 4 + y * 2];
-          p[28] += cell[27 + x * 4 + y * 2 + 1];
-        }
-      }
-      double T0[K] = {}, T1[K] = {};
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-        {
-          const int i2 = in + dx, j2 = jn + dy;
-          if (i2 < 0 || j2 < 0 || i2 >= L.cols || j2 >= L.rows)
-            continue;
-          const double* m = &p[((dx + 1) + 3 * (dy + 1)) * 3];
-          const double* W2 = wxy + (static_cast<size_t>(j2) * L.cols + i2) * 2 * K;
-          for (int q = 0; q < K; ++q)
-          {
-            T0[q] += m[0] * W2[q] + m[1] * W2[K + q];
-            T1[q] += m[1] * W2[q] + m[2] * W2[K + q];
-          }
-        }
-      const double* W1 = wxy + (static_cast<size_t>(jn) * L.cols + in) * 2 * K;
-      int idx = 0;
-      for (int d = 0; d < K; ++d)
-      {
-        for (int q = 0; q <= d; ++q)
-          Hl[idx++] += W1[d] * T0[q] + W1[K + d] * T1[q];
-        bl[d] -= W1[d] * p[27] + W1[K + d] * p[28];
-      }
-    }
-  std::copy(Hl, Hl + NH, H);
-  std::copy(bl, bl + K, b);
-}
-}  // namespace
-
 void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H, double* b,
-                    std::vector<double>& np)
+                    std::vector<double>& np, std::vector<double>& work)
 {
   // The bands' cell sums, added in band order.
   const double* cells = bands[0].cell.data();
@@ -329,15 +264,10 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
     }
     cells = np.data();
   }
-  switch (L.k)
-  {
-    case 1: combineK<1>(L, cells, H, b); break;
-    case 2: combineK<2>(L, cells, H, b); break;
-    case 3: combineK<3>(L, cells, H, b); break;
-    case 4: combineK<4>(L, cells, H, b); break;
-    case 5: combineK<5>(L, cells, H, b); break;
-    default: combineK<6>(L, cells, H, b); break;
-  }
+  const int K = L.k;
+  work.resize(static_cast<size_t>(29 + 2 * K + K * (K + 1) / 2 + K + 2 * kMomentCell) * L.cols);
+  const MomentCombineArgs a{ L.cols, L.rows, K, cells, L.w_soa.data(), work.data(), H, b };
+  simdTargets()[currentTarget().load(std::memory_order_relaxed)].combine(a);
 }
 }  // namespace detail
 }  // namespace hfr_egomotion

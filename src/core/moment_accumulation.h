@@ -41,7 +41,7 @@ struct MomentLayout
   std::vector<float> col_weights;       ///< 5 rows of stride cw: (1−a)², (1−a)a, a², 1−a, a
   std::vector<int> cell_begin;          ///< first column of each cell (cols − 1 cells, + end)
   std::vector<float> nodes;             ///< cols·rows·2K, flows in this level's pixels
-  std::vector<double> nodes_xy;         ///< the same per node as K u's, then K v's
+  std::vector<double> w_soa;            ///< the same per node row: K rows of u, K of v, cols long
   void build(const BasisFlowField& basis, int level);
 };
 
@@ -78,8 +78,8 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s);
 
 /// H (K×K, packed lower triangle row by row: (0,0), (1,0), (1,1), …) and b from the bands' sums,
 /// added in band order.
-/// `np` is working memory (the bands' sum when there are several).
+/// `np` and `work` are working memory (np: the bands' sum when there are several).
 void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H,
-                    double* b, std::vector<double>& np);
+                    double* b, std::vector<double>& np, std::vector<double>& work);
 }  // namespace detail
 }  // namespace hfr_egomotion

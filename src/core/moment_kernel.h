@@ -18,7 +18,7 @@ constexpr int kMomentPad = 16;   ///< padding of every per-column array: the wid
 struct MomentKernelArgs
 {
   // Level geometry (MomentLayout).
-  int w, h, cols;                  ///< level size, grid node columns
+  int w, h, cols, rows;            ///< level size, grid nodes
   int c0, c1, r0, r1;              ///< accumulated columns and this band's rows
   const int* col_cell;             ///< cell index of each column
   const int* row_cell;             ///< cell index of each row
@@ -39,24 +39,39 @@ struct MomentKernelArgs
   int cw;                          ///< stride of the per-column arrays: w + kMomentPad
   float* col;                      ///< kMomentCol rows of stride cw, zero on entry
   float* row;                      ///< 8 rows of stride cw
-  double* cell;                    ///< (cols − 1)·(rows − 1)·kMomentCell, zeroed by the caller
+  double* cell;                    ///< kMomentCell per cell, (cols − 1)·(rows − 1) cells, zeroed by the caller
   double pixels, textured, dt2, wsum;
 };
 
+/// The combination of the cells' sums with the grid's W into H and b (moment_accumulation.h).
+struct MomentCombineArgs
+{
+  int cols, rows, k;
+  const double* cells;  ///< kMomentCell per cell, (cols − 1)·(rows − 1) cells (all bands added)
+  const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each cols long
+  double* work;         ///< (29 + 2K + K(K+1)/2 + K + 2·kMomentCell)·cols doubles
+  double* H;            ///< K(K+1)/2, packed lower triangle row by row
+  double* b;            ///< K
+};
+
 using MomentKernel = void (*)(MomentKernelArgs&);
+using MomentCombine = void (*)(const MomentCombineArgs&);
 
 namespace generic
 {
 void accumulateRows(MomentKernelArgs& a);
+void combine(const MomentCombineArgs& a);
 }
 #if defined(HFR_EGOMOTION_X86_KERNELS)
 namespace avx2
 {
 void accumulateRows(MomentKernelArgs& a);
+void combine(const MomentCombineArgs& a);
 }
 namespace avx512
 {
 void accumulateRows(MomentKernelArgs& a);
+void combine(const MomentCombineArgs& a);
 }
 #endif
 }  // namespace detail

@@ -25,14 +25,28 @@ namespace HFR_MOMENT_NAMESPACE
 namespace
 {
 constexpr int V = HFR_MOMENT_LANES;
-typedef float vf __attribute__((vector_size(4 * V)));
-typedef int vi __attribute__((vector_size(4 * V)));
-
-inline vf ld(const float* p)
+// The cells' reduction (flush) works on at most eight columns at a time: cells are about eight
+// columns wide at the schedule's levels, and wider vectors would mostly add zeros.
+constexpr int VF = V > 8 ? 8 : V;
+template <int N>
+struct Vec
 {
-  vf v;
+  typedef float f __attribute__((vector_size(4 * N)));
+  typedef int i __attribute__((vector_size(4 * N)));
+};
+typedef Vec<V>::f vf;
+typedef Vec<V>::i vi;
+
+template <typename T>
+inline T ld(const float* p)
+{
+  T v;
   __builtin_memcpy(&v, p, sizeof(v));
   return v;
+}
+inline vf ld(const float* p)
+{
+  return ld<vf>(p);
 }
 inline void addTo(float* p, vf v)
 {
@@ -45,18 +59,25 @@ inline vf splat(float s)
 {
   return vf{} + s;
 }
-inline vf laneIndex()
+template <int N>
+inline typename Vec<N>::f laneIndex()
 {
-  vf v{};
-  for (int l = 0; l < V; ++l)
+  typename Vec<N>::f v{};
+  for (int l = 0; l < N; ++l)
     v[l] = static_cast<float>(l);
   return v;
 }
-// (a0 + a1, a2 + a3, …, b0 + b1, b2 + b3, …)
-inline vf pairSums(vf a, vf b)
+inline vf laneIndex()
 {
-  vi even, odd;
-  for (int l = 0; l < V; ++l)
+  return laneIndex<V>();
+}
+
+// (a0 + a1, a2 + a3, …, b0 + b1, b2 + b3, …)
+template <int N>
+inline typename Vec<N>::f pairSums(typename Vec<N>::f a, typename Vec<N>::f b)
+{
+  typename Vec<N>::i even, odd;
+  for (int l = 0; l < N; ++l)
   {
     even[l] = 2 * l;
     odd[l] = 2 * l + 1;
@@ -64,13 +85,14 @@ inline vf pairSums(vf a, vf b)
   return __builtin_shuffle(a, b, even) + __builtin_shuffle(a, b, odd);
 }
 
-// Lane l of the result is the sum of the lanes of x[l], for V vectors x (overwritten): a tree
-// of V − 1 pair sums instead of V horizontal sums.
-inline vf laneSums(vf* x)
+// Lane l of the result is the sum of the lanes of x[l], for N vectors x (overwritten): a tree
+// of N − 1 pair sums instead of N horizontal sums.
+template <int N>
+inline typename Vec<N>::f laneSums(typename Vec<N>::f* x)
 {
-  for (int n = V; n > 1; n /= 2)
+  for (int n = N; n > 1; n /= 2)
     for (int i = 0; i < n / 2; ++i)
-      x[i] = pairSums(x[2 * i], x[2 * i + 1]);
+      x[i] = pairSums<N>(x[2 * i], x[2 * i + 1]);
   return x[0];
 }
 
@@ -248,33 +270,35 @@ void flush(MomentKernelArgs& a, int j)
   const size_t cw = static_cast<size_t>(a.cw);
   const float* col = a.col;
   const float* cwt = a.col_weights;
-  const vf lane = laneIndex(), zero = splat(0.f);
+  typedef Vec<VF>::f vff;
+  typedef Vec<VF>::i vfi;
+  const vff lane = laneIndex<VF>(), zero = vff{};
   for (int i = 0; i < a.cols - 1; ++i)
   {
     const int a0 = a.c0 > a.cell_begin[i] ? a.c0 : a.cell_begin[i];
     const int a1 = a.c1 < a.cell_begin[i + 1] ? a.c1 : a.cell_begin[i + 1];
     if (a0 >= a1)
       continue;
-    constexpr int kGroups = (kMomentCell + V - 1) / V;
-    vf acc[kGroups * V];
-    for (int m = 0; m < kGroups * V; ++m)
+    constexpr int kGroups = (kMomentCell + VF - 1) / VF;
+    vff acc[kGroups * VF];
+    for (int m = 0; m < kGroups * VF; ++m)
       acc[m] = zero;
-    for (int c = a0; c < a1; c += V)
+    for (int c = a0; c < a1; c += VF)
     {
-      const vi in = lane + static_cast<float>(c) < static_cast<float>(a1);
-      vf wgt[5];
+      const vfi in = lane + static_cast<float>(c) < static_cast<float>(a1);
+      vff wgt[5];
       for (int k = 0; k < 5; ++k)
-        wgt[k] = in ? ld(cwt + k * cw + c) : zero;
+        wgt[k] = in ? ld<vff>(cwt + k * cw + c) : zero;
       for (int q = 0; q < 9; ++q)
       {
-        const vf x = ld(col + q * cw + c);
+        const vff x = ld<vff>(col + q * cw + c);
         acc[q] += x * wgt[0];
         acc[9 + q] += x * wgt[1];
         acc[18 + q] += x * wgt[2];
       }
       for (int q = 0; q < 4; ++q)
       {
-        const vf x = ld(col + (9 + q) * cw + c);
+        const vff x = ld<vff>(col + (9 + q) * cw + c);
         acc[27 + q] += x * wgt[3];
         acc[31 + q] += x * wgt[4];
       }
@@ -282,9 +306,9 @@ void flush(MomentKernelArgs& a, int j)
     double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kMomentCell;
     for (int g = 0; g < kGroups; ++g)
     {
-      const vf sums = laneSums(acc + g * V);
-      for (int l = 0; l < V && g * V + l < kMomentCell; ++l)
-        cell[g * V + l] += static_cast<double>(sums[l]);
+      const vff sums = laneSums<VF>(acc + g * VF);
+      for (int l = 0; l < VF && g * VF + l < kMomentCell; ++l)
+        cell[g * VF + l] += static_cast<double>(sums[l]);
     }
   }
   double sums[4] = { 0.0, 0.0, 0.0, 0.0 };
@@ -313,7 +337,146 @@ void row(const MomentKernelArgs& a, int r, int j, float b)
   else
     rowPlain<Loss>(a, r, rw);
 }
+
+// The combination's loops along the node columns, with restrict parameters (which GCC honours
+// where it ignores restrict locals) so that they vectorise.
+inline void addRow(double* __restrict dst, const double* __restrict src, int n)
+{
+  for (int i = 0; i < n; ++i)
+    dst[i] += src[i];
+}
+inline void nodePairRow(double* __restrict t0, double* __restrict t1, const double* __restrict m0,
+                        const double* __restrict m1, const double* __restrict m2, const double* __restrict wx,
+                        const double* __restrict wy, int i0, int i1)
+{
+  for (int i = i0; i < i1; ++i)
+  {
+    t0[i] += m0[i] * wx[i] + m1[i] * wy[i];
+    t1[i] += m1[i] * wx[i] + m2[i] * wy[i];
+  }
+}
+inline void dotRow(double* __restrict h, const double* __restrict wx, const double* __restrict t0,
+                   const double* __restrict wy, const double* __restrict t1, double sign, int n)
+{
+  for (int i = 0; i < n; ++i)
+    h[i] += sign * (wx[i] * t0[i] + wy[i] * t1[i]);
+}
+
+// Per node row, with the node columns as the vectorised axis: the node-pair moments M_{nn'}
+// (9 neighbour slots × 3) and V_n (2) gathered from the (up to) four cells each node is a
+// corner of, T_n = Σ_{n'} M_{nn'} W_n', then H += W_nᵀ T_n and b −= W_nᵀ V_n, accumulated per
+// node column and summed once at the end.
+template <int K>
+void combineK(const MomentCombineArgs& a)
+{
+  constexpr int NH = K * (K + 1) / 2;
+  const int C = a.cols, nc = a.cols - 1, nr = a.rows - 1;
+  double* p = a.work;          // 29 rows of C
+  double* t = p + 29 * C;      // T: K rows of u-parts, K of v-parts
+  double* hv = t + 2 * K * C;  // NH rows of C
+  double* bv = hv + NH * C;    // K rows of C
+  for (int n = 0; n < (NH + K) * C; ++n)
+    hv[n] = 0.0;
+  // The cells of cell rows jn − 1 and jn, transposed (kMomentCell rows of nc) so that the
+  // gathering below runs along contiguous node columns.
+  double* ct[2] = { bv + K * C, bv + K * C + kMomentCell * nc };
+  for (int jn = 0; jn < a.rows; ++jn)
+  {
+    {
+      double* tmp = ct[1];  // row jn − 1 was transposed as the previous node row's row jn
+      ct[1] = ct[0];
+      ct[0] = tmp;
+    }
+    if (jn < nr)
+    {
+      const double* row = a.cells + static_cast<size_t>(jn) * nc * kMomentCell;
+      for (int i = 0; i < nc; ++i)
+        for (int m = 0; m < kMomentCell; ++m)
+          ct[0][m * nc + i] = row[i * kMomentCell + m];
+    }
+    for (int n = 0; n < 29 * C; ++n)
+      p[n] = 0.0;
+    for (int y = 0; y < 2; ++y)
+    {
+      const int j = jn - y;
+      if (j < 0 || j >= nr)
+        continue;
+      const double* cells = ct[y];
+      for (int x = 0; x < 2; ++x)  // node in is corner (x, y) of cell in − x
+      {
+        for (int y2 = 0; y2 < 2; ++y2)
+          for (int x2 = 0; x2 < 2; ++x2)
+          {
+            const int aa = x == x2 ? 2 * x : 1, bb = y == y2 ? 2 * y : 1;
+            const int slot = (x2 - x + 1) + 3 * (y2 - y + 1);
+            for (int k = 0; k < 3; ++k)
+            {
+              addRow(p + (slot * 3 + k) * C + x, cells + ((aa * 3 + bb) * 3 + k) * nc, nc);
+            }
+          }
+        for (int q = 0; q < 2; ++q)
+        {
+          addRow(p + (27 + q) * C + x, cells + (27 + x * 4 + y * 2 + q) * nc, nc);
+        }
+      }
+    }
+    for (int n = 0; n < 2 * K * C; ++n)
+      t[n] = 0.0;
+    for (int dy = -1; dy <= 1; ++dy)
+    {
+      const int j2 = jn + dy;
+      if (j2 < 0 || j2 >= a.rows)
+        continue;
+      const double* w2 = a.w_soa + static_cast<size_t>(j2) * 2 * K * C;
+      for (int dx = -1; dx <= 1; ++dx)
+      {
+        const int slot = (dx + 1) + 3 * (dy + 1);
+        const double* m0 = p + slot * 3 * C;
+        const int i0 = dx < 0 ? 1 : 0, i1 = dx > 0 ? C - 1 : C;
+        for (int q = 0; q < K; ++q)
+          nodePairRow(t + q * C, t + (K + q) * C, m0, m0 + C, m0 + 2 * C, w2 + q * C + dx, w2 + (K + q) * C + dx, i0,
+                      i1);
+      }
+    }
+    const double* w1 = a.w_soa + static_cast<size_t>(jn) * 2 * K * C;
+    int idx = 0;
+    for (int d = 0; d < K; ++d)
+    {
+      const double *wx = w1 + d * C, *wy = w1 + (K + d) * C;
+      for (int q = 0; q <= d; ++q, ++idx)
+        dotRow(hv + idx * C, wx, t + q * C, wy, t + (K + q) * C, 1.0, C);
+      dotRow(bv + d * C, wx, p + 27 * C, wy, p + 28 * C, -1.0, C);
+    }
+  }
+  for (int m = 0; m < NH; ++m)
+  {
+    double s = 0.0;
+    for (int i = 0; i < C; ++i)
+      s += hv[m * C + i];
+    a.H[m] = s;
+  }
+  for (int d = 0; d < K; ++d)
+  {
+    double s = 0.0;
+    for (int i = 0; i < C; ++i)
+      s += bv[d * C + i];
+    a.b[d] = s;
+  }
+}
 }  // namespace
+
+void combine(const MomentCombineArgs& a)
+{
+  switch (a.k)
+  {
+    case 1: combineK<1>(a); break;
+    case 2: combineK<2>(a); break;
+    case 3: combineK<3>(a); break;
+    case 4: combineK<4>(a); break;
+    case 5: combineK<5>(a); break;
+    default: combineK<6>(a); break;
+  }
+}
 
 void accumulateRows(MomentKernelArgs& a)
 {

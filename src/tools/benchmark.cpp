@@ -19,6 +19,7 @@
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/evaluation.h"
 #include "hfr_egomotion/renderer.h"
+#include "hfr_egomotion/simd.h"
 
 using namespace hfr_egomotion;
 
@@ -122,6 +123,14 @@ std::string compiledFor()
   return s;
 }
 
+std::string joined(const std::vector<std::string>& v)
+{
+  std::string s;
+  for (const std::string& x : v)
+    s += (s.empty() ? "" : " ") + x;
+  return s;
+}
+
 std::string cpuModel()
 {
   std::ifstream in("/proc/cpuinfo");
@@ -194,6 +203,15 @@ int main(int argc, char** argv)
     core(f1024, allDofs(), hz120, "core_1024_k6_allthreads_ms_median", "core 1024x1024, K=6, all threads", threads);
     core(f640, allDofs(), hz30, "core_640x480_evaluation_config_ms_median",
          "core 640x480, K=6, evaluation's 30 Hz set (" + formatSchedule(hz30.schedule) + ", Cauchy, gain)", 1);
+    // Each instruction set the accumulation is built for and this CPU runs (simd.h); the
+    // figures above use the default, the widest.
+    const std::string default_target = simdTarget();
+    for (const std::string& t : availableSimdTargets())
+    {
+      setSimdTarget(t);
+      core(f512, allDofs(), hz120, "core_512_k6_1thread_" + t + "_ms_median", "core 512x512, K=6, 1 thread, " + t, 1);
+    }
+    setSimdTarget(default_target);
 
     // The floor: reading the new 8-bit frame and the previous blurred float frame once.
     {
@@ -254,7 +272,8 @@ int main(int argc, char** argv)
     const double c = get("core_512_k6_1thread_ms_median");
     std::cout << "CPU: " << cpuModel() << "; " << threads << " hardware threads\n"
               << "instruction sets this CPU has: " << instructionSets() << "; the core is compiled for "
-              << compiledFor() << "\n"
+              << compiledFor() << ", its accumulation also for: " << joined(availableSimdTargets())
+              << "; in use: " << simdTarget() << "\n"
               << n << " frames x " << repeat << " passes per figure; ms per frame, median [interquartile range]\n\n";
     std::cout << std::left << std::setw(70) << "what" << std::right << std::setw(9) << "median" << std::setw(20)
               << "IQR" << std::setw(16) << "core_512_k6 /" << "\n";
@@ -286,6 +305,8 @@ int main(int argc, char** argv)
           .set("cpu", cpuModel())
           .set("instruction_sets_available", instructionSets())
           .set("core_compiled_for", compiledFor())
+          .set("accumulation_simd_targets", joined(availableSimdTargets()))
+          .set("accumulation_simd_in_use", simdTarget())
           .set("hardware_threads", threads)
           .set("frames", n)
           .set("repeat", repeat)
