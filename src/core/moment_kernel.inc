@@ -264,6 +264,26 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   }
 }
 
+// Sums over the columns [a0, a1) of accumulators q0 … q0 + N − 1 times column weight k.
+template <int N>
+inline void weightedSums(const float* col, const float* cwt, size_t cw, int a0, int a1, int k, int q0,
+                         Vec<VF>::f* out)
+{
+  typedef Vec<VF>::f vff;
+  const vff lane = laneIndex<VF>(), zero = vff{};
+  vff sum[N];
+  for (int q = 0; q < N; ++q)
+    sum[q] = zero;
+  for (int c = a0; c < a1; c += VF)
+  {
+    const vff wgt = lane + static_cast<float>(c) < static_cast<float>(a1) ? ld<vff>(cwt + k * cw + c) : zero;
+    for (int q = 0; q < N; ++q)
+      sum[q] += ld<vff>(col + (q0 + q) * cw + c) * wgt;
+  }
+  for (int q = 0; q < N; ++q)
+    out[q] = sum[q];
+}
+
 // Adds the column accumulators of cell row j into the cells' sums and clears them.
 void flush(MomentKernelArgs& a, int j)
 {
@@ -271,7 +291,6 @@ void flush(MomentKernelArgs& a, int j)
   const float* col = a.col;
   const float* cwt = a.col_weights;
   typedef Vec<VF>::f vff;
-  typedef Vec<VF>::i vfi;
   const vff lane = laneIndex<VF>(), zero = vff{};
   for (int i = 0; i < a.cols - 1; ++i)
   {
@@ -281,28 +300,14 @@ void flush(MomentKernelArgs& a, int j)
       continue;
     constexpr int kGroups = (kMomentCell + VF - 1) / VF;
     vff acc[kGroups * VF];
-    for (int m = 0; m < kGroups * VF; ++m)
+    for (int m = kMomentCell; m < kGroups * VF; ++m)
       acc[m] = zero;
-    for (int c = a0; c < a1; c += VF)
-    {
-      const vfi in = lane + static_cast<float>(c) < static_cast<float>(a1);
-      vff wgt[5];
-      for (int k = 0; k < 5; ++k)
-        wgt[k] = in ? ld<vff>(cwt + k * cw + c) : zero;
-      for (int q = 0; q < 9; ++q)
-      {
-        const vff x = ld<vff>(col + q * cw + c);
-        acc[q] += x * wgt[0];
-        acc[9 + q] += x * wgt[1];
-        acc[18 + q] += x * wgt[2];
-      }
-      for (int q = 0; q < 4; ++q)
-      {
-        const vff x = ld<vff>(col + (9 + q) * cw + c);
-        acc[27 + q] += x * wgt[3];
-        acc[31 + q] += x * wgt[4];
-      }
-    }
+    // One weight at a time, so that its (at most nine) sums stay in registers.
+    weightedSums<9>(col, cwt, cw, a0, a1, 0, 0, acc);
+    weightedSums<9>(col, cwt, cw, a0, a1, 1, 0, acc + 9);
+    weightedSums<9>(col, cwt, cw, a0, a1, 2, 0, acc + 18);
+    weightedSums<4>(col, cwt, cw, a0, a1, 3, 9, acc + 27);
+    weightedSums<4>(col, cwt, cw, a0, a1, 4, 9, acc + 31);
     double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kMomentCell;
     for (int g = 0; g < kGroups; ++g)
     {
@@ -311,17 +316,22 @@ void flush(MomentKernelArgs& a, int j)
         cell[g * VF + l] += static_cast<double>(sums[l]);
     }
   }
-  double sums[4] = { 0.0, 0.0, 0.0, 0.0 };
+  // The counters, summed over the cell row's columns in float lanes (a cell row's counts are
+  // exact in float), then in double.
+  vff cnt[VF];
+  for (int q = 0; q < VF; ++q)
+    cnt[q] = zero;
   for (int q = 0; q < 4; ++q)
   {
     const float* p = col + (13 + q) * cw;
-    for (int c = a.c0; c < a.c1; ++c)
-      sums[q] += p[c];
+    for (int c = a.c0; c < a.c1; c += VF)
+      cnt[q] += lane + static_cast<float>(c) < static_cast<float>(a.c1) ? ld<vff>(p + c) : zero;
   }
-  a.pixels += sums[0];
-  a.textured += sums[1];
-  a.dt2 += sums[2];
-  a.wsum += sums[3];
+  const vff sums = laneSums<VF>(cnt);
+  a.pixels += static_cast<double>(sums[0]);
+  a.textured += static_cast<double>(sums[1]);
+  a.dt2 += static_cast<double>(sums[2]);
+  a.wsum += static_cast<double>(sums[3]);
   float* z = a.col;
   for (size_t n = 0; n < kMomentCol * cw; ++n)
     z[n] = 0.f;
