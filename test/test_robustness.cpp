@@ -265,6 +265,25 @@ TEST(Baselines, OrbEssentialRecoversAPlanarScenesMotion)
   EXPECT_LT(dir, 10.0);
 }
 
+TEST(Estimator, RefusesPyramidsWithoutGradientsAtTheScheduleLevels)
+{
+  const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 34, 3);
+  const auto frames = test::render(c, false);
+  const BasisFlowField basis =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), pioneerDofs(), 33, 33, constantInverseDepth(2.0), "test");
+  FramePyramid a, b;  // gradients from level 1 on, as the gradient nodelet's first_gradient_level: 1
+  a.build(frames[0].intensity, 2, 1);
+  b.build(frames[1].intensity, 2, 1);
+  EstimatorConfig fine = test::testConfig();
+  fine.schedule = parseSchedule("1:1,0:1");
+  EgomotionEstimator needs_level0(basis, fine);
+  EXPECT_THROW(needs_level0.estimate(a, b), std::invalid_argument);
+  EstimatorConfig coarse = test::testConfig();
+  coarse.schedule = parseSchedule("1:2");
+  EgomotionEstimator level1(basis, coarse);
+  EXPECT_TRUE(level1.estimate(a, b).valid);
+}
+
 TEST(Estimator, RowBandThreadsAreRepeatableAndAgreeWithOneThread)
 {
   const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 34, 6);

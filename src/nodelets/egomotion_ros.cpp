@@ -233,7 +233,8 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     for (const auto& L : msg->levels)
     {
       const size_t n = static_cast<size_t>(L.width) * L.height;
-      if (L.blurred.size() != n || L.gx.size() != n || L.gy.size() != n)
+      // Gradients: n values, or none on a level the gradient nodelet skips (first_gradient_level).
+      if (L.blurred.size() != n || (L.gx.size() != n && !L.gx.empty()) || L.gy.size() != L.gx.size())
       {
         drops_.drop("invalid input", "gradient level buffers do not match their size");
         diag_.update();
@@ -260,11 +261,22 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       p.setViews(static_cast<int>(m.levels.size()), [&m](int l, PyramidLevel& out) {
         const GradientLevel& L = m.levels[static_cast<size_t>(l)];
         const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
+        const bool grads = L.gx.size() == L.blurred.size() && L.gy.size() == L.blurred.size();
         out.blurred = cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data()));
-        out.gx = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data()));
-        out.gy = cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data()));
+        out.gx = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
+        out.gy = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
       });
     };
+    // The gradient nodelet may skip the gradients of fine levels (~first_gradient_level).
+    const size_t finest = static_cast<size_t>(estimator_->config().finestLevel());
+    if (msg->levels[finest].gx.size() != msg->levels[finest].blurred.size())
+    {
+      drops_.drop("invalid input", "the gradient messages have no gradients at pyramid level " +
+                                       std::to_string(finest) + ", which the estimator's schedule uses: set "
+                                       "gradients/first_gradient_level to at most " + std::to_string(finest));
+      diag_.update();
+      return;
+    }
     // Δt between the two frames actually used (a frame lost in a queue widens it).
     const double dt = (msg->header.stamp - prev_->header.stamp).toSec();
     if (!(dt > 0.0))

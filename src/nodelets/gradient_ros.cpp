@@ -18,6 +18,7 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
 {
   pnh_.param("downsample", downsample_, 1);
   pnh_.param("pyramid_levels", levels_, 2);
+  pnh_.param("first_gradient_level", first_gradient_level_, 0);
   pnh_.param("debug_pointers", debug_pointers_, false);
   pnh_.param("rectify", rectify_, false);
   pnh_.param("expected_min_rate", min_freq_, 1.0);
@@ -26,6 +27,9 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     throw std::invalid_argument("~downsample must be 1..8, got " + std::to_string(downsample_));
   if (levels_ < 1 || levels_ > 6)
     throw std::invalid_argument("~pyramid_levels must be 1..6, got " + std::to_string(levels_));
+  if (first_gradient_level_ < 0 || first_gradient_level_ >= levels_)
+    throw std::invalid_argument("~first_gradient_level must be in [0, pyramid_levels - 1], got " +
+                                std::to_string(first_gradient_level_));
   if (!(min_freq_ > 0.0 && max_freq_ >= min_freq_))
     throw std::invalid_argument("~expected_min_rate and ~expected_max_rate must satisfy 0 < min <= max");
 
@@ -148,14 +152,17 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       L.cx = c.cx;
       L.cy = c.cy;
       const size_t n = static_cast<size_t>(c.width) * c.height;
+      // Levels below ~first_gradient_level carry their blurred image only (empty gx, gy).
+      const bool grads = l >= first_gradient_level_;
       L.blurred.resize(n);
-      L.gx.resize(n);
-      L.gy.resize(n);
-      views_[static_cast<size_t>(l)].blurred = cv::Mat(c.height, c.width, CV_32F, L.blurred.data());
-      views_[static_cast<size_t>(l)].gx = cv::Mat(c.height, c.width, CV_32F, L.gx.data());
-      views_[static_cast<size_t>(l)].gy = cv::Mat(c.height, c.width, CV_32F, L.gy.data());
+      L.gx.resize(grads ? n : 0);
+      L.gy.resize(grads ? n : 0);
+      PyramidLevel& V = views_[static_cast<size_t>(l)];
+      V.blurred = cv::Mat(c.height, c.width, CV_32F, L.blurred.data());
+      V.gx = grads ? cv::Mat(c.height, c.width, CV_32F, L.gx.data()) : cv::Mat();
+      V.gy = grads ? cv::Mat(c.height, c.width, CV_32F, L.gy.data()) : cv::Mat();
     }
-    buildPyramid(*level0, views_, scratch_);
+    buildPyramid(*level0, views_, scratch_, first_gradient_level_);
     last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
     if (vis_wanted_)
@@ -254,5 +261,6 @@ void GradientRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("processing time (ms)", last_ms_);
   stat.add("downsample", downsample_);
   stat.add("pyramid levels", levels_);
+  stat.add("gradients from level", first_gradient_level_);
 }
 }  // namespace hfr_egomotion

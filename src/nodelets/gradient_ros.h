@@ -40,6 +40,7 @@ private:
   ros::NodeHandle nh_, pnh_;
   int downsample_ = 1;
   int levels_ = 2;
+  int first_gradient_level_ = 0;
   bool rectify_ = false;
   bool debug_pointers_ = false;
 
