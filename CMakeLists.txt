@@ -68,14 +68,15 @@ target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::O
 # per 512x512 frame); still no -march, so one binary runs on any x86-64 or ARM.
 set_source_files_properties(src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
   src/core/moment_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
-# On x86-64 the accumulation's per-row pass is also built for AVX2 and AVX-512F, each in its
-# own translation unit with its own flags, and chosen at run time from what the CPU reports
-# (include/hfr_egomotion/simd.h): one binary, the widest vectors the robot's CPU has.
+# On x86-64 the per-frame kernels (accumulation, pyramid filters) are also built for AVX2 and
+# AVX-512F, each in its own translation unit with its own flags, and chosen at run time from
+# what the CPU reports (include/hfr_egomotion/simd.h): one binary, the widest vectors the
+# robot's CPU has.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   target_sources(hfr_egomotion_core PRIVATE src/core/moment_kernel_avx2.cpp src/core/moment_kernel_avx512.cpp)
   set_source_files_properties(src/core/moment_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
   set_source_files_properties(src/core/moment_kernel_avx512.cpp
-    PROPERTIES COMPILE_OPTIONS "-O3;-mavx512f;-mavx2;-mfma")
+    PROPERTIES COMPILE_OPTIONS "-O3;-mavx512f;-mavx2;-mfma;-mprefer-vector-width=512")
   target_compile_definitions(hfr_egomotion_core PRIVATE HFR_EGOMOTION_X86_KERNELS)
 endif()
 

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "hfr_egomotion/gradients.h"
+#include "hfr_egomotion/simd.h"
 
 using namespace hfr_egomotion;
 
@@ -125,4 +126,36 @@ TEST(Gradients, BilinearSamplingIsExactForLinearImagesBetweenPixels)
   for (float x : { 0.0f, 1.015625f, 3.5f, 6.984375f, 7.0f })
     for (float y : { 0.0f, 2.015625f, 7.0f })
       EXPECT_NEAR(bilinear(m, x, y), 3.0 * x - 2.0 * y, 1e-5);
+}
+
+TEST(Gradients, EveryInstructionSetGivesTheSameFilters)
+{
+  // The filters are compiled per instruction set (simd.h): each one this CPU runs must give the
+  // baseline's images, and the blur must be OpenCV's 3×3 Gaussian with replicated edges.
+  cv::Mat img(61, 77, CV_32F);  // odd sizes: vector tails and an odd row and column to drop
+  cv::randu(img, 0.0, 1.0);
+  const std::string initial = hfr_egomotion::simdTarget();
+  const std::vector<std::string> targets = hfr_egomotion::availableSimdTargets();
+  ASSERT_TRUE(hfr_egomotion::setSimdTarget(targets.front()));
+  cv::Mat b0, gx0, gy0, d0;
+  hfr_egomotion::blur3x3(img, b0);
+  hfr_egomotion::sobelGradients(b0, gx0, gy0);
+  hfr_egomotion::downsample2x2(b0, d0);
+  cv::Mat ref;
+  cv::GaussianBlur(img, ref, cv::Size(3, 3), 0.0, 0.0, cv::BORDER_REPLICATE);
+  EXPECT_LT(cv::norm(b0, ref, cv::NORM_INF), 1e-5);
+  EXPECT_EQ(d0.size(), cv::Size(38, 30));
+  for (const std::string& t : targets)
+  {
+    ASSERT_TRUE(hfr_egomotion::setSimdTarget(t));
+    cv::Mat b, gx, gy, d;
+    hfr_egomotion::blur3x3(img, b);
+    hfr_egomotion::sobelGradients(b, gx, gy);
+    hfr_egomotion::downsample2x2(b, d);
+    EXPECT_LT(cv::norm(b, b0, cv::NORM_INF), 1e-6) << t;
+    EXPECT_LT(cv::norm(gx, gx0, cv::NORM_INF), 1e-6) << t;
+    EXPECT_LT(cv::norm(gy, gy0, cv::NORM_INF), 1e-6) << t;
+    EXPECT_LT(cv::norm(d, d0, cv::NORM_INF), 1e-6) << t;
+  }
+  ASSERT_TRUE(hfr_egomotion::setSimdTarget(initial));
 }

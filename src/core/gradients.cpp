@@ -4,6 +4,8 @@
 
 #include <vector>
 
+#include "moment_kernel.h"
+
 namespace hfr_egomotion
 {
 bool parseEncoding(const std::string& name, PixelEncoding& out)
@@ -66,21 +68,8 @@ void blur3x3(const cv::Mat& in, cv::Mat& out, std::vector<float>& row)
   CV_Assert(in.type() == CV_32FC1 && in.rows >= 2 && in.cols >= 2 && in.data != out.data);
   const int h = in.rows, w = in.cols;
   out.create(h, w, CV_32F);
-  row.resize(static_cast<size_t>(w) + 2);
-  float* v = row.data() + 1;  // vertical sums with one replicated column each side
-  for (int r = 0; r < h; ++r)
-  {
-    const float* a = in.ptr<float>(r > 0 ? r - 1 : 0);
-    const float* b = in.ptr<float>(r);
-    const float* d = in.ptr<float>(r < h - 1 ? r + 1 : h - 1);
-    for (int c = 0; c < w; ++c)
-      v[c] = a[c] + 2.f * b[c] + d[c];
-    v[-1] = v[0];
-    v[w] = v[w - 1];
-    float* o = out.ptr<float>(r);
-    for (int c = 0; c < w; ++c)
-      o[c] = (v[c - 1] + 2.f * v[c] + v[c + 1]) * (1.f / 16.f);
-  }
+  row.resize(static_cast<size_t>(w) + 2);  // vertical sums with one replicated column each side
+  detail::activeKernels().blur(in.ptr<float>(), in.step1(), out.ptr<float>(), out.step1(), w, h, row.data());
 }
 
 void blur3x3(const cv::Mat& in, cv::Mat& out)
@@ -95,32 +84,10 @@ void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy, std::vector<flo
   const int h = in.rows, w = in.cols;
   gx.create(h, w, CV_32F);
   gy.create(h, w, CV_32F);
-  rows.resize(2 * (static_cast<size_t>(w) + 2));
-  float* vs = rows.data() + 1;      // vertical [1 2 1]
-  float* vd = vs + w + 2;           // vertical [-1 0 1]
-  for (int r = 0; r < h; ++r)
-  {
-    const float* a = in.ptr<float>(r > 0 ? r - 1 : 0);
-    const float* b = in.ptr<float>(r);
-    const float* d = in.ptr<float>(r < h - 1 ? r + 1 : h - 1);
-    for (int c = 0; c < w; ++c)
-    {
-      vs[c] = a[c] + 2.f * b[c] + d[c];
-      vd[c] = d[c] - a[c];
-    }
-    vs[-1] = vs[0];
-    vs[w] = vs[w - 1];
-    vd[-1] = vd[0];
-    vd[w] = vd[w - 1];
-    float* ox = gx.ptr<float>(r);
-    float* oy = gy.ptr<float>(r);
-    // Sobel divided by 8: intensity per pixel.
-    for (int c = 0; c < w; ++c)
-    {
-      ox[c] = (vs[c + 1] - vs[c - 1]) * 0.125f;
-      oy[c] = (vd[c - 1] + 2.f * vd[c] + vd[c + 1]) * 0.125f;
-    }
-  }
+  CV_Assert(gx.step1() == gy.step1());
+  rows.resize(2 * (static_cast<size_t>(w) + 2));  // vertical [1 2 1] and [-1 0 1], edges replicated
+  detail::activeKernels().sobel(in.ptr<float>(), in.step1(), gx.ptr<float>(), gy.ptr<float>(), gx.step1(), w, h,
+                                rows.data());
 }
 
 void sobelGradients(const cv::Mat& in, cv::Mat& gx, cv::Mat& gy)
@@ -136,17 +103,9 @@ void temporalGradient(const PyramidLevel& prev, const PyramidLevel& cur, cv::Mat
 
 void downsample2x2(const cv::Mat& in, cv::Mat& out)
 {
+  CV_Assert(in.type() == CV_32FC1 && in.data != out.data);
   out.create(in.rows / 2, in.cols / 2, CV_32F);
-  for (int r = 0; r < out.rows; ++r)
-  {
-    const float* a = in.ptr<float>(2 * r);
-    const float* b = in.ptr<float>(2 * r + 1);
-    float* o = out.ptr<float>(r);
-    for (int c = 0; c < out.cols; ++c)
-    {
-      o[c] = 0.25f * (a[2 * c] + a[2 * c + 1] + b[2 * c] + b[2 * c + 1]);
-    }
-  }
+  detail::activeKernels().downsample(in.ptr<float>(), in.step1(), out.ptr<float>(), out.step1(), in.cols, in.rows);
 }
 
 void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch,

@@ -15,9 +15,7 @@ namespace
 {
 struct SimdTarget
 {
-  const char* name;
-  detail::MomentKernel kernel;
-  detail::MomentCombine combine;
+  detail::SimdKernels k;
   bool (*supported)();
 };
 
@@ -37,14 +35,20 @@ bool always()
 const std::vector<SimdTarget>& simdTargets()
 {
   static const std::vector<SimdTarget> targets = [] {
-    std::vector<SimdTarget> t{ { kBaselineName, &detail::generic::accumulateRows, &detail::generic::combine, &always } };
+#define HFR_KERNELS(ns, name)                                                                                \
+  detail::SimdKernels                                                                                        \
+  {                                                                                                          \
+    name, &detail::ns::accumulateRows, &detail::ns::combine, &detail::ns::blur, &detail::ns::sobel,          \
+        &detail::ns::downsample                                                                              \
+  }
+    std::vector<SimdTarget> t{ { HFR_KERNELS(generic, kBaselineName), &always } };
 #if defined(HFR_EGOMOTION_X86_KERNELS)
     __builtin_cpu_init();
-    t.push_back({ "avx2", &detail::avx2::accumulateRows, &detail::avx2::combine,
+    t.push_back({ HFR_KERNELS(avx2, "avx2"),
                   [] { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); } });
-    t.push_back({ "avx512", &detail::avx512::accumulateRows, &detail::avx512::combine,
-                  [] { return __builtin_cpu_supports("avx512f") != 0; } });
+    t.push_back({ HFR_KERNELS(avx512, "avx512"), [] { return __builtin_cpu_supports("avx512f") != 0; } });
 #endif
+#undef HFR_KERNELS
     return t;
   }();
   return targets;
@@ -62,10 +66,10 @@ size_t initialTarget()
   {
     const std::string want = env == std::string("generic") ? kBaselineName : env;
     for (size_t i = 0; i < t.size(); ++i)
-      if (want == t[i].name && t[i].supported())
+      if (want == t[i].k.name && t[i].supported())
         return i;
     std::cerr << "hfr_egomotion: HFR_EGOMOTION_SIMD=" << env << " is not available on this CPU or build; using "
-              << t[best].name << "\n";
+              << t[best].k.name << "\n";
   }
   return best;
 }
@@ -82,13 +86,13 @@ std::vector<std::string> availableSimdTargets()
   std::vector<std::string> out;
   for (const SimdTarget& t : simdTargets())
     if (t.supported())
-      out.push_back(t.name);
+      out.push_back(t.k.name);
   return out;
 }
 
 std::string simdTarget()
 {
-  return simdTargets()[currentTarget().load()].name;
+  return simdTargets()[currentTarget().load()].k.name;
 }
 
 bool setSimdTarget(const std::string& name)
@@ -96,7 +100,7 @@ bool setSimdTarget(const std::string& name)
   const std::string want = name == "generic" ? kBaselineName : name;
   const auto& t = simdTargets();
   for (size_t i = 0; i < t.size(); ++i)
-    if (want == t[i].name && t[i].supported())
+    if (want == t[i].k.name && t[i].supported())
     {
       currentTarget().store(i);
       return true;
@@ -106,6 +110,11 @@ bool setSimdTarget(const std::string& name)
 
 namespace detail
 {
+const SimdKernels& activeKernels()
+{
+  return simdTargets()[currentTarget().load(std::memory_order_relaxed)].k;
+}
+
 constexpr int kCell = kMomentCell;
 
 void MomentLayout::build(const BasisFlowField& basis, int level)
@@ -240,7 +249,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   a.col = s.col.data();
   a.row = s.row.data();
   a.cell = s.cell.data();
-  simdTargets()[currentTarget().load(std::memory_order_relaxed)].kernel(a);
+  activeKernels().accumulate(a);
   s.pixels = a.pixels;
   s.textured = a.textured;
   s.dt2 = a.dt2;
@@ -267,7 +276,7 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
   const int K = L.k;
   work.resize(static_cast<size_t>(29 + 2 * K + K * (K + 1) / 2 + K + 2 * kMomentCell) * L.cols);
   const MomentCombineArgs a{ L.cols, L.rows, K, cells, L.w_soa.data(), work.data(), H, b };
-  simdTargets()[currentTarget().load(std::memory_order_relaxed)].combine(a);
+  activeKernels().combine(a);
 }
 }  // namespace detail
 }  // namespace hfr_egomotion

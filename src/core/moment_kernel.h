@@ -1,4 +1,5 @@
-// The per-row pass of the moment accumulation (moment_accumulation.h), compiled once per
+// The per-frame kernels: the per-row pass and the combination of the moment accumulation
+// (moment_accumulation.h) and the pyramid's filters (gradients.h), compiled once per
 // instruction set (moment_kernel.inc) and chosen at run time (simd.h). The interface is plain
 // pointers and numbers on purpose: the instruction-set-specific translation units include no
 // library header with inline code, so the linker cannot merge an AVX-512 copy of an inline
@@ -57,21 +58,50 @@ struct MomentCombineArgs
 using MomentKernel = void (*)(MomentKernelArgs&);
 using MomentCombine = void (*)(const MomentCombineArgs&);
 
+/// The pyramid's filters on float images (steps in floats), edges replicated: 3×3 Gaussian
+/// [1 2 1]²/16 (`row`: w + 2 floats), Sobel / 8 (`rows`: 2(w + 2) floats), 2×2 mean to
+/// (w/2)×(h/2).
+using BlurKernel = void (*)(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
+using SobelKernel = void (*)(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h,
+                             float* rows);
+using DownsampleKernel = void (*)(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
+
+struct SimdKernels
+{
+  const char* name;
+  MomentKernel accumulate;
+  MomentCombine combine;
+  BlurKernel blur;
+  SobelKernel sobel;
+  DownsampleKernel downsample;
+};
+/// The kernels of the target in use (simd.h).
+const SimdKernels& activeKernels();
+
 namespace generic
 {
 void accumulateRows(MomentKernelArgs& a);
 void combine(const MomentCombineArgs& a);
+void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
+void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
+void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
 }
 #if defined(HFR_EGOMOTION_X86_KERNELS)
 namespace avx2
 {
 void accumulateRows(MomentKernelArgs& a);
 void combine(const MomentCombineArgs& a);
+void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
+void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
+void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
 }
 namespace avx512
 {
 void accumulateRows(MomentKernelArgs& a);
 void combine(const MomentCombineArgs& a);
+void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
+void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
+void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
 }
 #endif
 }  // namespace detail

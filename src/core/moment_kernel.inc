@@ -488,6 +488,70 @@ void combine(const MomentCombineArgs& a)
   }
 }
 
+// The pyramid's filters: plain loops over restrict rows, which the compiler vectorises for the
+// translation unit's instruction set.
+namespace
+{
+void blurRow(const float* __restrict a, const float* __restrict b, const float* __restrict d, float* __restrict v,
+             float* __restrict o, int w)
+{
+  for (int c = 0; c < w; ++c)
+    v[c] = a[c] + 2.f * b[c] + d[c];
+  v[-1] = v[0];
+  v[w] = v[w - 1];
+  for (int c = 0; c < w; ++c)
+    o[c] = (v[c - 1] + 2.f * v[c] + v[c + 1]) * (1.f / 16.f);
+}
+
+void sobelRow(const float* __restrict a, const float* __restrict b, const float* __restrict d, float* __restrict vs,
+              float* __restrict vd, float* __restrict ox, float* __restrict oy, int w)
+{
+  for (int c = 0; c < w; ++c)
+  {
+    vs[c] = a[c] + 2.f * b[c] + d[c];
+    vd[c] = d[c] - a[c];
+  }
+  vs[-1] = vs[0];
+  vs[w] = vs[w - 1];
+  vd[-1] = vd[0];
+  vd[w] = vd[w - 1];
+  for (int c = 0; c < w; ++c)  // Sobel divided by 8: intensity per pixel
+  {
+    ox[c] = (vs[c + 1] - vs[c - 1]) * 0.125f;
+    oy[c] = (vd[c - 1] + 2.f * vd[c] + vd[c + 1]) * 0.125f;
+  }
+}
+
+void downsampleRow(const float* __restrict a, const float* __restrict b, float* __restrict o, int ow)
+{
+  for (int c = 0; c < ow; ++c)
+    o[c] = 0.25f * (a[2 * c] + a[2 * c + 1] + b[2 * c] + b[2 * c + 1]);
+}
+}  // namespace
+
+void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row)
+{
+  for (int r = 0; r < h; ++r)
+    blurRow(in + static_cast<size_t>(r > 0 ? r - 1 : 0) * istep, in + static_cast<size_t>(r) * istep,
+            in + static_cast<size_t>(r < h - 1 ? r + 1 : h - 1) * istep, row + 1, out + static_cast<size_t>(r) * ostep,
+            w);
+}
+
+void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows)
+{
+  for (int r = 0; r < h; ++r)
+    sobelRow(in + static_cast<size_t>(r > 0 ? r - 1 : 0) * istep, in + static_cast<size_t>(r) * istep,
+             in + static_cast<size_t>(r < h - 1 ? r + 1 : h - 1) * istep, rows + 1, rows + w + 3,
+             gx + static_cast<size_t>(r) * ostep, gy + static_cast<size_t>(r) * ostep, w);
+}
+
+void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h)
+{
+  for (int r = 0; r < h / 2; ++r)
+    downsampleRow(in + static_cast<size_t>(2 * r) * istep, in + static_cast<size_t>(2 * r + 1) * istep,
+                  out + static_cast<size_t>(r) * ostep, w / 2);
+}
+
 void accumulateRows(MomentKernelArgs& a)
 {
   a.pixels = a.textured = a.dt2 = a.wsum = 0.0;
