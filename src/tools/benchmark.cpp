@@ -272,7 +272,7 @@ int main(int argc, char** argv)
     const double c = get("core_512_k6_1thread_ms_median");
     std::cout << "CPU: " << cpuModel() << "; " << threads << " hardware threads\n"
               << "instruction sets this CPU has: " << instructionSets() << "; the core is compiled for "
-              << compiledFor() << ", its accumulation also for: " << joined(availableSimdTargets())
+              << compiledFor() << ", its per-frame kernels also for: " << joined(availableSimdTargets())
               << "; in use: " << simdTarget() << "\n"
               << n << " frames x " << repeat << " passes per figure; ms per frame, median [interquartile range]\n\n";
     std::cout << std::left << std::setw(70) << "what" << std::right << std::setw(9) << "median" << std::setw(20)
