@@ -10,6 +10,7 @@
 #include <functional>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <thread>
 
 #include <opencv2/core/utility.hpp>
@@ -38,32 +39,59 @@ struct Figure
   int samples = 0;
 };
 
-Figure measure(const std::string& key, const std::string& what, int frames, int repeat,
-               const std::function<void(int)>& step, const std::function<void()>& reset = {})
+struct Task
 {
-  std::vector<double> ms;
-  for (int r = 0; r < repeat; ++r)
-  {
-    if (reset)
-      reset();
+  std::string key, what;
+  std::function<void(int)> step;   // one frame (k ≥ 1)
+  std::function<void()> reset;     // before each pass over the frames, or empty
+};
+
+// Times the tasks in rounds: each round runs one pass of every task in turn, so that a drift of
+// the machine's speed during the run (these VMs drift) weighs on all of them alike. One untimed
+// pass of each first: the first frame of a new object allocates its working memory and touches
+// fresh pages, which a per-frame figure must not include.
+std::vector<Figure> measureInterleaved(const std::vector<Task>& tasks, int frames, int repeat)
+{
+  std::vector<std::vector<double>> ms(tasks.size());
+  auto pass = [&](size_t t, bool timed) {
+    if (tasks[t].reset)
+      tasks[t].reset();
     for (int k = 1; k < frames; ++k)
     {
       const auto t0 = std::chrono::steady_clock::now();
-      step(k);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      tasks[t].step(k);
+      if (timed)
+        ms[t].push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
+  };
+  for (size_t t = 0; t < tasks.size(); ++t)
+    pass(t, false);
+  for (int r = 0; r < repeat; ++r)
+    for (size_t t = 0; t < tasks.size(); ++t)
+      pass(t, true);
+  std::vector<Figure> out;
+  for (size_t t = 0; t < tasks.size(); ++t)
+  {
+    std::vector<double>& m = ms[t];
+    std::sort(m.begin(), m.end());
+    Figure f;
+    f.key = tasks[t].key;
+    f.what = tasks[t].what;
+    f.samples = static_cast<int>(m.size());
+    f.median = m[m.size() / 2];
+    f.q1 = m[m.size() / 4];
+    f.q3 = m[(3 * m.size()) / 4];
+    std::cerr << "  " << std::left << std::setw(44) << f.key << std::right << std::fixed << std::setprecision(3)
+              << f.median << " ms\n";
+    out.push_back(f);
   }
-  std::sort(ms.begin(), ms.end());
-  Figure f;
-  f.key = key;
-  f.what = what;
-  f.samples = static_cast<int>(ms.size());
-  f.median = ms[ms.size() / 2];
-  f.q1 = ms[ms.size() / 4];
-  f.q3 = ms[(3 * ms.size()) / 4];
-  std::cerr << "  " << std::left << std::setw(44) << key << std::right << std::fixed << std::setprecision(3)
-            << f.median << " ms\n";
-  return f;
+  return out;
+}
+
+Figure measure(const std::string& key, const std::string& what, int frames, int repeat,
+               const std::function<void(int)>& step, const std::function<void()>& reset = {})
+{
+  return measureInterleaved({ Task{ key, what, step, reset } }, frames, repeat).front();
 }
 
 struct Frames
@@ -165,37 +193,66 @@ int main(int argc, char** argv)
 
     // The core per-frame computation: grey conversion and pyramid of the new frame, the
     // accumulation passes and the solves (the previous frame's pyramid is reused).
-    auto core = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg, const std::string& key,
-                    const std::string& what, int nthreads) {
+    auto coreTask = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg,
+                        const std::string& key, const std::string& what, int nthreads) {
       // The core's own row-band threads; OpenCV stays single-threaded (the core does not use it).
       EstimatorConfig c = cfg;
       c.threads = nthreads;
-      const BasisFlowField basis = BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs, 33, 33,
-                                                            constantInverseDepth(2.0), "benchmark");
-      EgomotionEstimator est(basis, c);
-      FramePyramid pyr[2];
-      cv::Mat gray;
-      int cur = 0;
-      auto reset = [&]() {
-        toGrayFloat(fr.images[0], PixelEncoding::Mono8, gray);
-        pyr[0].build(gray, cfg.pyramidLevels(), cfg.finestLevel());
-        cur = 0;
+      struct State
+      {
+        State(const BasisFlowField& b, const EstimatorConfig& c) : est(b, c) {}
+        EgomotionEstimator est;
+        FramePyramid pyr[2];
+        cv::Mat gray;
+        int cur = 0;
       };
-      figs.push_back(measure(key, what, n, repeat,
-                             [&](int k) {
-                               FramePyramid& next = pyr[1 - cur];
-                               toGrayFloat(fr.images[static_cast<size_t>(k)], PixelEncoding::Mono8, gray);
-                               next.build(gray, cfg.pyramidLevels(), cfg.finestLevel());
-                               const MotionEstimate e = est.estimate(pyr[cur], next);
-                               (void)e;
-                               cur = 1 - cur;
-                             },
-                             reset));
+      auto st = std::make_shared<State>(BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs,
+                                                                 33, 33, constantInverseDepth(2.0), "benchmark"),
+                                        c);
+      const Frames* f = &fr;
+      return Task{ key, what,
+                   [st, f, cfg](int k) {
+                     FramePyramid& next = st->pyr[1 - st->cur];
+                     toGrayFloat(f->images[static_cast<size_t>(k)], PixelEncoding::Mono8, st->gray);
+                     next.build(st->gray, cfg.pyramidLevels(), cfg.finestLevel());
+                     (void)st->est.estimate(st->pyr[st->cur], next);
+                     st->cur = 1 - st->cur;
+                   },
+                   [st, f, cfg]() {
+                     toGrayFloat(f->images[0], PixelEncoding::Mono8, st->gray);
+                     st->pyr[0].build(st->gray, cfg.pyramidLevels(), cfg.finestLevel());
+                     st->cur = 0;
+                   } };
+    };
+    auto core = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg, const std::string& key,
+                    const std::string& what, int nthreads) {
+      const Task t = coreTask(fr, dofs, cfg, key, what, nthreads);
+      figs.push_back(measure(t.key, t.what, n, repeat, t.step, t.reset));
     };
     const EstimatorConfig hz120;
     const EstimatorConfig hz30 = EstimatorConfig::forFrameRate(30.0);
-    std::cerr << "core estimator (default 120 Hz configuration, schedule " << formatSchedule(hz120.schedule) << ")\n";
-    core(f512, allDofs(), hz120, "core_512_k6_1thread_ms_median", "core 512x512, K=6, 1 thread", 1);
+    const BasisFlowField basis512 = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(),
+                                                             allDofs(), 33, 33, constantInverseDepth(2.0), "benchmark");
+    auto pairTask = [&](const std::string& key, const std::string& what, auto& method) {
+      return Task{ key, what,
+                   [&method, &f512](int k) {
+                     (void)method.estimate(f512.images[static_cast<size_t>(k - 1)], f512.images[static_cast<size_t>(k)]);
+                   },
+                   {} };
+    };
+    DenseFlowBasisBaseline ultrafast(basis512, 0), fast(basis512, 1);
+    OrbEssentialBaseline orb(f512.config.camera());
+    KltBasisBaseline klt(basis512);
+    // The headline figures, interleaved pass by pass: the core (default 120 Hz configuration)
+    // and the two baselines its goal is stated against.
+    std::cerr << "core estimator (default 120 Hz configuration, schedule " << formatSchedule(hz120.schedule)
+              << ") and the baselines, interleaved\n";
+    for (const Figure& f : measureInterleaved(
+             { coreTask(f512, allDofs(), hz120, "core_512_k6_1thread_ms_median", "core 512x512, K=6, 1 thread", 1),
+               pairTask("dense_flow_baseline_ms_median", "DIS ULTRAFAST + least squares of the basis flows", ultrafast),
+               pairTask("feature_baseline_ms_median", "ORB (2000) + essential matrix (orb_essential)", orb) },
+             n, repeat))
+      figs.push_back(f);
     core(f512, pioneerDofs(), hz120, "core_512_k3_1thread_ms_median", "core 512x512, K=3, 1 thread", 1);
     core(f512, allDofs(), hz120, "core_512_k6_allthreads_ms_median", "core 512x512, K=6, all threads", threads);
     core(f1024, allDofs(), hz120, "core_1024_k6_1thread_ms_median", "core 1024x1024, K=6, 1 thread", 1);
@@ -222,7 +279,25 @@ int main(int argc, char** argv)
                              repeat, [&](int k) {
                                sink = sink + cv::sum(f512.images[static_cast<size_t>(k)])[0] + cv::sum(blurred)[0];
                              }));
-      // Where the core's time goes: the new frame's grey conversion and pyramid alone.
+      // Where the core's time goes: the estimate from two built pyramids alone, and the new
+      // frame's grey conversion and pyramid alone.
+      {
+        const BasisFlowField basis = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(),
+                                                              allDofs(), 33, 33, constantInverseDepth(2.0), "benchmark");
+        EgomotionEstimator est(basis, hz120);
+        std::vector<FramePyramid> pyr(f512.images.size());
+        cv::Mat gray;
+        for (size_t k = 0; k < pyr.size(); ++k)
+        {
+          toGrayFloat(f512.images[k], PixelEncoding::Mono8, gray);
+          pyr[k].build(gray, hz120.pyramidLevels(), hz120.finestLevel());
+        }
+        figs.push_back(measure("estimate_512_k6_ms_median",
+                               "of which: the estimate from the two pyramids (passes, solves)", n, repeat,
+                               [&](int k) {
+                                 (void)est.estimate(pyr[static_cast<size_t>(k - 1)], pyr[static_cast<size_t>(k)]);
+                               }));
+      }
       FramePyramid p;
       cv::Mat gray;
       figs.push_back(measure("pyramid_512_ms_median", "of which: grey conversion and pyramid of the 512x512 frame",
@@ -232,36 +307,12 @@ int main(int argc, char** argv)
                              }));
     }
 
-    // The alternatives, single-threaded, with the evaluation's parameters, at 512x512.
-    cv::setNumThreads(1);
-    {
-      const BasisFlowField basis = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(), allDofs(),
-                                                            33, 33, constantInverseDepth(2.0), "benchmark");
-      std::cerr << "alternatives (1 thread, 512x512)\n";
-      DenseFlowBasisBaseline ultrafast(basis, 0), fast(basis, 1);
-      figs.push_back(measure("dense_flow_baseline_ms_median", "DIS ULTRAFAST + least squares of the basis flows", n,
-                             repeat, [&](int k) {
-                               (void)ultrafast.estimate(f512.images[static_cast<size_t>(k - 1)],
-                                                        f512.images[static_cast<size_t>(k)]);
-                             }));
-      figs.push_back(measure("dense_flow_fast_baseline_ms_median", "DIS FAST + least squares of the basis flows", n,
-                             repeat, [&](int k) {
-                               (void)fast.estimate(f512.images[static_cast<size_t>(k - 1)],
-                                                   f512.images[static_cast<size_t>(k)]);
-                             }));
-      OrbEssentialBaseline orb(f512.config.camera());
-      figs.push_back(measure("feature_baseline_ms_median", "ORB (2000) + essential matrix (orb_essential)", n, repeat,
-                             [&](int k) {
-                               (void)orb.estimate(f512.images[static_cast<size_t>(k - 1)],
-                                                  f512.images[static_cast<size_t>(k)]);
-                             }));
-      KltBasisBaseline klt(basis);
-      figs.push_back(measure("klt_baseline_ms_median", "KLT (1000) + least squares of the basis flows", n, repeat,
-                             [&](int k) {
-                               (void)klt.estimate(f512.images[static_cast<size_t>(k - 1)],
-                                                  f512.images[static_cast<size_t>(k)]);
-                             }));
-    }
+    // The other alternatives, single-threaded, with the evaluation's parameters, at 512x512.
+    std::cerr << "other alternatives (1 thread, 512x512)\n";
+    for (const Task& t : { pairTask("dense_flow_fast_baseline_ms_median", "DIS FAST + least squares of the basis flows",
+                                    fast),
+                           pairTask("klt_baseline_ms_median", "KLT (1000) + least squares of the basis flows", klt) })
+      figs.push_back(measure(t.key, t.what, n, repeat, t.step, t.reset));
 
     auto get = [&](const std::string& key) {
       for (const Figure& f : figs)
