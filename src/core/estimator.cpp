@@ -121,11 +121,23 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   level_basis_.resize(static_cast<size_t>(levels));
   level_relvar_.resize(static_cast<size_t>(levels));
   level_size_.resize(static_cast<size_t>(levels));
+  // Per-pixel bases (h·w·2K floats) only for the direct sum, and per-level data only for the
+  // levels the schedule uses: the moment path reads the grid's nodes instead.
+  const bool direct = !config_.moment_accumulation || config_.gain_compensation;
+  std::vector<bool> used(static_cast<size_t>(levels), false);
+  for (const auto& step : config_.schedule)
+    used[static_cast<size_t>(step.level)] = true;
   for (int l = 0; l < levels; ++l)
   {
-    int w = 0, h = 0;
-    basis_.sampleLevel(l, level_basis_[static_cast<size_t>(l)], w, h);
+    const int w = basis_.imageWidth() >> l, h = basis_.imageHeight() >> l;
     level_size_[static_cast<size_t>(l)] = cv::Size(w, h);
+    if (!used[static_cast<size_t>(l)])
+      continue;
+    if (direct)
+    {
+      int bw = 0, bh = 0;
+      basis_.sampleLevel(l, level_basis_[static_cast<size_t>(l)], bw, bh);
+    }
     if (!basis_.translation_rel_var.empty())
     {
       auto& rv = level_relvar_[static_cast<size_t>(l)];
