@@ -72,6 +72,27 @@ inline vf laneIndex()
   return laneIndex<V>();
 }
 
+inline vi laneInt()
+{
+  vi v{};
+  for (int l = 0; l < V; ++l)
+    v[l] = l;
+  return v;
+}
+
+// True when every lane of the mask is set: a tree of log2(V) rotations and ands.
+inline bool allLanes(vi m)
+{
+  for (int s = V / 2; s >= 1; s /= 2)
+  {
+    vi rot;
+    for (int l = 0; l < V; ++l)
+      rot[l] = (l + s) % V;
+    m &= __builtin_shuffle(m, rot);
+  }
+  return m[0] != 0;
+}
+
 // (a0 + a1, a2 + a3, …, b0 + b1, b2 + b3, …)
 template <int N>
 inline typename Vec<N>::f pairSums(typename Vec<N>::f a, typename Vec<N>::f b)
@@ -222,9 +243,7 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     const vf ax = xc - __builtin_convertvector(x0, vf), by = yc - __builtin_convertvector(y0, vf);
     const vf w00 = (1.f - ax) * (1.f - by), w10 = ax * (1.f - by), w01 = (1.f - ax) * by, w11 = ax * by;
     const int dx = x0[0], dy = y0[0];
-    bool shared = true;
-    for (int l = 0; l < V; ++l)
-      shared = shared && ok[l] && x0[l] == dx + l && y0[l] == dy;
+    const bool shared = allLanes(ok & (x0 == laneInt() + dx) & (y0 == dy));
     vf sb, sgx, sgy;
     if (shared)
     {
