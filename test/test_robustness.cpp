@@ -5,6 +5,11 @@
 // the measured figures printed as "[ measured ]", with margin.
 #include <cmath>
 #include <cstdlib>
+#include <memory>
+#include <stdexcept>
+
+#include <sys/mman.h>
+#include <unistd.h>
 #include <iostream>
 
 #include <gtest/gtest.h>
@@ -265,6 +270,87 @@ TEST(Baselines, OrbEssentialRecoversAPlanarScenesMotion)
   EXPECT_LT(dir, 10.0);
 }
 
+namespace
+{
+// A float image whose last row ends exactly where an unreadable page begins: a read past the
+// image's end faults (the message buffers the nodelets hand over end like this).
+class GuardedImage
+{
+public:
+  GuardedImage(const cv::Mat& src)
+  {
+    const size_t page = static_cast<size_t>(sysconf(_SC_PAGESIZE));
+    const size_t bytes = src.total() * sizeof(float);
+    const size_t data_pages = (bytes + page - 1) / page;
+    size_ = (data_pages + 1) * page;
+    base_ = static_cast<char*>(mmap(nullptr, size_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0));
+    if (base_ == MAP_FAILED)
+      throw std::runtime_error("mmap failed");
+    mprotect(base_ + data_pages * page, page, PROT_NONE);
+    float* data = reinterpret_cast<float*>(base_ + data_pages * page - bytes);
+    mat_ = cv::Mat(src.rows, src.cols, CV_32F, data);
+    src.copyTo(mat_);
+  }
+  ~GuardedImage() { munmap(base_, size_); }
+  GuardedImage(const GuardedImage&) = delete;
+  GuardedImage& operator=(const GuardedImage&) = delete;
+  const cv::Mat& mat() const { return mat_; }
+
+private:
+  char* base_ = nullptr;
+  size_t size_ = 0;
+  cv::Mat mat_;
+};
+}  // namespace
+
+TEST(Estimator, ReadsNothingPastTheImagesOfTheSmallestLevel)
+{
+  // The narrowest level the estimator accepts (8 columns) with a one-pixel border: the vector
+  // kernels' last vector of a row must not read past the image (a fault here, not a wrong
+  // figure), with every instruction set, in the plain and the warped pass.
+  RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 36, 3);
+  c.width = 32;
+  c.height = 32;
+  const auto frames = test::render(c, false);
+  const BasisFlowField basis =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 5, 5, constantInverseDepth(2.0), "test");
+  EstimatorConfig cfg = test::testConfig();
+  cfg.schedule = parseSchedule("2:3");
+  cfg.border_px = 1;
+  cfg.min_textured_fraction = 0.0;
+  FramePyramid built[2];
+  built[0].build(frames[0].intensity, 3, 2);
+  built[1].build(frames[1].intensity, 3, 2);
+  std::vector<std::unique_ptr<GuardedImage>> keep;
+  FramePyramid guarded[2];
+  for (int f = 0; f < 2; ++f)
+    guarded[f].setViews(3, [&](int l, PyramidLevel& out) {
+      const PyramidLevel& in = built[f].level(l);
+      if (l < 2)
+      {
+        out = in;
+        return;
+      }
+      for (const cv::Mat* m : { &in.blurred, &in.gx, &in.gy })
+        keep.push_back(std::make_unique<GuardedImage>(*m));
+      out.blurred = keep[keep.size() - 3]->mat();
+      out.gx = keep[keep.size() - 2]->mat();
+      out.gy = keep[keep.size() - 1]->mat();
+    });
+  const std::string initial = simdTarget();
+  for (const std::string& target : availableSimdTargets())
+  {
+    ASSERT_TRUE(setSimdTarget(target));
+    EgomotionEstimator est(basis, cfg);
+    est.keepInlierWeights(true);
+    const MotionEstimate e = est.estimate(guarded[0], guarded[1]);
+    const MotionEstimate ref = est.estimate(built[0], built[1]);
+    EXPECT_TRUE(e.y.allFinite()) << target;
+    EXPECT_EQ(e.y, ref.y) << target;  // the same pixels, wherever they live
+  }
+  ASSERT_TRUE(setSimdTarget(initial));
+}
+
 TEST(Estimator, RefusesPyramidsWithoutGradientsAtTheScheduleLevels)
 {
   const RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 34, 3);
@@ -315,7 +401,9 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
   const std::vector<std::string> targets = availableSimdTargets();
   ASSERT_FALSE(targets.empty());
   if (!std::getenv("HFR_EGOMOTION_SIMD"))
+  {
     EXPECT_EQ(targets.back(), initial);  // the widest is the default
+  }
   EXPECT_FALSE(setSimdTarget("no-such-target"));
   EXPECT_EQ(simdTarget(), initial);
   for (const std::string dofs : { "wz", "vx,wz", "pioneer", "6dof" })

@@ -55,6 +55,16 @@ inline void addTo(float* p, vf v)
   o += v;
   __builtin_memcpy(p, &o, sizeof(o));
 }
+// The first n ≤ V floats at p, the other lanes zero: the last vector of a row reads no further
+// than the row's accumulated columns (an image may end right after them).
+inline vf ldn(const float* p, int n)
+{
+  if (n >= V)
+    return ld(p);
+  vf v{};
+  __builtin_memcpy(&v, p, sizeof(float) * static_cast<size_t>(n));
+  return v;
+}
 inline vf splat(float s)
 {
   return vf{} + s;
@@ -172,16 +182,16 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
   const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
   const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
   const float end = static_cast<float>(a.c1);
-  // The last vector may reach past c1 (and the row's end, into the next row of the image):
-  // those lanes are read but weigh nothing.
+  // The last vector's lanes past c1 are zero and weigh nothing.
   for (int c = a.c0; c < a.c1; c += V)
   {
     const vi ok = lane + static_cast<float>(c) < end;
     const vf val = ok ? one : zero;
-    const vf gx = 0.5f * (ld(pgx + c) + ld(qgx + c));
-    const vf gy = 0.5f * (ld(pgy + c) + ld(qgy + c));
-    const vf dt = ld(qb + c) - ld(pb + c);
-    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ld(rv + c) : zero, zero, a, rw, c);
+    const int n = a.c1 - c;
+    const vf gx = 0.5f * (ldn(pgx + c, n) + ldn(qgx + c, n));
+    const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
+    const vf dt = ldn(qb + c, n) - ldn(pb + c, n);
+    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
@@ -274,10 +284,11 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
       }
     }
     const vf val = ok ? one : zero;
-    const vf gx = ok ? 0.5f * (ld(pgx + c) + sgx) : zero;
-    const vf gy = ok ? 0.5f * (ld(pgy + c) + sgy) : zero;
-    const vf dt = ok ? sb - ld(pb + c) : zero;
-    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ld(rv + c) : zero, ld(tb + c), a, rw, c);
+    const int n = a.c1 - c;
+    const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + sgx) : zero;
+    const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
+    const vf dt = ok ? sb - ldn(pb + c, n) : zero;
+    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
