@@ -115,7 +115,6 @@ const SimdKernels& activeKernels()
   return simdTargets()[currentTarget().load(std::memory_order_relaxed)].k;
 }
 
-constexpr int kCell = kMomentCell;
 
 void MomentLayout::build(const BasisFlowField& basis, int level)
 {
@@ -175,7 +174,7 @@ void MomentScratch::resize(const MomentLayout& L)
     row.assign(static_cast<size_t>(4 * L.cols + 3 * L.cw), 0.f);
   if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
     nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
-  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kCell;
+  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCell;
   if (cell.size() < cells)
     cell.assign(cells, 0.0);
 }
@@ -263,7 +262,7 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
   const double* cells = bands[0].cell.data();
   if (nbands > 1)
   {
-    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kCell;
+    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCell;
     np.assign(cells, cells + n);
     for (int t = 1; t < nbands; ++t)
     {

@@ -78,31 +78,21 @@ struct SimdKernels
 /// The kernels of the target in use (simd.h).
 const SimdKernels& activeKernels();
 
-namespace generic
-{
-void accumulateRows(MomentKernelArgs& a);
-void combine(const MomentCombineArgs& a);
-void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
-void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
-void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
-}
+// The kernels of one instruction set, each defined in its own translation unit.
+#define HFR_EGOMOTION_DECLARE_KERNELS(ns)                                                                  \
+  namespace ns                                                                                             \
+  {                                                                                                        \
+  void accumulateRows(MomentKernelArgs& a);                                                                \
+  void combine(const MomentCombineArgs& a);                                                                \
+  void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);            \
+  void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows); \
+  void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);                  \
+  }
+HFR_EGOMOTION_DECLARE_KERNELS(generic)
 #if defined(HFR_EGOMOTION_X86_KERNELS)
-namespace avx2
-{
-void accumulateRows(MomentKernelArgs& a);
-void combine(const MomentCombineArgs& a);
-void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
-void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
-void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
-}
-namespace avx512
-{
-void accumulateRows(MomentKernelArgs& a);
-void combine(const MomentCombineArgs& a);
-void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);
-void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows);
-void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
-}
+HFR_EGOMOTION_DECLARE_KERNELS(avx2)
+HFR_EGOMOTION_DECLARE_KERNELS(avx512)
 #endif
+#undef HFR_EGOMOTION_DECLARE_KERNELS
 }  // namespace detail
 }  // namespace hfr_egomotion
