@@ -42,5 +42,5 @@ process_noise_rotation: 0.0
 # are reduced in order: repeatable for a given count.
 threads: 1
 # Normal equations from per-cell moments of the gradients ("moments", exact for the bilinear
-# basis and faster) or the per-pixel sum ("direct"); gain compensation always uses "direct".
+# basis and faster, gain compensation included) or the per-pixel sum ("direct").
 accumulation: moments

@@ -409,34 +409,40 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
   for (const std::string dofs : { "wz", "vx,wz", "pioneer", "6dof" })
   {
     const BasisFlowField basis = test::meanDepthBasis(c, frames, parseDofs(dofs));
-    for (RobustLoss loss : { RobustLoss::L2, RobustLoss::Cauchy, RobustLoss::Tukey })
+    for (int variant = 0; variant < 4; ++variant)  // each loss, and Cauchy with gain compensation
     {
+      const RobustLoss loss = variant == 0 ? RobustLoss::L2 : variant == 2 ? RobustLoss::Tukey : RobustLoss::Cauchy;
       EstimatorConfig direct = test::testConfig();
       direct.loss = loss;
+      direct.gain_compensation = variant == 3;
       direct.moment_accumulation = false;
       EstimatorConfig moments = direct;
       moments.moment_accumulation = true;
+      // With gain compensation, an exposure change between the frames of every pair.
+      std::function<void(int, cv::Mat&, cv::Mat&)> alter;
+      if (direct.gain_compensation)
+        alter = [](int, cv::Mat&, cv::Mat& cur) { cur = cur * 1.08 + 0.03; };
       std::vector<cv::Mat> wa, wb;
-      const auto a = test::runWith(basis, frames, direct, {}, nullptr, &wa);
+      const auto a = test::runWith(basis, frames, direct, alter, nullptr, &wa);
       ASSERT_FALSE(wa.empty());
       EXPECT_GT(cv::mean(wa[0])[0], 0.3);  // the maps compared below are filled
       for (const std::string& target : targets)
       {
         ASSERT_TRUE(setSimdTarget(target));
         wb.clear();
-        const auto b = test::runWith(basis, frames, moments, {}, nullptr, &wb);
+        const auto b = test::runWith(basis, frames, moments, alter, nullptr, &wb);
         double worst_weight = 0.0;  // the per-pixel inlier weights of the last pass
         for (size_t i = 0; i < wa.size(); ++i)
           worst_weight = std::max(worst_weight, cv::norm(wa[i], wb[i], cv::NORM_INF));
-        EXPECT_LT(worst_weight, 1e-3) << dofs << " " << robustLossName(loss) << " " << target;
+        EXPECT_LT(worst_weight, 1e-3) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
         double worst_y = 0.0, worst_info = 0.0;
         for (size_t i = 0; i < a.size(); ++i)
         {
           worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
           worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
         }
-        EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss) << " " << target;
-        EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss) << " " << target;
+        EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
+        EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
       }
       ASSERT_TRUE(setSimdTarget(initial));
     }

@@ -71,7 +71,7 @@ struct EstimatorConfig
   /// reduced in band order so a run is repeatable for a given count.
   int threads = 1;
   /// Normal equations from per-cell moments of the gradients (exact for the bilinear basis,
-  /// the default) or the direct per-pixel sum; gain compensation always uses the direct sum.
+  /// the default, gain compensation included) or the direct per-pixel sum.
   bool moment_accumulation = true;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a

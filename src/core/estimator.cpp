@@ -123,7 +123,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   level_size_.resize(static_cast<size_t>(levels));
   // Per-pixel bases (h·w·2K floats) only for the direct sum, and per-level data only for the
   // levels the schedule uses: the moment path reads the grid's nodes instead.
-  const bool direct = !config_.moment_accumulation || config_.gain_compensation;
+  const bool direct = !config_.moment_accumulation;
   std::vector<bool> used(static_cast<size_t>(levels), false);
   for (const auto& step : config_.schedule)
     used[static_cast<size_t>(step.level)] = true;
@@ -150,7 +150,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   }
   threads_ = config_.threads > 0 ? config_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   threads_ = std::min(threads_, 16);
-  if (config_.moment_accumulation && !config_.gain_compensation)
+  if (config_.moment_accumulation)
   {
     // Working memory for every level of the schedule and every band, allocated once.
     moments_ = std::make_shared<MomentState>();
@@ -165,8 +165,9 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
         b.resize(L);
     }
     const size_t K = static_cast<size_t>(basis_.numDofs());
-    moments_->np.reserve(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) * detail::kMomentCell);
-    moments_->work.reserve((29 + 3 * K + K * (K + 1) / 2 + 2 * detail::kMomentCell) *
+    moments_->np.reserve(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) *
+                         detail::kMomentCellGain);
+    moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K))) *
                            static_cast<size_t>(basis_.gridCols()));
   }
   const int k = basis_.numDofs();
@@ -424,14 +425,14 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
   {
     const detail::MomentLayout& L = moments_->layout[static_cast<size_t>(level)];
     const int nb = forEachBand(threads_, in.r0, in.r1, [&](int t, int r0, int r1) {
-      detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2, in.si2, in.tex2, in.border, r0, r1, yf, in.trans,
-                              in.ntrans, in.loss, in.inv_c2, in.weights, warp };
+      detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2,   in.si2,   in.tex2,  in.border, r0,   r1,
+                              yf,    in.trans, in.ntrans, in.loss, in.inv_c2, in.weights, warp, with_gain, in.gain,
+                              in.offset };
       detail::accumulateMoments(mi, moments_->band[static_cast<size_t>(t)]);
     });
-    double Hp[21], bp[6];
-    detail::combineMoments(L, moments_->band, nb, Hp, bp, moments_->np, moments_->work);
-    unpack(Hp, bp, k, acc.H, acc.b);
-    double px = 0, tx = 0, d2 = 0, ws = 0;
+    double Hy[21], by[6], Hg[6], Ho[6];
+    detail::combineMoments(L, moments_->band, nb, with_gain, Hy, by, Hg, Ho, moments_->np, moments_->work);
+    double px = 0, tx = 0, d2 = 0, ws = 0, gs[5] = {};
     for (int t = 0; t < nb; ++t)
     {
       const detail::MomentScratch& b = moments_->band[static_cast<size_t>(t)];
@@ -439,6 +440,28 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
       tx += b.textured;
       d2 += b.dt2;
       ws += b.wsum;
+      for (int q = 0; q < 5; ++q)
+        gs[q] += b.gain_sums[q];
+    }
+    if (with_gain)
+    {
+      // Unknowns (y, gain, offset), g = (∇I·W, −I_prev, −1): rows K and K + 1 of the packed H.
+      double Hp[36], bp[8];
+      const int nh = k * (k + 1) / 2;
+      std::copy(Hy, Hy + nh, Hp);
+      std::copy(Hg, Hg + k, Hp + nh);
+      Hp[nh + k] = gs[0];
+      std::copy(Ho, Ho + k, Hp + nh + k + 1);
+      Hp[nh + 2 * k + 1] = gs[1];
+      Hp[nh + 2 * k + 2] = gs[2];
+      std::copy(by, by + k, bp);
+      bp[k] = gs[3];
+      bp[k + 1] = gs[4];
+      unpack(Hp, bp, k + 2, acc.H, acc.b);
+    }
+    else
+    {
+      unpack(Hy, by, k, acc.H, acc.b);
     }
     acc.pixels = static_cast<int>(px);
     acc.textured = static_cast<int>(tx);

@@ -168,13 +168,13 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
 
 void MomentScratch::resize(const MomentLayout& L)
 {
-  if (col.size() < static_cast<size_t>(kMomentCol * L.cw))
-    col.assign(static_cast<size_t>(kMomentCol * L.cw), 0.f);
+  if (col.size() < static_cast<size_t>(kMomentColGain * L.cw))
+    col.assign(static_cast<size_t>(kMomentColGain * L.cw), 0.f);
   if (row.size() < static_cast<size_t>(4 * L.cols + 3 * L.cw))
     row.assign(static_cast<size_t>(4 * L.cols + 3 * L.cw), 0.f);
   if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
     nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
-  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCell;
+  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain;
   if (cell.size() < cells)
     cell.assign(cells, 0.0);
 }
@@ -183,8 +183,9 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
 {
   const MomentLayout& L = *in.layout;
   const int K = L.k;
-  std::fill(s.cell.begin(), s.cell.end(), 0.0);
-  std::fill(s.col.begin(), s.col.begin() + kMomentCol * L.cw, 0.f);
+  const size_t ncells = static_cast<size_t>(L.cols - 1) * (L.rows - 1);
+  std::fill(s.cell.begin(), s.cell.begin() + ncells * (in.gain ? kMomentCellGain : kMomentCell), 0.0);
+  std::fill(s.col.begin(), s.col.begin() + (in.gain ? kMomentColGain : kMomentCol) * L.cw, 0.f);
   if (in.warp)
   {
     // Per node: the flow of the current estimate and of its translational part (level px).
@@ -243,6 +244,9 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   a.inv_c2 = in.inv_c2;
   a.loss = in.loss == RobustLoss::Cauchy ? 1 : in.loss == RobustLoss::Tukey ? 2 : 0;
   a.nodeflow = in.warp ? s.nodeflow.data() : nullptr;
+  a.gain = in.gain ? 1 : 0;
+  a.ga = in.ga;
+  a.gb = in.gb;
   a.weights = in.weights;
   a.cw = L.cw;
   a.col = s.col.data();
@@ -253,16 +257,18 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   s.textured = a.textured;
   s.dt2 = a.dt2;
   s.wsum = a.wsum;
+  for (int q = 0; q < 5; ++q)
+    s.gain_sums[q] = a.gain_sums[q];
 }
 
-void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H, double* b,
-                    std::vector<double>& np, std::vector<double>& work)
+void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, bool gain, double* H,
+                    double* b, double* Hg, double* Ho, std::vector<double>& np, std::vector<double>& work)
 {
   // The bands' cell sums, added in band order.
   const double* cells = bands[0].cell.data();
   if (nbands > 1)
   {
-    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCell;
+    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (gain ? kMomentCellGain : kMomentCell);
     np.assign(cells, cells + n);
     for (int t = 1; t < nbands; ++t)
     {
@@ -273,8 +279,8 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
     cells = np.data();
   }
   const int K = L.k;
-  work.resize(static_cast<size_t>(29 + 2 * K + K * (K + 1) / 2 + K + 2 * kMomentCell) * L.cols);
-  const MomentCombineArgs a{ L.cols, L.rows, K, cells, L.w_soa.data(), work.data(), H, b };
+  work.resize(static_cast<size_t>(momentCombineWork(K)) * L.cols);
+  const MomentCombineArgs a{ L.cols, L.rows, K, gain ? 1 : 0, cells, L.w_soa.data(), work.data(), H, b, Hg, Ho };
   activeKernels().combine(a);
 }
 }  // namespace detail

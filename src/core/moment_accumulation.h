@@ -48,11 +48,12 @@ struct MomentLayout
 /// Per-band working memory, allocated once.
 struct MomentScratch
 {
-  std::vector<float> col;       ///< kMomentCol per-column accumulators of stride cw
+  std::vector<float> col;       ///< kMomentColGain per-column accumulators of stride cw
   std::vector<float> row;       ///< per-row flows of the warped pass
-  std::vector<double> cell;     ///< kMomentCell sums per cell
+  std::vector<double> cell;     ///< kMomentCell (kMomentCellGain) sums per cell
   std::vector<float> nodeflow;  ///< per node: flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
+  double gain_sums[5] = {};     ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain compensation)
   void resize(const MomentLayout& L);
 };
 
@@ -71,15 +72,17 @@ struct MomentInput
   float inv_c2;
   float* weights;       ///< h·w out, or null
   bool warp;
+  bool gain;            ///< gain compensation: Dt = I_cur − (ga·I_prev + gb) and the gain sums
+  float ga, gb;
 };
 
 /// Accumulates rows [r0, r1) into `s` (its cell sums and counters are zeroed first).
 void accumulateMoments(const MomentInput& in, MomentScratch& s);
 
 /// H (K×K, packed lower triangle row by row: (0,0), (1,0), (1,1), …) and b from the bands' sums,
-/// added in band order.
+/// added in band order; with `gain`, also Hg and Ho (K each: the gain's and the offset's rows).
 /// `np` and `work` are working memory (np: the bands' sum when there are several).
-void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, double* H,
-                    double* b, std::vector<double>& np, std::vector<double>& work);
+void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, bool gain, double* H,
+                    double* b, double* Hg, double* Ho, std::vector<double>& np, std::vector<double>& work);
 }  // namespace detail
 }  // namespace hfr_egomotion

@@ -14,6 +14,11 @@ namespace detail
 {
 constexpr int kMomentCol = 17;   ///< per-column accumulators: 9 P, 4 Q, pixels, textured, Dt², weight
 constexpr int kMomentCell = 35;  ///< per cell: 27 P sums, 8 Q sums
+/// With gain compensation (unknowns a, b of I_cur ≈ a·I_prev + b): per column also 8 sums of
+/// w∇I·{I_prev, 1} weighted by b, and 5 of w·{I_prev², I_prev, 1, I_prev·Dt, Dt}; per cell also
+/// the 16 sums of φ_n w∇I·{I_prev, 1}.
+constexpr int kMomentColGain = 30;
+constexpr int kMomentCellGain = 51;
 constexpr int kMomentPad = 16;   ///< padding of every per-column array: the widest vector
 
 struct MomentKernelArgs
@@ -35,25 +40,37 @@ struct MomentKernelArgs
   float su2, si2, tex2, inv_c2;
   int loss;                        ///< 0 L2, 1 Cauchy, 2 Tukey
   const float* nodeflow;           ///< warped pass: per node u, v, translational u, v; else null
+  int gain;                        ///< 1: Dt = I_cur − (ga·I_prev + gb), and the gain sums
+  float ga, gb;
   float* weights;                  ///< h·w robust weights out (step w), or null
   // Working memory (MomentScratch) and results.
   int cw;                          ///< stride of the per-column arrays: w + kMomentPad
-  float* col;                      ///< kMomentCol rows of stride cw, zero on entry
+  float* col;                      ///< kMomentCol (kMomentColGain) rows of stride cw, zero on entry
   float* row;                      ///< 8 rows of stride cw
-  double* cell;                    ///< kMomentCell per cell, (cols − 1)·(rows − 1) cells, zeroed by the caller
+  double* cell;                    ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells, zeroed by the caller
   double pixels, textured, dt2, wsum;
+  double gain_sums[5];             ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain only)
 };
 
 /// The combination of the cells' sums with the grid's W into H and b (moment_accumulation.h).
 struct MomentCombineArgs
 {
   int cols, rows, k;
-  const double* cells;  ///< kMomentCell per cell, (cols − 1)·(rows − 1) cells (all bands added)
+  int gain;             ///< 1: the cells have kMomentCellGain sums, and Hg, Ho are wanted
+  const double* cells;  ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells (all bands added)
   const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each cols long
-  double* work;         ///< (29 + 2K + K(K+1)/2 + K + 2·kMomentCell)·cols doubles
+  double* work;         ///< momentCombineWork(K)·cols doubles
   double* H;            ///< K(K+1)/2, packed lower triangle row by row
   double* b;            ///< K
+  double* Hg;           ///< K: H between the gain and each DOF, −Σ_n W_nᵀ Σ φ_n w∇I I_prev (gain only)
+  double* Ho;           ///< K: the same for the offset, −Σ_n W_nᵀ Σ φ_n w∇I (gain only)
 };
+
+/// Working memory of the combination per node column.
+constexpr int momentCombineWork(int K)
+{
+  return 33 + 2 * K + K * (K + 1) / 2 + K + 2 * K + 2 * kMomentCellGain;
+}
 
 using MomentKernel = void (*)(MomentKernelArgs&);
 using MomentCombine = void (*)(const MomentCombineArgs&);

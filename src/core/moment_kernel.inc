@@ -133,8 +133,10 @@ struct RowWeights
 };
 
 // One vector of pixels into the per-column accumulators at column c; returns the robust weight.
-template <int Loss>
-inline vf pixel(vf gx, vf gy, vf dt, vf val, vf rvc, vf ut2, const MomentKernelArgs& a, const RowWeights& rw, int c)
+// pv: the previous frame's intensity (the gain sums).
+template <int Loss, bool Gain>
+inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const MomentKernelArgs& a, const RowWeights& rw,
+                int c)
 {
   const vf grad2 = gx * gx + gy * gy;
   const vf fv = a.su2 + rvc * ut2;
@@ -158,6 +160,15 @@ inline vf pixel(vf gx, vf gy, vf dt, vf val, vf rvc, vf ut2, const MomentKernelA
   float* col = a.col + c;
   for (int q = 0; q < kMomentCol; ++q)
     addTo(col + static_cast<size_t>(q) * a.cw, terms[q]);
+  if (Gain)
+  {
+    const vf gxp = ww * gx * pv, gyp = ww * gy * pv, gx1 = ww * gx, gy1 = ww * gy, wp = ww * pv;
+    const vf more[kMomentColGain - kMomentCol] = { gxp * rw.b0, gyp * rw.b0, gxp * rw.b1, gyp * rw.b1, gx1 * rw.b0,
+                                                   gy1 * rw.b0, gx1 * rw.b1, gy1 * rw.b1, wp * pv,     wp,
+                                                   ww,          wp * dt,     ww * dt };
+    for (int q = 0; q < kMomentColGain - kMomentCol; ++q)
+      addTo(col + static_cast<size_t>(kMomentCol + q) * a.cw, more[q]);
+  }
   return wt;
 }
 
@@ -170,7 +181,7 @@ inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
 }
 
 // A row without warping: both frames at the same pixel.
-template <int Loss>
+template <int Loss, bool Gain>
 void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
 {
   const float* pb = a.pb + static_cast<size_t>(r) * a.pstep;
@@ -190,15 +201,16 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
     const int n = a.c1 - c;
     const vf gx = 0.5f * (ldn(pgx + c, n) + ldn(qgx + c, n));
     const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
-    const vf dt = ldn(qb + c, n) - ldn(pb + c, n);
-    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c);
+    const vf pv = ldn(pb + c, n);
+    const vf dt = Gain ? ldn(qb + c, n) - (a.ga * pv + a.gb) : ldn(qb + c, n) - pv;
+    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
 }
 
 // A row of the warped pass: the current frame sampled at x + W(x) y.
-template <int Loss>
+template <int Loss, bool Gain>
 void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw)
 {
   const int cols = a.cols;
@@ -287,8 +299,9 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     const int n = a.c1 - c;
     const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + sgx) : zero;
     const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
-    const vf dt = ok ? sb - ldn(pb + c, n) : zero;
-    const vf wt = pixel<Loss>(gx, gy, dt, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c);
+    const vf pv = ok ? ldn(pb + c, n) : zero;
+    const vf dt = ok ? (Gain ? sb - (a.ga * pv + a.gb) : sb - pv) : zero;
+    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
@@ -315,8 +328,10 @@ inline void weightedSums(const float* col, const float* cwt, size_t cw, int a0, 
 }
 
 // Adds the column accumulators of cell row j into the cells' sums and clears them.
+template <bool Gain>
 void flush(MomentKernelArgs& a, int j)
 {
+  constexpr int kCell = Gain ? kMomentCellGain : kMomentCell;
   const size_t cw = static_cast<size_t>(a.cw);
   const float* col = a.col;
   const float* cwt = a.col_weights;
@@ -328,9 +343,9 @@ void flush(MomentKernelArgs& a, int j)
     const int a1 = a.c1 < a.cell_begin[i + 1] ? a.c1 : a.cell_begin[i + 1];
     if (a0 >= a1)
       continue;
-    constexpr int kGroups = (kMomentCell + VF - 1) / VF;
+    constexpr int kGroups = (kCell + VF - 1) / VF;
     vff acc[kGroups * VF];
-    for (int m = kMomentCell; m < kGroups * VF; ++m)
+    for (int m = kCell; m < kGroups * VF; ++m)
       acc[m] = zero;
     // One weight at a time, so that its (at most nine) sums stay in registers.
     weightedSums<9>(col, cwt, cw, a0, a1, 0, 0, acc);
@@ -338,11 +353,18 @@ void flush(MomentKernelArgs& a, int j)
     weightedSums<9>(col, cwt, cw, a0, a1, 2, 0, acc + 18);
     weightedSums<4>(col, cwt, cw, a0, a1, 3, 9, acc + 27);
     weightedSums<4>(col, cwt, cw, a0, a1, 4, 9, acc + 31);
-    double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kMomentCell;
+    if (Gain)
+    {
+      weightedSums<4>(col, cwt, cw, a0, a1, 3, 17, acc + 35);  // w∇I·I_prev
+      weightedSums<4>(col, cwt, cw, a0, a1, 4, 17, acc + 39);
+      weightedSums<4>(col, cwt, cw, a0, a1, 3, 21, acc + 43);  // w∇I
+      weightedSums<4>(col, cwt, cw, a0, a1, 4, 21, acc + 47);
+    }
+    double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kCell;
     for (int g = 0; g < kGroups; ++g)
     {
       const vff sums = laneSums<VF>(acc + g * VF);
-      for (int l = 0; l < VF && g * VF + l < kMomentCell; ++l)
+      for (int l = 0; l < VF && g * VF + l < kCell; ++l)
         cell[g * VF + l] += static_cast<double>(sums[l]);
     }
   }
@@ -362,8 +384,18 @@ void flush(MomentKernelArgs& a, int j)
   a.textured += static_cast<double>(sums[1]);
   a.dt2 += static_cast<double>(sums[2]);
   a.wsum += static_cast<double>(sums[3]);
+  if (Gain)
+    for (int q = 0; q < 5; ++q)
+    {
+      const float* p = col + (25 + q) * cw;
+      vff v = zero;
+      for (int c = a.c0; c < a.c1; c += VF)
+        v += lane + static_cast<float>(c) < static_cast<float>(a.c1) ? ld<vff>(p + c) : zero;
+      for (int l = 0; l < VF; ++l)
+        a.gain_sums[q] += static_cast<double>(v[l]);
+    }
   float* z = a.col;
-  for (size_t n = 0; n < kMomentCol * cw; ++n)
+  for (size_t n = 0; n < (Gain ? kMomentColGain : kMomentCol) * cw; ++n)
     z[n] = 0.f;
 }
 
@@ -373,9 +405,9 @@ void row(const MomentKernelArgs& a, int r, int j, float b)
   const float B0 = 1.f - b;
   const RowWeights rw{ B0 * B0, B0 * b, b * b, B0, b };
   if (a.nodeflow)
-    rowWarped<Loss>(a, r, j, b, rw);
+    a.gain ? rowWarped<Loss, true>(a, r, j, b, rw) : rowWarped<Loss, false>(a, r, j, b, rw);
   else
-    rowPlain<Loss>(a, r, rw);
+    a.gain ? rowPlain<Loss, true>(a, r, rw) : rowPlain<Loss, false>(a, r, rw);
 }
 
 // The combination's loops along the node columns, with restrict parameters (which GCC honours
@@ -411,15 +443,17 @@ void combineK(const MomentCombineArgs& a)
 {
   constexpr int NH = K * (K + 1) / 2;
   const int C = a.cols, nc = a.cols - 1, nr = a.rows - 1;
-  double* p = a.work;          // 29 rows of C
-  double* t = p + 29 * C;      // T: K rows of u-parts, K of v-parts
+  const int ncell = a.gain ? kMomentCellGain : kMomentCell;
+  double* p = a.work;          // 29 rows of C (33 with gain: U_n and U'_n, the gain's and offset's)
+  double* t = p + 33 * C;      // T: K rows of u-parts, K of v-parts
   double* hv = t + 2 * K * C;  // NH rows of C
   double* bv = hv + NH * C;    // K rows of C
-  for (int n = 0; n < (NH + K) * C; ++n)
+  double* gv = bv + K * C;     // gain: K rows of Hg, K of Ho
+  for (int n = 0; n < (NH + 3 * K) * C; ++n)
     hv[n] = 0.0;
-  // The cells of cell rows jn − 1 and jn, transposed (kMomentCell rows of nc) so that the
+  // The cells of cell rows jn − 1 and jn, transposed (ncell rows of nc) so that the
   // gathering below runs along contiguous node columns.
-  double* ct[2] = { bv + K * C, bv + K * C + kMomentCell * nc };
+  double* ct[2] = { gv + 2 * K * C, gv + 2 * K * C + kMomentCellGain * nc };
   for (int jn = 0; jn < a.rows; ++jn)
   {
     {
@@ -429,12 +463,12 @@ void combineK(const MomentCombineArgs& a)
     }
     if (jn < nr)
     {
-      const double* row = a.cells + static_cast<size_t>(jn) * nc * kMomentCell;
+      const double* row = a.cells + static_cast<size_t>(jn) * nc * ncell;
       for (int i = 0; i < nc; ++i)
-        for (int m = 0; m < kMomentCell; ++m)
-          ct[0][m * nc + i] = row[i * kMomentCell + m];
+        for (int m = 0; m < ncell; ++m)
+          ct[0][m * nc + i] = row[i * ncell + m];
     }
-    for (int n = 0; n < 29 * C; ++n)
+    for (int n = 0; n < 33 * C; ++n)
       p[n] = 0.0;
     for (int y = 0; y < 2; ++y)
     {
@@ -457,6 +491,11 @@ void combineK(const MomentCombineArgs& a)
         for (int q = 0; q < 2; ++q)
         {
           addRow(p + (27 + q) * C + x, cells + (27 + x * 4 + y * 2 + q) * nc, nc);
+          if (a.gain)
+          {
+            addRow(p + (29 + q) * C + x, cells + (35 + x * 4 + y * 2 + q) * nc, nc);
+            addRow(p + (31 + q) * C + x, cells + (43 + x * 4 + y * 2 + q) * nc, nc);
+          }
         }
       }
     }
@@ -486,6 +525,11 @@ void combineK(const MomentCombineArgs& a)
       for (int q = 0; q <= d; ++q, ++idx)
         dotRow(hv + idx * C, wx, t + q * C, wy, t + (K + q) * C, 1.0, C);
       dotRow(bv + d * C, wx, p + 27 * C, wy, p + 28 * C, -1.0, C);
+      if (a.gain)
+      {
+        dotRow(gv + d * C, wx, p + 29 * C, wy, p + 30 * C, -1.0, C);
+        dotRow(gv + (K + d) * C, wx, p + 31 * C, wy, p + 32 * C, -1.0, C);
+      }
     }
   }
   for (int m = 0; m < NH; ++m)
@@ -501,6 +545,17 @@ void combineK(const MomentCombineArgs& a)
     for (int i = 0; i < C; ++i)
       s += bv[d * C + i];
     a.b[d] = s;
+  }
+  for (int d = 0; a.gain && d < K; ++d)
+  {
+    double sg = 0.0, so = 0.0;
+    for (int i = 0; i < C; ++i)
+    {
+      sg += gv[d * C + i];
+      so += gv[(K + d) * C + i];
+    }
+    a.Hg[d] = sg;
+    a.Ho[d] = so;
   }
 }
 }  // namespace
@@ -585,6 +640,9 @@ void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, 
 void accumulateRows(MomentKernelArgs& a)
 {
   a.pixels = a.textured = a.dt2 = a.wsum = 0.0;
+  for (double& g : a.gain_sums)
+    g = 0.0;
+  auto flushRow = [&a](int j) { a.gain ? flush<true>(a, j) : flush<false>(a, j); };
   int current = -1;
   for (int r = a.r0; r < a.r1; ++r)
   {
@@ -592,7 +650,7 @@ void accumulateRows(MomentKernelArgs& a)
     if (j != current)
     {
       if (current >= 0)
-        flush(a, current);
+        flushRow(current);
       current = j;
     }
     const float b = a.row_b[r];
@@ -604,7 +662,7 @@ void accumulateRows(MomentKernelArgs& a)
     }
   }
   if (current >= 0)
-    flush(a, current);
+    flushRow(current);
 }
 }  // namespace HFR_MOMENT_NAMESPACE
 }  // namespace detail
