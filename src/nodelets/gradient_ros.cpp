@@ -226,6 +226,8 @@ SpatioTemporalGradients::Ptr GradientRos::pooledMessage()
   SpatioTemporalGradients::Ptr m(new SpatioTemporalGradients);
   if (pool_.size() < kPoolSize)
     pool_.push_back(m);
+  else
+    ++pool_misses_;  // every pooled message is still held (a consumer's queue is backing up)
   return m;
 }
 
@@ -262,5 +264,6 @@ void GradientRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("downsample", downsample_);
   stat.add("pyramid levels", levels_);
   stat.add("gradients from level", first_gradient_level_);
+  stat.add("messages allocated beyond the pool", pool_misses_);
 }
 }  // namespace hfr_egomotion

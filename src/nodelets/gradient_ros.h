@@ -66,6 +66,7 @@ private:
   SpatioTemporalGradients::ConstPtr last_;
   /// Published messages, refilled once every other holder released them (pooledMessage).
   static constexpr size_t kPoolSize = 6;
+  uint64_t pool_misses_ = 0;
   std::vector<SpatioTemporalGradients::Ptr> pool_;
   SpatioTemporalGradients::Ptr pooledMessage();
   ros::Time last_stamp_;
