@@ -1,5 +1,6 @@
 // The per-row pass of the moment accumulation, written once for a vector of HFR_MOMENT_LANES
-// floats (GCC/Clang vector extensions) and compiled once per instruction set: included by
+// floats (GCC vector extensions: vector ?:, __builtin_shuffle and __builtin_convertvector, which
+// Clang spells differently) and compiled once per instruction set: included by
 // moment_kernel_*.cpp, each with its own compiler flags and namespace (HFR_MOMENT_NAMESPACE).
 // Everything here has internal linkage or lives in that namespace, and nothing calls an inline
 // function of another header (moment_kernel.h).
