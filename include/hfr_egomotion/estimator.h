@@ -137,6 +137,10 @@ public:
   void keepInlierWeights(bool on) { keep_weights_ = on; }
   const cv::Mat& inlierWeights() const { return weights_; }
 
+  /// The first level of the schedule at which `p` has no gradients (gx, gy), or −1 when it has
+  /// them at every level the schedule uses (a gradient source may skip the levels below it).
+  int levelWithoutGradients(const FramePyramid& p) const;
+
   /// The diagonal zero-motion prior of the configuration.
   const MatrixK& defaultPriorInformation() const { return prior_info_; }
 

@@ -505,6 +505,17 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
   acc.weight_sum = out.wsum;
 }
 
+int EgomotionEstimator::levelWithoutGradients(const FramePyramid& p) const
+{
+  for (const auto& step : config_.schedule)
+  {
+    const PyramidLevel& L = p.level(step.level);
+    if (L.gx.size() != L.blurred.size() || L.gy.size() != L.blurred.size())
+      return step.level;
+  }
+  return -1;
+}
+
 MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const FramePyramid& cur,
                                             const VectorK* prior_mean, const MatrixK* prior_information)
 {
@@ -515,14 +526,13 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   {
     throw std::invalid_argument("frame pyramids do not match the basis image size or the schedule's levels");
   }
-  for (const auto& step : config_.schedule)
-    for (const FramePyramid* p : { &prev, &cur })
-    {
-      const PyramidLevel& L = p->level(step.level);
-      if (L.gx.size() != L.blurred.size() || L.gy.size() != L.blurred.size())
-        throw std::invalid_argument("frame pyramid has no gradients at level " + std::to_string(step.level) +
-                                    ", which the schedule uses");
-    }
+  for (const FramePyramid* p : { &prev, &cur })
+  {
+    const int missing = levelWithoutGradients(*p);
+    if (missing >= 0)
+      throw std::invalid_argument("frame pyramid has no gradients at level " + std::to_string(missing) +
+                                  ", which the schedule uses");
+  }
   const VectorK y0 = prior_mean ? *prior_mean : VectorK(VectorK::Zero(k));
   const MatrixK& prior = prior_information ? *prior_information : prior_info_;
   // The unknowns: motion, then (with gain compensation) gain and offset.

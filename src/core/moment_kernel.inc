@@ -174,6 +174,14 @@ inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const Moment
   return wt;
 }
 
+// The temporal difference of the current frame's (warped) intensity to the previous one's,
+// after the gain and offset when they are estimated.
+template <bool Gain>
+inline vf residual(vf cur, vf pv, const MomentKernelArgs& a)
+{
+  return Gain ? cur - (a.ga * pv + a.gb) : cur - pv;
+}
+
 inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
 {
   float* out = a.weights + static_cast<size_t>(r) * a.w;
@@ -204,7 +212,7 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
     const vf gx = 0.5f * (ldn(pgx + c, n) + ldn(qgx + c, n));
     const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
     const vf pv = ldn(pb + c, n);
-    const vf dt = Gain ? ldn(qb + c, n) - (a.ga * pv + a.gb) : ldn(qb + c, n) - pv;
+    const vf dt = residual<Gain>(ldn(qb + c, n), pv, a);
     const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
@@ -302,7 +310,7 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + sgx) : zero;
     const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
     const vf pv = ok ? ldn(pb + c, n) : zero;
-    const vf dt = ok ? (Gain ? sb - (a.ga * pv + a.gb) : sb - pv) : zero;
+    const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
     const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);

@@ -267,15 +267,20 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
         out.gy = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
       });
     };
+    view(*prev_, prev_view_);
+    view(*msg, cur_view_);
     // The gradient nodelet may skip the gradients of fine levels (~first_gradient_level).
-    const size_t finest = static_cast<size_t>(estimator_->config().finestLevel());
-    if (msg->levels[finest].gx.size() != msg->levels[finest].blurred.size())
+    for (const FramePyramid* p : { &prev_view_, &cur_view_ })
     {
-      drops_.drop("invalid input", "the gradient messages have no gradients at pyramid level " +
-                                       std::to_string(finest) + ", which the estimator's schedule uses: set "
-                                       "gradients/first_gradient_level to at most " + std::to_string(finest));
-      diag_.update();
-      return;
+      const int missing = estimator_->levelWithoutGradients(*p);
+      if (missing >= 0)
+      {
+        drops_.drop("invalid input", "the gradient messages have no gradients at pyramid level " +
+                                         std::to_string(missing) + ", which the estimator's schedule uses: set "
+                                         "gradients/first_gradient_level to at most " + std::to_string(missing));
+        diag_.update();
+        return;
+      }
     }
     // Δt between the two frames actually used (a frame lost in a queue widens it).
     const double dt = (msg->header.stamp - prev_->header.stamp).toSec();
@@ -298,8 +303,6 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    view(*prev_, prev_view_);
-    view(*msg, cur_view_);
     VectorK prior_mean;
     MatrixK prior_info;
     const bool has_prior = motion_prior_->predict(dt, prior_mean, prior_info);

@@ -119,17 +119,32 @@ Frames render(int w, int h, double fps, int n)
   return f;
 }
 
-std::string instructionSets()
+std::string joined(const std::vector<std::string>& v)
 {
   std::string s;
+  for (const std::string& x : v)
+    s += (s.empty() ? "" : " ") + x;
+  return s;
+}
+
+// The analytic constant-depth basis (2 m, 33×33 nodes) every timed method of a sequence uses.
+BasisFlowField benchmarkBasis(const Frames& fr, const std::vector<Dof>& dofs)
+{
+  return BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs, 33, 33,
+                                  constantInverseDepth(2.0), "benchmark");
+}
+
+std::string instructionSets()
+{
+  std::vector<std::string> have;
   const std::pair<int, const char*> features[] = { { CV_CPU_SSE2, "SSE2" },       { CV_CPU_SSE4_2, "SSE4.2" },
                                                    { CV_CPU_AVX, "AVX" },         { CV_CPU_AVX2, "AVX2" },
                                                    { CV_CPU_FMA3, "FMA3" },       { CV_CPU_AVX_512F, "AVX-512F" },
                                                    { CV_CPU_NEON, "NEON" } };
   for (const auto& f : features)
     if (cv::checkHardwareSupport(f.first))
-      s += std::string(s.empty() ? "" : " ") + f.second;
-  return s;
+      have.push_back(f.second);
+  return joined(have);
 }
 
 std::string compiledFor()
@@ -148,14 +163,6 @@ std::string compiledFor()
 #elif defined(__SSE2__)
   s = "SSE2 (x86-64 baseline)";
 #endif
-  return s;
-}
-
-std::string joined(const std::vector<std::string>& v)
-{
-  std::string s;
-  for (const std::string& x : v)
-    s += (s.empty() ? "" : " ") + x;
   return s;
 }
 
@@ -206,9 +213,7 @@ int main(int argc, char** argv)
         cv::Mat gray;
         int cur = 0;
       };
-      auto st = std::make_shared<State>(BasisFlowField::analytic(fr.config.camera(), fr.config.baseToCamera(), dofs,
-                                                                 33, 33, constantInverseDepth(2.0), "benchmark"),
-                                        c);
+      auto st = std::make_shared<State>(benchmarkBasis(fr, dofs), c);
       const Frames* f = &fr;
       return Task{ key, what,
                    [st, f, cfg](int k) {
@@ -231,8 +236,7 @@ int main(int argc, char** argv)
     };
     const EstimatorConfig hz120;
     const EstimatorConfig hz30 = EstimatorConfig::forFrameRate(30.0);
-    const BasisFlowField basis512 = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(),
-                                                             allDofs(), 33, 33, constantInverseDepth(2.0), "benchmark");
+    const BasisFlowField basis512 = benchmarkBasis(f512, allDofs());
     auto pairTask = [&](const std::string& key, const std::string& what, auto& method) {
       return Task{ key, what,
                    [&method, &f512](int k) {
@@ -282,9 +286,7 @@ int main(int argc, char** argv)
       // Where the core's time goes: the estimate from two built pyramids alone, and the new
       // frame's grey conversion and pyramid alone.
       {
-        const BasisFlowField basis = BasisFlowField::analytic(f512.config.camera(), f512.config.baseToCamera(),
-                                                              allDofs(), 33, 33, constantInverseDepth(2.0), "benchmark");
-        EgomotionEstimator est(basis, hz120);
+        EgomotionEstimator est(basis512, hz120);
         std::vector<FramePyramid> pyr(f512.images.size());
         cv::Mat gray;
         for (size_t k = 0; k < pyr.size(); ++k)
