@@ -50,12 +50,13 @@ class Chain(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def setUp(self):
-        self.got = {k: [] for k in ("image", "gt", "twist", "twc", "odom", "gptr", "eptr")}
+        self.got = {k: [] for k in ("image", "gt", "twist", "twc", "odom", "gptr", "eptr", "vis")}
         subs = [("/camera/image_raw", Image, "image"), ("/ground_truth/odom", Odometry, "gt"),
                 ("/egomotion/twist", TwistStamped, "twist"),
                 ("/egomotion/twist_with_covariance", TwistWithCovarianceStamped, "twc"),
                 ("/egomotion/odom", Odometry, "odom"), ("/debug/gradient_pointers", String, "gptr"),
-                ("/debug/egomotion_pointers", String, "eptr")]
+                ("/debug/egomotion_pointers", String, "eptr"),
+                ("/gradients/image", Image, "vis")]  # as rviz subscribes to it
         self.subs = [rospy.Subscriber(t, c, lambda m, k=k: self.got[k].append(m), queue_size=500)
                      for t, c, k in subs]
 
@@ -128,6 +129,16 @@ class Chain(unittest.TestCase):
         self.assertLess(rel["wz"], 0.12)
         for s in stamps:  # the DOF a Pioneer does not estimate are published as zero
             self.assertEqual(est[s].linear.y, 0.0)
+
+        # The visualisation (pioneer.yaml: gradients from level 1 on) shows that level: Dx, Dy
+        # and Dt of a textured scene, not a uniform picture.
+        self.assertGreater(len(g["vis"]), FRAMES // 2)
+        half = int(SIZE) // 2
+        for m in g["vis"][-3:]:
+            self.assertEqual((m.width, m.height, m.encoding), (half, half, "rgb8"))
+            px = np.frombuffer(m.data, dtype=np.uint8).reshape(half, half, 3)
+            for ch in range(3):
+                self.assertGreater(px[:, :, ch].std(), 2.0, "channel %d" % ch)
 
         # Zero-copy: the egomotion nodelet saw the gradient nodelet's message at the same address.
         gp = dict(m.data.split() for m in g["gptr"])

@@ -233,8 +233,10 @@ SpatioTemporalGradients::Ptr GradientRos::pooledMessage()
 
 void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)
 {
-  // r = Dx, g = Dy, b = Dt of level 0 around mid-grey (as the paper's figure 1).
-  const GradientLevel& L = cur.levels[0];
+  // r = Dx, g = Dy, b = Dt around mid-grey (as the paper's figure 1), of the finest level that
+  // has gradients (~first_gradient_level: the levels below carry none).
+  const size_t lv = static_cast<size_t>(first_gradient_level_);
+  const GradientLevel& L = cur.levels[lv];
   sensor_msgs::ImagePtr out(new sensor_msgs::Image);
   out->header = cur.header;
   out->width = L.width;
@@ -242,15 +244,15 @@ void GradientRos::publishVisualisation(const SpatioTemporalGradients& cur)
   out->encoding = sensor_msgs::image_encodings::RGB8;
   out->step = L.width * 3;
   out->data.resize(static_cast<size_t>(out->step) * L.height);
-  const bool have_prev = last_ && last_->levels.size() == cur.levels.size() && last_->levels[0].width == L.width &&
-                         last_->levels[0].height == L.height && cur.frame_interval > 0.0;
+  const bool have_prev = last_ && last_->levels.size() == cur.levels.size() && last_->levels[lv].width == L.width &&
+                         last_->levels[lv].height == L.height && cur.frame_interval > 0.0;
   const float gain = 4.0f * 255.0f;
   auto to8 = [gain](float v) { return static_cast<uint8_t>(std::max(0.0f, std::min(255.0f, 128.0f + gain * v))); };
   for (size_t i = 0; i < L.blurred.size(); ++i)
   {
     out->data[3 * i] = to8(L.gx[i]);
     out->data[3 * i + 1] = to8(L.gy[i]);
-    out->data[3 * i + 2] = have_prev ? to8(L.blurred[i] - last_->levels[0].blurred[i]) : 128;
+    out->data[3 * i + 2] = have_prev ? to8(L.blurred[i] - last_->levels[lv].blurred[i]) : 128;
   }
   vis_pub_.publish(out);
 }
