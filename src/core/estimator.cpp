@@ -16,7 +16,7 @@ struct EgomotionEstimator::MomentState
 {
   std::vector<detail::MomentLayout> layout;  // per level
   std::vector<detail::MomentScratch> band;   // per thread band
-  std::vector<double> np;    // the bands' cell sums
+  std::vector<float> np;     // the bands' cell sums
   std::vector<double> work;  // the combination's per-node-row buffers
 };
 

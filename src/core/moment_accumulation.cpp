@@ -174,9 +174,10 @@ void MomentScratch::resize(const MomentLayout& L)
     row.assign(static_cast<size_t>(4 * L.cols + 3 * L.cw), 0.f);
   if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
     nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
-  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain;
+  // Padded: the cells' sums are added by whole vectors (the last one's lanes past it are zero).
+  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain + kMomentPad;
   if (cell.size() < cells)
-    cell.assign(cells, 0.0);
+    cell.assign(cells, 0.f);
 }
 
 void accumulateMoments(const MomentInput& in, MomentScratch& s)
@@ -184,7 +185,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   const MomentLayout& L = *in.layout;
   const int K = L.k;
   const size_t ncells = static_cast<size_t>(L.cols - 1) * (L.rows - 1);
-  std::fill(s.cell.begin(), s.cell.begin() + ncells * (in.gain ? kMomentCellGain : kMomentCell), 0.0);
+  std::fill(s.cell.begin(), s.cell.begin() + ncells * (in.gain ? kMomentCellGain : kMomentCell) + kMomentPad, 0.f);
   std::fill(s.col.begin(), s.col.begin() + (in.gain ? kMomentColGain : kMomentCol) * L.cw, 0.f);
   if (in.warp)
   {
@@ -262,17 +263,17 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
 }
 
 void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, bool gain, double* H,
-                    double* b, double* Hg, double* Ho, std::vector<double>& np, std::vector<double>& work)
+                    double* b, double* Hg, double* Ho, std::vector<float>& np, std::vector<double>& work)
 {
   // The bands' cell sums, added in band order.
-  const double* cells = bands[0].cell.data();
+  const float* cells = bands[0].cell.data();
   if (nbands > 1)
   {
     const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (gain ? kMomentCellGain : kMomentCell);
     np.assign(cells, cells + n);
     for (int t = 1; t < nbands; ++t)
     {
-      const double* c = bands[static_cast<size_t>(t)].cell.data();
+      const float* c = bands[static_cast<size_t>(t)].cell.data();
       for (size_t m = 0; m < n; ++m)
         np[m] += c[m];
     }

@@ -50,7 +50,7 @@ struct MomentScratch
 {
   std::vector<float> col;       ///< kMomentColGain per-column accumulators of stride cw
   std::vector<float> row;       ///< per-row flows of the warped pass
-  std::vector<double> cell;     ///< kMomentCell (kMomentCellGain) sums per cell
+  std::vector<float> cell;      ///< kMomentCell (kMomentCellGain) sums per cell, + kMomentPad
   std::vector<float> nodeflow;  ///< per node: flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
   double gain_sums[5] = {};     ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain compensation)
@@ -83,6 +83,6 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s);
 /// added in band order; with `gain`, also Hg and Ho (K each: the gain's and the offset's rows).
 /// `np` and `work` are working memory (np: the bands' sum when there are several).
 void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& bands, int nbands, bool gain, double* H,
-                    double* b, double* Hg, double* Ho, std::vector<double>& np, std::vector<double>& work);
+                    double* b, double* Hg, double* Ho, std::vector<float>& np, std::vector<double>& work);
 }  // namespace detail
 }  // namespace hfr_egomotion

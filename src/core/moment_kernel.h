@@ -12,12 +12,14 @@ namespace hfr_egomotion
 {
 namespace detail
 {
-constexpr int kMomentCol = 17;   ///< per-column accumulators: 9 P, 4 Q, pixels, textured, Dt², weight
+constexpr int kMomentCol = 13;   ///< per-column accumulators: 9 P, 4 Q
 constexpr int kMomentCell = 35;  ///< per cell: 27 P sums, 8 Q sums
 /// With gain compensation (unknowns a, b of I_cur ≈ a·I_prev + b): per column also 8 sums of
-/// w∇I·{I_prev, 1} weighted by b, and 5 of w·{I_prev², I_prev, 1, I_prev·Dt, Dt}; per cell also
-/// the 16 sums of φ_n w∇I·{I_prev, 1}.
-constexpr int kMomentColGain = 30;
+/// w∇I·{I_prev, 1} weighted by b; per cell also the 16 sums of φ_n w∇I·{I_prev, 1}. The global
+/// sums (pixels, textured, Dt², weight; with gain w·{I_prev², I_prev, 1, I_prev·Dt, Dt}) are
+/// vector registers over a cell row's rows.
+constexpr int kMomentColGain = 21;
+constexpr int kMomentGlobal = 9;
 constexpr int kMomentCellGain = 51;
 constexpr int kMomentPad = 16;   ///< padding of every per-column array: the widest vector
 
@@ -47,7 +49,7 @@ struct MomentKernelArgs
   int cw;                          ///< stride of the per-column arrays: w + kMomentPad
   float* col;                      ///< kMomentCol (kMomentColGain) rows of stride cw, zero on entry
   float* row;                      ///< 8 rows of stride cw
-  double* cell;                    ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells, zeroed by the caller
+  float* cell;                     ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells and kMomentPad, zeroed by the caller
   double pixels, textured, dt2, wsum;
   double gain_sums[5];             ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain only)
 };
@@ -57,7 +59,7 @@ struct MomentCombineArgs
 {
   int cols, rows, k;
   int gain;             ///< 1: the cells have kMomentCellGain sums, and Hg, Ho are wanted
-  const double* cells;  ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells (all bands added)
+  const float* cells;   ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells (all bands added)
   const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each cols long
   double* work;         ///< momentCombineWork(K)·cols doubles
   double* H;            ///< K(K+1)/2, packed lower triangle row by row

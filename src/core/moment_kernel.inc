@@ -134,11 +134,12 @@ struct RowWeights
   float bb0, bb1, bb2, b0, b1;  // (1−b)², (1−b)b, b², 1−b, b of the row
 };
 
-// One vector of pixels into the per-column accumulators at column c; returns the robust weight.
-// pv: the previous frame's intensity (the gain sums).
+// One vector of pixels into the per-column accumulators at column c and the global sums g
+// (kMomentGlobal vectors); returns the robust weight. pv: the previous frame's intensity (the
+// gain sums).
 template <int Loss, bool Gain>
 inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const MomentKernelArgs& a, const RowWeights& rw,
-                int c)
+                int c, vf* g)
 {
   const vf grad2 = gx * gx + gy * gy;
   const vf fv = a.su2 + rvc * ut2;
@@ -155,21 +156,29 @@ inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const Moment
   const vf ww = inv_j * wt * val;
   const vf pxx = ww * gx * gx, pxy = ww * gx * gy, pyy = ww * gy * gy;
   const vf qx = ww * gx * dt, qy = ww * gy * dt;
-  const vf terms[kMomentCol] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1, pyy * rw.bb1,
-                                 pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,   qy * rw.b0,   qx * rw.b1,
-                                 qy * rw.b1,   val,          grad2 >= a.tex2 ? val : splat(0.f),
-                                 val * dt * dt, val * wt };
+  const vf terms[kMomentCol] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1,
+                                 pyy * rw.bb1, pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,
+                                 qy * rw.b0,   qx * rw.b1,   qy * rw.b1 };
   float* col = a.col + c;
+  const size_t cw = static_cast<size_t>(a.cw);
   for (int q = 0; q < kMomentCol; ++q)
-    addTo(col + static_cast<size_t>(q) * a.cw, terms[q]);
+    addTo(col + static_cast<size_t>(q) * cw, terms[q]);
+  g[0] += val;
+  g[1] += grad2 >= a.tex2 ? val : splat(0.f);
+  g[2] += val * dt * dt;
+  g[3] += val * wt;
   if (Gain)
   {
-    const vf gxp = ww * gx * pv, gyp = ww * gy * pv, gx1 = ww * gx, gy1 = ww * gy, wp = ww * pv;
-    const vf more[kMomentColGain - kMomentCol] = { gxp * rw.b0, gyp * rw.b0, gxp * rw.b1, gyp * rw.b1, gx1 * rw.b0,
-                                                   gy1 * rw.b0, gx1 * rw.b1, gy1 * rw.b1, wp * pv,     wp,
-                                                   ww,          wp * dt,     ww * dt };
+    const vf gx1 = ww * gx, gy1 = ww * gy, gxp = gx1 * pv, gyp = gy1 * pv, wp = ww * pv;
+    const vf more[kMomentColGain - kMomentCol] = { gxp * rw.b0, gyp * rw.b0, gxp * rw.b1, gyp * rw.b1,
+                                                   gx1 * rw.b0, gy1 * rw.b0, gx1 * rw.b1, gy1 * rw.b1 };
     for (int q = 0; q < kMomentColGain - kMomentCol; ++q)
-      addTo(col + static_cast<size_t>(kMomentCol + q) * a.cw, more[q]);
+      addTo(col + static_cast<size_t>(kMomentCol + q) * cw, more[q]);
+    g[4] += wp * pv;
+    g[5] += wp;
+    g[6] += ww;
+    g[7] += wp * dt;
+    g[8] += ww * dt;
   }
   return wt;
 }
@@ -192,8 +201,11 @@ inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
 
 // A row without warping: both frames at the same pixel.
 template <int Loss, bool Gain>
-void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
+void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
 {
+  vf g[kMomentGlobal];  // in registers over the row
+  for (int q = 0; q < kMomentGlobal; ++q)
+    g[q] = sums[q];
   const float* pb = a.pb + static_cast<size_t>(r) * a.pstep;
   const float* pgx = a.pgx + static_cast<size_t>(r) * a.pstep;
   const float* pgy = a.pgy + static_cast<size_t>(r) * a.pstep;
@@ -213,15 +225,17 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw)
     const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
     const vf pv = ldn(pb + c, n);
     const vf dt = residual<Gain>(ldn(qb + c, n), pv, a);
-    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c);
+    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c, g);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
+  for (int q = 0; q < kMomentGlobal; ++q)
+    sums[q] = g[q];
 }
 
 // A row of the warped pass: the current frame sampled at x + W(x) y.
 template <int Loss, bool Gain>
-void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw)
+void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw, vf* sums)
 {
   const int cols = a.cols;
   float* nf = a.row;  // per node column of this row: u, v, translational u, v
@@ -262,6 +276,9 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   const float xmax = static_cast<float>(a.w - 1), ymax = static_cast<float>(a.h - 1);
   const float end = static_cast<float>(a.c1), rf = static_cast<float>(r);
   const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
+  vf g[kMomentGlobal];  // in registers over the row
+  for (int q = 0; q < kMomentGlobal; ++q)
+    g[q] = sums[q];
   for (int c = a.c0; c < a.c1; c += V)
   {
     const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = rf + ld(vb + c);
@@ -311,10 +328,12 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
     const vf pv = ok ? ldn(pb + c, n) : zero;
     const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
-    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c);
+    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c, g);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
+  for (int q = 0; q < kMomentGlobal; ++q)
+    sums[q] = g[q];
 }
 
 // Sums over the columns [a0, a1) of accumulators q0 … q0 + N − 1 times column weight k.
@@ -339,14 +358,14 @@ inline void weightedSums(const float* col, const float* cwt, size_t cw, int a0, 
 
 // Adds the column accumulators of cell row j into the cells' sums and clears them.
 template <bool Gain>
-void flush(MomentKernelArgs& a, int j)
+void flush(MomentKernelArgs& a, int j, vf* sums)
 {
   constexpr int kCell = Gain ? kMomentCellGain : kMomentCell;
   const size_t cw = static_cast<size_t>(a.cw);
   const float* col = a.col;
   const float* cwt = a.col_weights;
   typedef Vec<VF>::f vff;
-  const vff lane = laneIndex<VF>(), zero = vff{};
+  const vff zero = vff{};
   for (int i = 0; i < a.cols - 1; ++i)
   {
     const int a0 = a.c0 > a.cell_begin[i] ? a.c0 : a.cell_begin[i];
@@ -365,59 +384,46 @@ void flush(MomentKernelArgs& a, int j)
     weightedSums<4>(col, cwt, cw, a0, a1, 4, 9, acc + 31);
     if (Gain)
     {
-      weightedSums<4>(col, cwt, cw, a0, a1, 3, 17, acc + 35);  // w∇I·I_prev
-      weightedSums<4>(col, cwt, cw, a0, a1, 4, 17, acc + 39);
-      weightedSums<4>(col, cwt, cw, a0, a1, 3, 21, acc + 43);  // w∇I
-      weightedSums<4>(col, cwt, cw, a0, a1, 4, 21, acc + 47);
+      weightedSums<4>(col, cwt, cw, a0, a1, 3, kMomentCol, acc + 35);  // w∇I·I_prev
+      weightedSums<4>(col, cwt, cw, a0, a1, 4, kMomentCol, acc + 39);
+      weightedSums<4>(col, cwt, cw, a0, a1, 3, kMomentCol + 4, acc + 43);  // w∇I
+      weightedSums<4>(col, cwt, cw, a0, a1, 4, kMomentCol + 4, acc + 47);
     }
-    double* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kCell;
+    // Whole vectors: the last one's lanes past kCell are zero, added to the next cell (or the
+    // padding).
+    float* cell = a.cell + (static_cast<size_t>(j) * (a.cols - 1) + i) * kCell;
     for (int g = 0; g < kGroups; ++g)
     {
-      const vff sums = laneSums<VF>(acc + g * VF);
-      for (int l = 0; l < VF && g * VF + l < kCell; ++l)
-        cell[g * VF + l] += static_cast<double>(sums[l]);
+      typedef float vffu __attribute__((vector_size(4 * VF), aligned(4)));
+      vffu* p = reinterpret_cast<vffu*>(cell + g * VF);
+      *p += laneSums<VF>(acc + g * VF);
     }
   }
-  // The counters, summed over the cell row's columns in float lanes (a cell row's counts are
-  // exact in float), then in double.
-  vff cnt[VF];
-  for (int q = 0; q < VF; ++q)
-    cnt[q] = zero;
-  for (int q = 0; q < 4; ++q)
+  // The global sums, in float lanes over the cell row's rows, then in double.
+  double* const dst[kMomentGlobal] = { &a.pixels,       &a.textured,     &a.dt2,          &a.wsum,        a.gain_sums,
+                                       a.gain_sums + 1, a.gain_sums + 2, a.gain_sums + 3, a.gain_sums + 4 };
+  for (int q = 0; q < (Gain ? kMomentGlobal : 4); ++q)
   {
-    const float* p = col + (13 + q) * cw;
-    for (int c = a.c0; c < a.c1; c += VF)
-      cnt[q] += lane + static_cast<float>(c) < static_cast<float>(a.c1) ? ld<vff>(p + c) : zero;
+    double t = 0.0;
+    for (int l = 0; l < V; ++l)
+      t += static_cast<double>(sums[q][l]);
+    sums[q] = splat(0.f);
+    *dst[q] += t;
   }
-  const vff sums = laneSums<VF>(cnt);
-  a.pixels += static_cast<double>(sums[0]);
-  a.textured += static_cast<double>(sums[1]);
-  a.dt2 += static_cast<double>(sums[2]);
-  a.wsum += static_cast<double>(sums[3]);
-  if (Gain)
-    for (int q = 0; q < 5; ++q)
-    {
-      const float* p = col + (25 + q) * cw;
-      vff v = zero;
-      for (int c = a.c0; c < a.c1; c += VF)
-        v += lane + static_cast<float>(c) < static_cast<float>(a.c1) ? ld<vff>(p + c) : zero;
-      for (int l = 0; l < VF; ++l)
-        a.gain_sums[q] += static_cast<double>(v[l]);
-    }
   float* z = a.col;
   for (size_t n = 0; n < (Gain ? kMomentColGain : kMomentCol) * cw; ++n)
     z[n] = 0.f;
 }
 
 template <int Loss>
-void row(const MomentKernelArgs& a, int r, int j, float b)
+void row(const MomentKernelArgs& a, int r, int j, float b, vf* sums)
 {
   const float B0 = 1.f - b;
   const RowWeights rw{ B0 * B0, B0 * b, b * b, B0, b };
   if (a.nodeflow)
-    a.gain ? rowWarped<Loss, true>(a, r, j, b, rw) : rowWarped<Loss, false>(a, r, j, b, rw);
+    a.gain ? rowWarped<Loss, true>(a, r, j, b, rw, sums) : rowWarped<Loss, false>(a, r, j, b, rw, sums);
   else
-    a.gain ? rowPlain<Loss, true>(a, r, rw) : rowPlain<Loss, false>(a, r, rw);
+    a.gain ? rowPlain<Loss, true>(a, r, rw, sums) : rowPlain<Loss, false>(a, r, rw, sums);
 }
 
 // The combination's loops along the node columns, with restrict parameters (which GCC honours
@@ -473,7 +479,7 @@ void combineK(const MomentCombineArgs& a)
     }
     if (jn < nr)
     {
-      const double* row = a.cells + static_cast<size_t>(jn) * nc * ncell;
+      const float* row = a.cells + static_cast<size_t>(jn) * nc * ncell;
       for (int i = 0; i < nc; ++i)
         for (int m = 0; m < ncell; ++m)
           ct[0][m * nc + i] = row[i * ncell + m];
@@ -652,7 +658,10 @@ void accumulateRows(MomentKernelArgs& a)
   a.pixels = a.textured = a.dt2 = a.wsum = 0.0;
   for (double& g : a.gain_sums)
     g = 0.0;
-  auto flushRow = [&a](int j) { a.gain ? flush<true>(a, j) : flush<false>(a, j); };
+  vf sums[kMomentGlobal];
+  for (vf& v : sums)
+    v = splat(0.f);
+  auto flushRow = [&a, &sums](int j) { a.gain ? flush<true>(a, j, sums) : flush<false>(a, j, sums); };
   int current = -1;
   for (int r = a.r0; r < a.r1; ++r)
   {
@@ -666,9 +675,9 @@ void accumulateRows(MomentKernelArgs& a)
     const float b = a.row_b[r];
     switch (a.loss)
     {
-      case 1: row<1>(a, r, j, b); break;
-      case 2: row<2>(a, r, j, b); break;
-      default: row<0>(a, r, j, b); break;
+      case 1: row<1>(a, r, j, b, sums); break;
+      case 2: row<2>(a, r, j, b, sums); break;
+      default: row<0>(a, r, j, b, sums); break;
     }
   }
   if (current >= 0)
