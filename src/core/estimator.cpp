@@ -167,8 +167,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     const size_t K = static_cast<size_t>(basis_.numDofs());
     moments_->np.reserve(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) *
                          detail::kMomentCellGain);
-    moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K))) *
-                           static_cast<size_t>(basis_.gridCols()));
+    moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K), basis_.gridCols())));
   }
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)

@@ -157,12 +157,13 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
   nodes = basis.data();
   for (float& v : nodes)
     v *= inv_s;
-  w_soa.resize(nodes.size());
+  const size_t S = static_cast<size_t>(momentCombineStride(cols));
+  w_soa.assign(static_cast<size_t>(rows) * 2 * k * S, 0.0);
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
       for (int d = 0; d < k; ++d)
         for (int c = 0; c < 2; ++c)
-          w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * cols + i] =
+          w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * S + 1 + i] =
               nodes[(static_cast<size_t>(j) * cols + i) * 2 * k + 2 * d + c];
 }
 
@@ -280,7 +281,7 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
     cells = np.data();
   }
   const int K = L.k;
-  work.resize(static_cast<size_t>(momentCombineWork(K)) * L.cols);
+  work.resize(static_cast<size_t>(momentCombineWork(K, L.cols)));
   const MomentCombineArgs a{ L.cols, L.rows, K, gain ? 1 : 0, cells, L.w_soa.data(), work.data(), H, b, Hg, Ho };
   activeKernels().combine(a);
 }

@@ -41,7 +41,7 @@ struct MomentLayout
   std::vector<float> col_weights;       ///< 5 rows of stride cw: (1−a)², (1−a)a, a², 1−a, a
   std::vector<int> cell_begin;          ///< first column of each cell (cols − 1 cells, + end)
   std::vector<float> nodes;             ///< cols·rows·2K, flows in this level's pixels
-  std::vector<double> w_soa;            ///< the same per node row: K rows of u, K of v, cols long
+  std::vector<double> w_soa;            ///< the same per node row: K rows of u, K of v (momentCombineStride, padded)
   void build(const BasisFlowField& basis, int level);
 };
 

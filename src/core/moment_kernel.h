@@ -60,18 +60,24 @@ struct MomentCombineArgs
   int cols, rows, k;
   int gain;             ///< 1: the cells have kMomentCellGain sums, and Hg, Ho are wanted
   const float* cells;   ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells (all bands added)
-  const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each cols long
-  double* work;         ///< momentCombineWork(K)·cols doubles
+  const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each of stride momentCombineStride(cols): 0, the cols nodes, zeros
+  double* work;         ///< momentCombineWork(K, cols) doubles
   double* H;            ///< K(K+1)/2, packed lower triangle row by row
   double* b;            ///< K
   double* Hg;           ///< K: H between the gain and each DOF, −Σ_n W_nᵀ Σ φ_n w∇I I_prev (gain only)
   double* Ho;           ///< K: the same for the offset, −Σ_n W_nᵀ Σ φ_n w∇I (gain only)
 };
 
-/// Working memory of the combination per node column.
-constexpr int momentCombineWork(int K)
+/// Stride of the combination's rows along the node columns, and of the grid's padded W: the
+/// columns rounded up to whole vectors of every target, a zero column each side.
+constexpr int momentCombineStride(int cols)
 {
-  return 33 + 2 * K + K * (K + 1) / 2 + K + 2 * K + 2 * kMomentCellGain;
+  return (cols + 15) / 16 * 16 + 16;
+}
+/// Working memory of the combination, in doubles.
+constexpr int momentCombineWork(int K, int cols)
+{
+  return (33 + K * (K + 1) / 2 + 3 * K) * momentCombineStride(cols) + kMomentCellGain * (cols - 1);
 }
 
 using MomentKernel = void (*)(MomentKernelArgs&);

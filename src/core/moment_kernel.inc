@@ -428,20 +428,10 @@ void row(const MomentKernelArgs& a, int r, int j, float b, vf* sums)
 
 // The combination's loops along the node columns, with restrict parameters (which GCC honours
 // where it ignores restrict locals) so that they vectorise.
-inline void addRow(double* __restrict dst, const double* __restrict src, int n)
+inline void addRow(double* __restrict dst, const float* __restrict src, int n)
 {
   for (int i = 0; i < n; ++i)
-    dst[i] += src[i];
-}
-inline void nodePairRow(double* __restrict t0, double* __restrict t1, const double* __restrict m0,
-                        const double* __restrict m1, const double* __restrict m2, const double* __restrict wx,
-                        const double* __restrict wy, int i0, int i1)
-{
-  for (int i = i0; i < i1; ++i)
-  {
-    t0[i] += m0[i] * wx[i] + m1[i] * wy[i];
-    t1[i] += m1[i] * wx[i] + m2[i] * wy[i];
-  }
+    dst[i] += static_cast<double>(src[i]);
 }
 inline void dotRow(double* __restrict h, const double* __restrict wx, const double* __restrict t0,
                    const double* __restrict wy, const double* __restrict t1, double sign, int n)
@@ -450,30 +440,41 @@ inline void dotRow(double* __restrict h, const double* __restrict wx, const doub
     h[i] += sign * (wx[i] * t0[i] + wy[i] * t1[i]);
 }
 
+// Vectors of VD doubles along the node columns.
+constexpr int VD = V / 2 > 1 ? V / 2 : 1;
+typedef double vd __attribute__((vector_size(8 * VD)));
+typedef double vdu __attribute__((vector_size(8 * VD), aligned(8)));
+inline vd ldd(const double* p)
+{
+  return *reinterpret_cast<const vdu*>(p);
+}
+
 // Per node row, with the node columns as the vectorised axis: the node-pair moments M_{nn'}
 // (9 neighbour slots × 3) and V_n (2) gathered from the (up to) four cells each node is a
-// corner of, T_n = Σ_{n'} M_{nn'} W_n', then H += W_nᵀ T_n and b −= W_nᵀ V_n, accumulated per
-// node column and summed once at the end.
+// corner of; then, per vector of node columns, T_n = Σ_{n'} M_{nn'} W_n' in registers and
+// H += W_nᵀ T_n, b −= W_nᵀ V_n, accumulated per node column and summed once at the end. The
+// grid's W is read from rows padded with a zero column on each side (the neighbours of the
+// first and last node), the moments from rows zero past the last node.
 template <int K>
 void combineK(const MomentCombineArgs& a)
 {
   constexpr int NH = K * (K + 1) / 2;
   const int C = a.cols, nc = a.cols - 1, nr = a.rows - 1;
+  const int S = momentCombineStride(C);
   const int ncell = a.gain ? kMomentCellGain : kMomentCell;
-  double* p = a.work;          // 29 rows of C (33 with gain: U_n and U'_n, the gain's and offset's)
-  double* t = p + 33 * C;      // T: K rows of u-parts, K of v-parts
-  double* hv = t + 2 * K * C;  // NH rows of C
-  double* bv = hv + NH * C;    // K rows of C
-  double* gv = bv + K * C;     // gain: K rows of Hg, K of Ho
-  for (int n = 0; n < (NH + 3 * K) * C; ++n)
+  double* p = a.work;          // 29 rows of S (33 with gain: U_n and U'_n, the gain's and offset's)
+  double* hv = p + 33 * S;     // NH rows of S
+  double* bv = hv + NH * S;    // K rows of S
+  double* gv = bv + K * S;     // gain: K rows of Hg, K of Ho
+  for (int n = 0; n < (NH + 3 * K) * S; ++n)
     hv[n] = 0.0;
   // The cells of cell rows jn − 1 and jn, transposed (ncell rows of nc) so that the
   // gathering below runs along contiguous node columns.
-  double* ct[2] = { gv + 2 * K * C, gv + 2 * K * C + kMomentCellGain * nc };
+  float* ct[2] = { reinterpret_cast<float*>(gv + 2 * K * S), reinterpret_cast<float*>(gv + 2 * K * S) + kMomentCellGain * nc };
   for (int jn = 0; jn < a.rows; ++jn)
   {
     {
-      double* tmp = ct[1];  // row jn − 1 was transposed as the previous node row's row jn
+      float* tmp = ct[1];  // row jn − 1 was transposed as the previous node row's row jn
       ct[1] = ct[0];
       ct[0] = tmp;
     }
@@ -484,14 +485,14 @@ void combineK(const MomentCombineArgs& a)
         for (int m = 0; m < ncell; ++m)
           ct[0][m * nc + i] = row[i * ncell + m];
     }
-    for (int n = 0; n < 33 * C; ++n)
+    for (int n = 0; n < 33 * S; ++n)
       p[n] = 0.0;
     for (int y = 0; y < 2; ++y)
     {
       const int j = jn - y;
       if (j < 0 || j >= nr)
         continue;
-      const double* cells = ct[y];
+      const float* cells = ct[y];
       for (int x = 0; x < 2; ++x)  // node in is corner (x, y) of cell in − x
       {
         for (int y2 = 0; y2 < 2; ++y2)
@@ -500,51 +501,62 @@ void combineK(const MomentCombineArgs& a)
             const int aa = x == x2 ? 2 * x : 1, bb = y == y2 ? 2 * y : 1;
             const int slot = (x2 - x + 1) + 3 * (y2 - y + 1);
             for (int k = 0; k < 3; ++k)
-            {
-              addRow(p + (slot * 3 + k) * C + x, cells + ((aa * 3 + bb) * 3 + k) * nc, nc);
-            }
+              addRow(p + (slot * 3 + k) * S + x, cells + ((aa * 3 + bb) * 3 + k) * nc, nc);
           }
         for (int q = 0; q < 2; ++q)
         {
-          addRow(p + (27 + q) * C + x, cells + (27 + x * 4 + y * 2 + q) * nc, nc);
+          addRow(p + (27 + q) * S + x, cells + (27 + x * 4 + y * 2 + q) * nc, nc);
           if (a.gain)
           {
-            addRow(p + (29 + q) * C + x, cells + (35 + x * 4 + y * 2 + q) * nc, nc);
-            addRow(p + (31 + q) * C + x, cells + (43 + x * 4 + y * 2 + q) * nc, nc);
+            addRow(p + (29 + q) * S + x, cells + (35 + x * 4 + y * 2 + q) * nc, nc);
+            addRow(p + (31 + q) * S + x, cells + (43 + x * 4 + y * 2 + q) * nc, nc);
           }
         }
       }
     }
-    for (int n = 0; n < 2 * K * C; ++n)
-      t[n] = 0.0;
-    for (int dy = -1; dy <= 1; ++dy)
+    const double* w1 = a.w_soa + static_cast<size_t>(jn) * 2 * K * S + 1;
+    for (int i0 = 0; i0 < C; i0 += VD)
     {
-      const int j2 = jn + dy;
-      if (j2 < 0 || j2 >= a.rows)
-        continue;
-      const double* w2 = a.w_soa + static_cast<size_t>(j2) * 2 * K * C;
-      for (int dx = -1; dx <= 1; ++dx)
+      vd t0[K], t1[K];
+      for (int q = 0; q < K; ++q)
+        t0[q] = t1[q] = vd{};
+      for (int dy = -1; dy <= 1; ++dy)
       {
-        const int slot = (dx + 1) + 3 * (dy + 1);
-        const double* m0 = p + slot * 3 * C;
-        const int i0 = dx < 0 ? 1 : 0, i1 = dx > 0 ? C - 1 : C;
-        for (int q = 0; q < K; ++q)
-          nodePairRow(t + q * C, t + (K + q) * C, m0, m0 + C, m0 + 2 * C, w2 + q * C + dx, w2 + (K + q) * C + dx, i0,
-                      i1);
+        const int j2 = jn + dy;
+        if (j2 < 0 || j2 >= a.rows)
+          continue;
+        const double* w2 = a.w_soa + static_cast<size_t>(j2) * 2 * K * S + 1 + i0;
+        for (int dx = -1; dx <= 1; ++dx)
+        {
+          const double* m = p + ((dx + 1) + 3 * (dy + 1)) * 3 * S + i0;
+          const vd m0 = ldd(m), m1 = ldd(m + S), m2 = ldd(m + 2 * S);
+          for (int q = 0; q < K; ++q)
+          {
+            const vd wx = ldd(w2 + q * S + dx), wy = ldd(w2 + (K + q) * S + dx);
+            t0[q] += m0 * wx + m1 * wy;
+            t1[q] += m1 * wx + m2 * wy;
+          }
+        }
+      }
+      int idx = 0;
+      for (int d = 0; d < K; ++d)
+      {
+        const vd wx = ldd(w1 + d * S + i0), wy = ldd(w1 + (K + d) * S + i0);
+        for (int q = 0; q <= d; ++q, ++idx)
+        {
+          vdu* h = reinterpret_cast<vdu*>(hv + idx * S + i0);
+          *h += wx * t0[q] + wy * t1[q];
+        }
       }
     }
-    const double* w1 = a.w_soa + static_cast<size_t>(jn) * 2 * K * C;
-    int idx = 0;
     for (int d = 0; d < K; ++d)
     {
-      const double *wx = w1 + d * C, *wy = w1 + (K + d) * C;
-      for (int q = 0; q <= d; ++q, ++idx)
-        dotRow(hv + idx * C, wx, t + q * C, wy, t + (K + q) * C, 1.0, C);
-      dotRow(bv + d * C, wx, p + 27 * C, wy, p + 28 * C, -1.0, C);
+      const double *wx = w1 + d * S, *wy = w1 + (K + d) * S;
+      dotRow(bv + d * S, wx, p + 27 * S, wy, p + 28 * S, -1.0, C);
       if (a.gain)
       {
-        dotRow(gv + d * C, wx, p + 29 * C, wy, p + 30 * C, -1.0, C);
-        dotRow(gv + (K + d) * C, wx, p + 31 * C, wy, p + 32 * C, -1.0, C);
+        dotRow(gv + d * S, wx, p + 29 * S, wy, p + 30 * S, -1.0, C);
+        dotRow(gv + (K + d) * S, wx, p + 31 * S, wy, p + 32 * S, -1.0, C);
       }
     }
   }
@@ -552,14 +564,14 @@ void combineK(const MomentCombineArgs& a)
   {
     double s = 0.0;
     for (int i = 0; i < C; ++i)
-      s += hv[m * C + i];
+      s += hv[m * S + i];
     a.H[m] = s;
   }
   for (int d = 0; d < K; ++d)
   {
     double s = 0.0;
     for (int i = 0; i < C; ++i)
-      s += bv[d * C + i];
+      s += bv[d * S + i];
     a.b[d] = s;
   }
   for (int d = 0; a.gain && d < K; ++d)
@@ -567,8 +579,8 @@ void combineK(const MomentCombineArgs& a)
     double sg = 0.0, so = 0.0;
     for (int i = 0; i < C; ++i)
     {
-      sg += gv[d * C + i];
-      so += gv[(K + d) * C + i];
+      sg += gv[d * S + i];
+      so += gv[(K + d) * S + i];
     }
     a.Hg[d] = sg;
     a.Ho[d] = so;
