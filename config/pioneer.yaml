@@ -4,7 +4,7 @@
 gradients:
   downsample: 1            # integer reduction of the camera image before the pyramid, 1..8
   pyramid_levels: 2        # levels built; must cover the estimator's schedule, 1..6
-  first_gradient_level: 1  # gradients from this level on (the schedule's finest level; 0: all)
+  first_gradient_level: 1  # images and gradients from this level on (the schedule's finest level; 0: all)
   rectify: false           # undistort with camera_info D, R, P first (set by the launch argument)
   expected_min_rate: 100.0 # Hz; diagnostics warn outside [min, max]
   expected_max_rate: 200.0 # Hz

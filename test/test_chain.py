@@ -158,7 +158,10 @@ class Chain(unittest.TestCase):
         for k in self.got:
             self.got[k].clear()
         # Separate processes exchange gradient messages over TCP: replay at 30 Hz. The rendered
-        # camera has no distortion, so rectification (exercised here) must change nothing.
+        # camera has no distortion, so rectification (exercised here) must change nothing but
+        # float rounding: the chain builds its pyramid from the 8-bit image in one pass, the
+        # rectifying node from the remapped float image (the same filters; the twists differed
+        # by about 4e-8 m/s).
         nodes = self.launch_chain(["standalone:=true", "rectify:=true"])
         try:
             self.replay(rate=0.25)
@@ -170,7 +173,7 @@ class Chain(unittest.TestCase):
         for s, t in from_chain.items():
             n = from_nodes[s]
             for a, b in ((t.linear.x, n.linear.x), (t.angular.y, n.angular.y), (t.angular.z, n.angular.z)):
-                self.assertAlmostEqual(a, b, places=9)
+                self.assertAlmostEqual(a, b, places=6)
 
     def test_a_basis_for_another_camera_is_refused_with_the_reason(self):
         with open(self.tmp + "/basis.json") as f:

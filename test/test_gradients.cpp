@@ -159,3 +159,50 @@ TEST(Gradients, EveryInstructionSetGivesTheSameFilters)
   }
   ASSERT_TRUE(hfr_egomotion::setSimdTarget(initial));
 }
+
+TEST(Gradients, PyramidsFromTheFirstScheduleLevelMatchTheFullPyramid)
+{
+  // build(…, first_level) leaves the levels below first_level empty and goes down to it with the
+  // 2×2 mean of the 3×3 blur in one pass per level ([1 3 3 1]/8 at stride 2): the same filter as
+  // blurring, then downsampling, so the computed levels must match the full pyramid's, from
+  // float and from 8-bit frames (scaled by 1/255), for every instruction set, with even and odd
+  // sizes (an odd row and column are dropped, as by downsample2x2).
+  const std::string initial = hfr_egomotion::simdTarget();
+  for (const cv::Size size : { cv::Size(96, 64), cv::Size(77, 61) })
+  {
+    cv::Mat img8(size, CV_8U), img;
+    cv::randu(img8, 0, 256);
+    img8.convertTo(img, CV_32F, 1.0 / 255.0);
+    for (const std::string& t : hfr_egomotion::availableSimdTargets())
+    {
+      ASSERT_TRUE(hfr_egomotion::setSimdTarget(t));
+      FramePyramid full;
+      full.build(img, 3);
+      for (int first = 1; first <= 2; ++first)
+        for (const cv::Mat* in : { &img, &img8 })
+        {
+          FramePyramid p;
+          p.build(*in, 3, first, first);
+          const std::string what = t + ", first level " + std::to_string(first) + (in == &img8 ? ", 8-bit" : "");
+          for (int l = 0; l < first; ++l)
+          {
+            EXPECT_TRUE(p.level(l).blurred.empty()) << what;
+            EXPECT_TRUE(p.level(l).gx.empty()) << what;
+          }
+          for (int l = first; l < 3; ++l)
+          {
+            ASSERT_EQ(p.level(l).blurred.size(), full.level(l).blurred.size()) << what;
+            EXPECT_LT(cv::norm(p.level(l).blurred, full.level(l).blurred, cv::NORM_INF), 1e-6) << what;
+            EXPECT_LT(cv::norm(p.level(l).gx, full.level(l).gx, cv::NORM_INF), 1e-6) << what;
+            EXPECT_LT(cv::norm(p.level(l).gy, full.level(l).gy, cv::NORM_INF), 1e-6) << what;
+          }
+        }
+      // A negative control: the plain 2×2 mean of the unblurred frame is not that filter.
+      cv::Mat d, b;
+      hfr_egomotion::downsample2x2(img, d);
+      hfr_egomotion::blur3x3(d, b);
+      EXPECT_GT(cv::norm(b, full.level(1).blurred, cv::NORM_INF), 1e-2) << t;
+    }
+  }
+  ASSERT_TRUE(hfr_egomotion::setSimdTarget(initial));
+}

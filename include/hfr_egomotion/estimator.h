@@ -85,7 +85,7 @@ struct EstimatorConfig
   /// Number of pyramid levels the schedule needs.
   int pyramidLevels() const;
   /// The finest level the schedule uses: pyramids need gradients from there on
-  /// (FramePyramid::build's first_gradient_level).
+  /// (FramePyramid::build's first_gradient_level and first_level).
   int finestLevel() const { return schedule.empty() ? 0 : schedule.back().level; }
   /// Empty string when valid, else what is wrong.
   std::string validate() const;

@@ -44,6 +44,7 @@ struct PyramidLevel
 struct PyramidScratch
 {
   cv::Mat small;
+  cv::Mat down[2];  ///< the frame filtered down to the first computed level
   std::vector<float> rows;
 };
 
@@ -52,10 +53,13 @@ struct PyramidScratch
 class FramePyramid
 {
 public:
-  /// Builds `levels` levels (≥ 1) from a CV_32F grey frame; reuses this object's buffers.
-  /// Spatial gradients are computed from level `first_gradient_level` on (the levels below keep
-  /// only their blurred image: an estimator whose schedule stops above them never reads them).
-  void build(const cv::Mat& gray, int levels, int first_gradient_level = 0);
+  /// Builds `levels` levels (≥ 1) from a grey frame, CV_32F in [0, 1] or CV_8U (scaled by
+  /// 1/255); reuses this object's buffers. Spatial gradients are computed from level
+  /// `first_gradient_level` on (the levels below keep only their blurred image), images from
+  /// level `first_level` on (the levels below stay empty: an estimator whose schedule stops
+  /// above them never reads them, and the frame goes down to `first_level` in one pass per
+  /// level, from its 8-bit pixels when it has them).
+  void build(const cv::Mat& gray, int levels, int first_gradient_level = 0, int first_level = 0);
   /// Makes this pyramid a view of existing level images (e.g. a message's buffers), no copy;
   /// reuses its level array, so nothing is allocated when the level count stays the same. The
   /// caller keeps the memory alive and consistent (level l+1 half the size of level l).
@@ -63,7 +67,7 @@ public:
   int levels() const { return static_cast<int>(levels_.size()); }
   const PyramidLevel& level(int l) const { return levels_.at(static_cast<size_t>(l)); }
   bool empty() const { return levels_.empty(); }
-  /// True when two pyramids have the same full-resolution size and level count.
+  /// True when two pyramids have the same level count and the same image size at every level.
   bool compatible(const FramePyramid& o) const;
 
 private:
@@ -71,11 +75,12 @@ private:
   PyramidScratch scratch_;
 };
 
-/// Fills `levels` (its size is the level count) from a CV_32F grey frame. Mats that already
-/// have the right size and type are written in place, so they may wrap external memory; with
-/// the same scratch and sizes as the frame before, nothing is allocated.
+/// Fills `levels` (its size is the level count) from a grey frame (CV_32F in [0, 1] or CV_8U),
+/// as FramePyramid::build. Mats that already have the right size and type are written in place,
+/// so they may wrap external memory; with the same scratch and sizes as the frame before,
+/// nothing is allocated.
 void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch,
-                  int first_gradient_level = 0);
+                  int first_gradient_level = 0, int first_level = 0);
 
 /// 3×3 binomial blur ([1 2 1]/4 separable) with replicated borders; `row` is working memory.
 void blur3x3(const cv::Mat& in, cv::Mat& out, std::vector<float>& row);

@@ -509,7 +509,7 @@ int EgomotionEstimator::levelWithoutGradients(const FramePyramid& p) const
   for (const auto& step : config_.schedule)
   {
     const PyramidLevel& L = p.level(step.level);
-    if (L.gx.size() != L.blurred.size() || L.gy.size() != L.blurred.size())
+    if (L.blurred.empty() || L.gx.size() != L.blurred.size() || L.gy.size() != L.blurred.size())
       return step.level;
   }
   return -1;
@@ -520,11 +520,11 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
 {
   const int k = basis_.numDofs();
   const int levels = config_.pyramidLevels();
-  if (prev.levels() < levels || cur.levels() < levels || !prev.compatible(cur) ||
-      prev.level(0).blurred.cols != basis_.imageWidth() || prev.level(0).blurred.rows != basis_.imageHeight())
-  {
+  bool sizes = prev.levels() >= levels && cur.levels() >= levels && prev.compatible(cur);
+  for (const auto& step : config_.schedule)  // the levels the schedule reads, at the basis's size
+    sizes = sizes && prev.level(step.level).blurred.size() == level_size_[static_cast<size_t>(step.level)];
+  if (!sizes)
     throw std::invalid_argument("frame pyramids do not match the basis image size or the schedule's levels");
-  }
   for (const FramePyramid* p : { &prev, &cur })
   {
     const int missing = levelWithoutGradients(*p);

@@ -109,15 +109,43 @@ void downsample2x2(const cv::Mat& in, cv::Mat& out)
 }
 
 void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, PyramidScratch& scratch,
-                  int first_gradient_level)
+                  int first_gradient_level, int first_level)
 {
-  CV_Assert(gray.type() == CV_32FC1 && !levels.empty());
-  for (size_t l = 0; l < levels.size(); ++l)
+  CV_Assert((gray.type() == CV_32FC1 || gray.type() == CV_8UC1) && !levels.empty() && first_level >= 0 &&
+            first_level < static_cast<int>(levels.size()));
+  const float scale8 = 1.f / 255.f;
+  // Levels below first_level stay empty: the frame goes down to first_level's image (before
+  // its blur) by the 2×2 mean of the 3×3 blur in one pass per level, from the 8-bit pixels
+  // where the frame has them. The same filter as blurring, then downsampling.
+  const cv::Mat* src = &gray;
+  for (int l = 0; l < first_level; ++l)
+  {
+    PyramidLevel& L = levels[static_cast<size_t>(l)];
+    L.blurred.release();
+    L.gx.release();
+    L.gy.release();
+    cv::Mat& dst = scratch.down[l % 2];
+    dst.create(src->rows / 2, src->cols / 2, CV_32F);
+    scratch.rows.resize(static_cast<size_t>(src->cols) + 2);
+    if (src->type() == CV_8UC1)
+      detail::activeKernels().blur_down8(src->ptr<unsigned char>(), src->step1(), dst.ptr<float>(), dst.step1(),
+                                         src->cols, src->rows, scale8, scratch.rows.data());
+    else
+      detail::activeKernels().blur_downf(src->ptr<float>(), src->step1(), dst.ptr<float>(), dst.step1(), src->cols,
+                                         src->rows, 1.f, scratch.rows.data());
+    src = &dst;
+  }
+  for (size_t l = static_cast<size_t>(first_level); l < levels.size(); ++l)
   {
     PyramidLevel& L = levels[l];
-    if (l == 0)
+    if (static_cast<int>(l) == first_level)
     {
-      blur3x3(gray, L.blurred, scratch.rows);
+      if (src->type() == CV_8UC1)
+      {
+        src->convertTo(scratch.small, CV_32F, scale8);
+        src = &scratch.small;
+      }
+      blur3x3(*src, L.blurred, scratch.rows);
     }
     else
     {
@@ -129,11 +157,11 @@ void buildPyramid(const cv::Mat& gray, std::vector<PyramidLevel>& levels, Pyrami
   }
 }
 
-void FramePyramid::build(const cv::Mat& gray, int levels, int first_gradient_level)
+void FramePyramid::build(const cv::Mat& gray, int levels, int first_gradient_level, int first_level)
 {
   CV_Assert(levels >= 1);
   levels_.resize(static_cast<size_t>(levels));
-  buildPyramid(gray, levels_, scratch_, first_gradient_level);
+  buildPyramid(gray, levels_, scratch_, first_gradient_level, first_level);
 }
 
 void FramePyramid::setViews(int levels, const std::function<void(int, PyramidLevel&)>& fill)
@@ -145,7 +173,12 @@ void FramePyramid::setViews(int levels, const std::function<void(int, PyramidLev
 
 bool FramePyramid::compatible(const FramePyramid& o) const
 {
-  return !empty() && levels() == o.levels() && level(0).blurred.size() == o.level(0).blurred.size();
+  if (empty() || levels() != o.levels())
+    return false;
+  for (int l = 0; l < levels(); ++l)
+    if (level(l).blurred.size() != o.level(l).blurred.size())
+      return false;
+  return true;
 }
 
 }  // namespace hfr_egomotion

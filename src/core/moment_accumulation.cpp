@@ -39,7 +39,7 @@ const std::vector<SimdTarget>& simdTargets()
   detail::SimdKernels                                                                                        \
   {                                                                                                          \
     name, &detail::ns::accumulateRows, &detail::ns::combine, &detail::ns::blur, &detail::ns::sobel,          \
-        &detail::ns::downsample                                                                              \
+        &detail::ns::downsample, &detail::ns::blurDown8, &detail::ns::blurDownF                              \
   }
     std::vector<SimdTarget> t{ { HFR_KERNELS(generic, kBaselineName), &always } };
 #if defined(HFR_EGOMOTION_X86_KERNELS)

@@ -90,6 +90,12 @@ using BlurKernel = void (*)(const float* in, size_t istep, float* out, size_t os
 using SobelKernel = void (*)(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h,
                              float* rows);
 using DownsampleKernel = void (*)(const float* in, size_t istep, float* out, size_t ostep, int w, int h);
+/// The 2×2 mean of the 3×3 Gaussian in one pass ([1 3 3 1]/8 at stride 2 each way, edges
+/// replicated) to (w/2)×(h/2), times scale; from 8-bit or float pixels (`row`: w + 2 floats).
+using BlurDown8Kernel = void (*)(const unsigned char* in, size_t istep, float* out, size_t ostep, int w, int h,
+                                 float scale, float* row);
+using BlurDownFKernel = void (*)(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float scale,
+                                 float* row);
 
 struct SimdKernels
 {
@@ -99,6 +105,8 @@ struct SimdKernels
   BlurKernel blur;
   SobelKernel sobel;
   DownsampleKernel downsample;
+  BlurDown8Kernel blur_down8;
+  BlurDownFKernel blur_downf;
 };
 /// The kernels of the target in use (simd.h).
 const SimdKernels& activeKernels();
@@ -112,6 +120,10 @@ const SimdKernels& activeKernels();
   void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row);            \
   void sobel(const float* in, size_t istep, float* gx, float* gy, size_t ostep, int w, int h, float* rows); \
   void downsample(const float* in, size_t istep, float* out, size_t ostep, int w, int h);                  \
+  void blurDown8(const unsigned char* in, size_t istep, float* out, size_t ostep, int w, int h, float scale,  \
+                 float* row);                                                                              \
+  void blurDownF(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float scale,         \
+                 float* row);                                                                              \
   }
 HFR_EGOMOTION_DECLARE_KERNELS(generic)
 #if defined(HFR_EGOMOTION_X86_KERNELS)

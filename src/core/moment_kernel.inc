@@ -640,7 +640,47 @@ void downsampleRow(const float* __restrict a, const float* __restrict b, float* 
   for (int c = 0; c < ow; ++c)
     o[c] = 0.25f * (a[2 * c] + a[2 * c + 1] + b[2 * c] + b[2 * c + 1]);
 }
+
+// Rows 2r − 1 … 2r + 2 (edges replicated) weighted 1, 3, 3, 1 into v[0 … w), v[−1] and v[w]
+// replicated; then [1 3 3 1] across at stride 2, times scale / 64.
+template <typename T>
+void blurDownRow(const T* __restrict a, const T* __restrict b, const T* __restrict c, const T* __restrict d,
+                 float* __restrict v, float* __restrict o, int w, float scale)
+{
+  for (int x = 0; x < w; ++x)
+    v[x] = static_cast<float>(a[x]) + 3.f * (static_cast<float>(b[x]) + static_cast<float>(c[x])) +
+           static_cast<float>(d[x]);
+  v[-1] = v[0];
+  v[w] = v[w - 1];
+  const float s = scale * (1.f / 64.f);
+  for (int x = 0; x < w / 2; ++x)
+    o[x] = (v[2 * x - 1] + 3.f * (v[2 * x] + v[2 * x + 1]) + v[2 * x + 2]) * s;
+}
+
+// The 2×2 mean of the 3×3 blur (blur, then downsample) in one pass: the same filter, [1 3 3 1]/8
+// in each direction at stride 2, also at the replicated edges.
+template <typename T>
+void blurDownT(const T* in, size_t istep, float* out, size_t ostep, int w, int h, float scale, float* row)
+{
+  for (int r = 0; r < h / 2; ++r)
+  {
+    const int r0 = 2 * r > 0 ? 2 * r - 1 : 0, r3 = 2 * r + 2 < h ? 2 * r + 2 : h - 1;
+    blurDownRow<T>(in + static_cast<size_t>(r0) * istep, in + static_cast<size_t>(2 * r) * istep,
+                   in + static_cast<size_t>(2 * r + 1) * istep, in + static_cast<size_t>(r3) * istep, row + 1,
+                   out + static_cast<size_t>(r) * ostep, w, scale);
+  }
+}
 }  // namespace
+
+void blurDown8(const unsigned char* in, size_t istep, float* out, size_t ostep, int w, int h, float scale, float* row)
+{
+  blurDownT(in, istep, out, ostep, w, h, scale, row);
+}
+
+void blurDownF(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float scale, float* row)
+{
+  blurDownT(in, istep, out, ostep, w, h, scale, row);
+}
 
 void blur(const float* in, size_t istep, float* out, size_t ostep, int w, int h, float* row)
 {

@@ -233,8 +233,10 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     for (const auto& L : msg->levels)
     {
       const size_t n = static_cast<size_t>(L.width) * L.height;
-      // Gradients: n values, or none on a level the gradient nodelet skips (first_gradient_level).
-      if (L.blurred.size() != n || (L.gx.size() != n && !L.gx.empty()) || L.gy.size() != L.gx.size())
+      // n values each, or none on a level the gradient nodelet does not compute (the levels
+      // below its first_gradient_level).
+      const bool none = L.blurred.empty() && L.gx.empty() && L.gy.empty();
+      if (!none && (L.blurred.size() != n || L.gx.size() != n || L.gy.size() != n))
       {
         drops_.drop("invalid input", "gradient level buffers do not match their size");
         diag_.update();
@@ -261,10 +263,10 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       p.setViews(static_cast<int>(m.levels.size()), [&m](int l, PyramidLevel& out) {
         const GradientLevel& L = m.levels[static_cast<size_t>(l)];
         const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
-        const bool grads = L.gx.size() == L.blurred.size() && L.gy.size() == L.blurred.size();
-        out.blurred = cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data()));
-        out.gx = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
-        out.gy = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
+        const bool have = !L.blurred.empty();
+        out.blurred = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data())) : cv::Mat();
+        out.gx = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
+        out.gy = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
       });
     };
     view(*prev_, prev_view_);
@@ -293,8 +295,9 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     }
     // A repeated frame (cameras and bags repeat frames) carries no motion: skipped, so the
     // next frame is estimated over the merged interval instead of a zero-velocity spike.
-    const auto& b0 = msg->levels[0].blurred;
-    const auto& p0 = prev_->levels[0].blurred;
+    const int first = config_.finestLevel();  // the finest level the schedule reads is computed
+    const auto& b0 = msg->levels[static_cast<size_t>(first)].blurred;
+    const auto& p0 = prev_->levels[static_cast<size_t>(first)].blurred;
     if (b0.size() == p0.size() && std::equal(b0.begin(), b0.end(), p0.begin()))
     {
       ++duplicates_;

@@ -75,20 +75,23 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     const auto t0 = std::chrono::steady_clock::now();
     // Validated above, so this shares the buffer without surprises.
     const cv_bridge::CvImageConstPtr cv = cv_bridge::toCvShare(img, img->encoding);
-    if (!toGrayFloat(cv->image, enc, gray_))
+    // An 8-bit grey image that needs no resampling goes into the pyramid as it is (scaled on
+    // the way); every other one is converted to float first.
+    const bool direct8 = enc == PixelEncoding::Mono8 && !rectify_ && downsample_ == 1;
+    if (direct8 ? cv->image.type() != CV_8UC1 : !toGrayFloat(cv->image, enc, gray_))
     {
       drops_.drop("invalid input", "pixel layout does not match encoding " + img->encoding);
       return;
     }
     // Intrinsics of the image the pyramid is built from (full size, before downsampling).
     PinholeCamera full;
-    full.width = gray_.cols;
-    full.height = gray_.rows;
+    full.width = cv->image.cols;
+    full.height = cv->image.rows;
     full.fx = info->K[0];
     full.fy = info->K[4];
     full.cx = info->K[2];
     full.cy = info->K[5];
-    const cv::Mat* level0 = &gray_;
+    const cv::Mat* level0 = direct8 ? &cv->image : &gray_;
     if (rectify_)
     {
       std::string why;
@@ -152,17 +155,18 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       L.cx = c.cx;
       L.cy = c.cy;
       const size_t n = static_cast<size_t>(c.width) * c.height;
-      // Levels below ~first_gradient_level carry their blurred image only (empty gx, gy).
-      const bool grads = l >= first_gradient_level_;
-      L.blurred.resize(n);
-      L.gx.resize(grads ? n : 0);
-      L.gy.resize(grads ? n : 0);
+      // Levels below ~first_gradient_level are not computed: no images (their size and
+      // intrinsics are still given).
+      const size_t m = l >= first_gradient_level_ ? n : 0;
+      L.blurred.resize(m);
+      L.gx.resize(m);
+      L.gy.resize(m);
       PyramidLevel& V = views_[static_cast<size_t>(l)];
-      V.blurred = cv::Mat(c.height, c.width, CV_32F, L.blurred.data());
-      V.gx = grads ? cv::Mat(c.height, c.width, CV_32F, L.gx.data()) : cv::Mat();
-      V.gy = grads ? cv::Mat(c.height, c.width, CV_32F, L.gy.data()) : cv::Mat();
+      V.blurred = m ? cv::Mat(c.height, c.width, CV_32F, L.blurred.data()) : cv::Mat();
+      V.gx = m ? cv::Mat(c.height, c.width, CV_32F, L.gx.data()) : cv::Mat();
+      V.gy = m ? cv::Mat(c.height, c.width, CV_32F, L.gy.data()) : cv::Mat();
     }
-    buildPyramid(*level0, views_, scratch_, first_gradient_level_);
+    buildPyramid(*level0, views_, scratch_, first_gradient_level_, first_gradient_level_);
     last_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
     if (vis_wanted_)

@@ -198,7 +198,8 @@ int main(int argc, char** argv)
     const Frames f512 = render(512, 512, 120.0, n), f1024 = render(1024, 1024, 120.0, n), f640 = render(640, 480, 30.0, n);
     std::vector<Figure> figs;
 
-    // The core per-frame computation: grey conversion and pyramid of the new frame, the
+    // The core per-frame computation: the pyramid of the new 8-bit frame (from the schedule's
+    // finest level on, as the gradient nodelet with ~first_gradient_level builds it), the
     // accumulation passes and the solves (the previous frame's pyramid is reused).
     auto coreTask = [&](const Frames& fr, const std::vector<Dof>& dofs, const EstimatorConfig& cfg,
                         const std::string& key, const std::string& what, int nthreads) {
@@ -210,7 +211,6 @@ int main(int argc, char** argv)
         State(const BasisFlowField& b, const EstimatorConfig& c) : est(b, c) {}
         EgomotionEstimator est;
         FramePyramid pyr[2];
-        cv::Mat gray;
         int cur = 0;
       };
       auto st = std::make_shared<State>(benchmarkBasis(fr, dofs), c);
@@ -218,14 +218,13 @@ int main(int argc, char** argv)
       return Task{ key, what,
                    [st, f, cfg](int k) {
                      FramePyramid& next = st->pyr[1 - st->cur];
-                     toGrayFloat(f->images[static_cast<size_t>(k)], PixelEncoding::Mono8, st->gray);
-                     next.build(st->gray, cfg.pyramidLevels(), cfg.finestLevel());
+                     next.build(f->images[static_cast<size_t>(k)], cfg.pyramidLevels(), cfg.finestLevel(),
+                                cfg.finestLevel());
                      (void)st->est.estimate(st->pyr[st->cur], next);
                      st->cur = 1 - st->cur;
                    },
                    [st, f, cfg]() {
-                     toGrayFloat(f->images[0], PixelEncoding::Mono8, st->gray);
-                     st->pyr[0].build(st->gray, cfg.pyramidLevels(), cfg.finestLevel());
+                     st->pyr[0].build(f->images[0], cfg.pyramidLevels(), cfg.finestLevel(), cfg.finestLevel());
                      st->cur = 0;
                    } };
     };
@@ -288,12 +287,8 @@ int main(int argc, char** argv)
       {
         EgomotionEstimator est(basis512, hz120);
         std::vector<FramePyramid> pyr(f512.images.size());
-        cv::Mat gray;
         for (size_t k = 0; k < pyr.size(); ++k)
-        {
-          toGrayFloat(f512.images[k], PixelEncoding::Mono8, gray);
-          pyr[k].build(gray, hz120.pyramidLevels(), hz120.finestLevel());
-        }
+          pyr[k].build(f512.images[k], hz120.pyramidLevels(), hz120.finestLevel(), hz120.finestLevel());
         figs.push_back(measure("estimate_512_k6_ms_median",
                                "of which: the estimate from the two pyramids (passes, solves)", n, repeat,
                                [&](int k) {
@@ -301,11 +296,10 @@ int main(int argc, char** argv)
                                }));
       }
       FramePyramid p;
-      cv::Mat gray;
-      figs.push_back(measure("pyramid_512_ms_median", "of which: grey conversion and pyramid of the 512x512 frame",
-                             n, repeat, [&](int k) {
-                               toGrayFloat(f512.images[static_cast<size_t>(k)], PixelEncoding::Mono8, gray);
-                               p.build(gray, hz120.pyramidLevels(), hz120.finestLevel());
+      figs.push_back(measure("pyramid_512_ms_median", "of which: the pyramid of the 512x512 8-bit frame", n, repeat,
+                             [&](int k) {
+                               p.build(f512.images[static_cast<size_t>(k)], hz120.pyramidLevels(),
+                                       hz120.finestLevel(), hz120.finestLevel());
                              }));
     }
 

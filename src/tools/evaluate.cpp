@@ -199,15 +199,14 @@ int main(int argc, char** argv)
         EgomotionEstimator estimator(basis, config);
         MotionPrior prior(basis.dofs(), config, estimator.defaultPriorInformation());
         FramePyramid prev, cur;
-        cv::Mat gray;
-        toGrayFloat(img(pairs[0].prev), PixelEncoding::Mono8, gray);
-        prev.build(gray, config.pyramidLevels(), config.finestLevel());
+        // From the 8-bit frames; the levels below the schedule's finest are not computed.
+        const int levels = config.pyramidLevels(), finest = config.finestLevel();
+        prev.build(img(pairs[0].prev), levels, finest, finest);
         for (const Pair& p : pairs)
         {
           const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
           const auto t0 = std::chrono::steady_clock::now();
-          toGrayFloat(img(p.cur), PixelEncoding::Mono8, gray);
-          cur.build(gray, config.pyramidLevels(), config.finestLevel());
+          cur.build(img(p.cur), levels, finest, finest);
           VectorK mean;
           MatrixK info_prior;
           const bool has_prior = prior.predict(dt, mean, info_prior);
