@@ -82,6 +82,7 @@ endif()
 
 # Nodelets: thin ROS glue around the core (src/nodelets), and the same classes as nodes.
 add_library(${PROJECT_NAME}_nodelets
+  src/nodelets/bag_camera_nodelet.cpp
   src/nodelets/egomotion_nodelet.cpp
   src/nodelets/egomotion_ros.cpp
   src/nodelets/gradient_nodelet.cpp

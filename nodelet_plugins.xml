@@ -5,4 +5,7 @@
   <class name="hfr_egomotion/EgomotionNodelet" type="hfr_egomotion::EgomotionNodelet" base_class_type="nodelet::Nodelet">
     <description>Spatio-temporal gradients to egomotion: twist, odometry, tf and path of base_link.</description>
   </class>
+  <class name="hfr_egomotion/BagCameraNodelet" type="hfr_egomotion::BagCameraNodelet" base_class_type="nodelet::Nodelet">
+    <description>A camera from a bag inside the manager: its image and camera_info at their recorded spacing, zero-copy to the chain (replays and the demo's CPU figure).</description>
+  </class>
 </library>

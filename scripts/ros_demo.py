@@ -3,7 +3,10 @@
 `rosbag play -r 1 --wait-for-subscribers` (wall time, no sim time) and adds a `ros` section to
 the demo's JSON summary, measured from inside the process (the nodelets' diagnostics) and from
 the published topics, with the CPU time and memory of the chain's processes (/proc) during the
-replay; a second replay checks that the memory does not grow. Usage: ros_demo.py BAG BASIS
+replay; a second replay checks that the memory does not grow. A third replay loads the bag as a
+camera into the chain's own manager (hfr_egomotion/BagCameraNodelet), as a camera driver
+nodelet would be: the chain's CPU use without the TCP transport from another process (the
+camera nodelet's own CPU time, reading the bag, is subtracted). Usage: ros_demo.py BAG BASIS
 CONFIG SUMMARY_JSON (needs a running master)."""
 import json
 import math
@@ -17,6 +20,7 @@ import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
+from std_msgs.msg import Float64
 
 
 def nodelet_processes():
@@ -59,6 +63,41 @@ def memory_kib(pids, key):
     return total
 
 
+def replay_in_manager(bag, pids, twists):
+    """The bag played by BagCameraNodelet in the chain's manager: the chain's CPU per second of
+    output, less the camera nodelet's own CPU time."""
+    cpu_camera = []
+    sub = rospy.Subscriber("/bag_camera/cpu_seconds", Float64, lambda m: cpu_camera.append(m.data))
+    start = len(twists)
+    cpu0 = cpu_seconds(pids)
+    loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/BagCameraNodelet",
+                               "hfr_egomotion_manager", "__name:=bag_camera", "_bag:=" + bag],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while not cpu_camera and time.time() < deadline:
+            time.sleep(0.1)
+        cpu1 = cpu_seconds(pids)
+        time.sleep(0.5)
+    finally:
+        loader.send_signal(2)  # unloads the camera nodelet
+        try:
+            loader.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            loader.kill()
+        sub.unregister()
+    got = twists[start:]
+    if not cpu_camera or len(got) < 2:
+        print("[demo] the in-manager replay did not finish; its figures are left out", flush=True)
+        return {}
+    span = got[-1][0] - got[0][0]
+    return {
+        "in_manager_twists": len(got),
+        "in_manager_camera_cpu_s": cpu_camera[0],
+        "chain_cpu_percent_of_one_core_in_manager": 100.0 * (cpu1 - cpu0 - cpu_camera[0]) / max(1e-9, span),
+    }
+
+
 def main():
     bag, basis, config, summary_path = sys.argv[1:5]
     rospy.init_node("hfr_demo_collector", disable_signals=True)
@@ -96,6 +135,7 @@ def main():
         time.sleep(1.0)
         rss2 = memory_kib(pids, "VmRSS")
         peak = memory_kib(pids, "VmHWM")
+        in_manager = replay_in_manager(bag, pids, twists)
     finally:
         chain.send_signal(2)
         try:
@@ -141,6 +181,7 @@ def main():
         "chain_rss_mib_after_second_replay": rss2 / 1024.0,
         "chain_peak_rss_mib": peak / 1024.0,
     }
+    ros.update(in_manager)
     with open(summary_path) as f:
         summary = json.load(f)
     summary["ros"] = ros
