@@ -16,13 +16,14 @@ import time
 import unittest
 
 import numpy as np
+import rosbag
 import rospy
 import rostest
 from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from diagnostic_msgs.msg import DiagnosticArray
-from std_msgs.msg import String
+from std_msgs.msg import Float64, String
 
 FRAMES = 121
 SIZE = "256"
@@ -174,6 +175,33 @@ class Chain(unittest.TestCase):
             n = from_nodes[s]
             for a, b in ((t.linear.x, n.linear.x), (t.angular.y, n.angular.y), (t.angular.z, n.angular.z)):
                 self.assertAlmostEqual(a, b, places=6)
+
+    def test_a_bag_camera_in_the_manager_feeds_the_chain(self):
+        # BagCameraNodelet (scripts/demo's in-manager replay) loaded into the chain's manager:
+        # every image after the first gives one twist with its stamp, and the camera reports its
+        # own CPU time when the bag is done.
+        cpu = []
+        sub = rospy.Subscriber("/bag_camera/cpu_seconds", Float64, lambda m: cpu.append(m.data))
+        chain = self.launch_chain([])
+        loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/BagCameraNodelet",
+                                   "hfr_egomotion_manager", "__name:=bag_camera", "_bag:=" + self.bag, "_rate:=0.5"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        try:
+            deadline = time.time() + 120
+            while not cpu and time.time() < deadline:
+                time.sleep(0.2)
+            deadline = time.time() + 10
+            while len(self.got["twist"]) < FRAMES - 1 and time.time() < deadline:
+                time.sleep(0.1)
+        finally:
+            self.stop(loader)
+            self.stop(chain)
+            sub.unregister()
+        with rosbag.Bag(self.bag) as b:
+            stamps = [m.header.stamp for _, m, _ in b.read_messages(topics=["/camera/image_raw"])]
+        self.assertEqual(len(cpu), 1)
+        self.assertGreater(cpu[0], 0.0)
+        self.assertEqual([m.header.stamp for m in self.got["twist"]], stamps[1:])
 
     def test_a_basis_for_another_camera_is_refused_with_the_reason(self):
         with open(self.tmp + "/basis.json") as f:

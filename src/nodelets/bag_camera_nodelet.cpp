@@ -17,6 +17,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Float64.h>
+#include <tf2_msgs/TFMessage.h>
 
 namespace hfr_egomotion
 {
@@ -32,9 +33,10 @@ double threadCpuSeconds()
 
 /// Parameters: ~bag (path), ~image_topic (/camera/image_raw), ~info_topic
 /// (/camera/camera_info), ~rate (1.0), ~wait_for_subscribers_s (30). Publishes the two topics
-/// under their names in the bag and, when the bag is done, its own CPU time (reading and
+/// under their names in the bag, first the bag's /tf_static (latched: the camera's mounting, as
+/// a robot's state publisher would) and, when the bag is done, its own CPU time (reading and
 /// deserialising the bag, the part a camera driver would spend on its device) latched on
-/// ~cpu_seconds. A bag that cannot be read stops the nodelet with the reason.
+/// ~cpu_seconds. A bag that cannot be read is reported with the reason.
 class BagCameraNodelet : public nodelet::Nodelet
 {
 public:
@@ -63,6 +65,7 @@ private:
     image_pub_ = nh.advertise<sensor_msgs::Image>(image_topic_, 20);
     info_pub_ = nh.advertise<sensor_msgs::CameraInfo>(info_topic_, 20);
     cpu_pub_ = pnh.advertise<std_msgs::Float64>("cpu_seconds", 1, true);
+    tf_static_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf_static", 1, true);
     thread_ = std::thread(&BagCameraNodelet::play, this);
   }
 
@@ -71,6 +74,12 @@ private:
     try
     {
       rosbag::Bag bag(path_, rosbag::bagmode::Read);
+      tf2_msgs::TFMessage mounts;  // all of the bag's static transforms in one latched message
+      for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery("/tf_static")))
+        if (const tf2_msgs::TFMessage::ConstPtr t = m.instantiate<tf2_msgs::TFMessage>())
+          mounts.transforms.insert(mounts.transforms.end(), t->transforms.begin(), t->transforms.end());
+      if (!mounts.transforms.empty())
+        tf_static_pub_.publish(mounts);
       rosbag::View view(bag, rosbag::TopicQuery(std::vector<std::string>{ image_topic_, info_topic_ }));
       if (view.size() == 0)
       {
@@ -117,7 +126,7 @@ private:
 
   std::string path_, image_topic_, info_topic_;
   double rate_ = 1.0, wait_s_ = 30.0;
-  ros::Publisher image_pub_, info_pub_, cpu_pub_;
+  ros::Publisher image_pub_, info_pub_, cpu_pub_, tf_static_pub_;
   std::atomic<bool> stop_{ false };
   std::thread thread_;
 };
