@@ -233,10 +233,10 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     for (const auto& L : msg->levels)
     {
       const size_t n = static_cast<size_t>(L.width) * L.height;
-      // n values each, or none on a level the gradient nodelet does not compute (the levels
-      // below its first_gradient_level).
-      const bool none = L.blurred.empty() && L.gx.empty() && L.gy.empty();
-      if (!none && (L.blurred.size() != n || L.gx.size() != n || L.gy.size() != n))
+      // n values each; none on a level the gradient nodelet does not compute (below its
+      // first_gradient_level); or, from earlier versions, the blurred image without gradients.
+      const bool grads = L.gx.size() == n && L.gy.size() == n, no_grads = L.gx.empty() && L.gy.empty();
+      if (!(L.blurred.empty() && no_grads) && !(L.blurred.size() == n && (grads || no_grads)))
       {
         drops_.drop("invalid input", "gradient level buffers do not match their size");
         diag_.update();
@@ -263,10 +263,10 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       p.setViews(static_cast<int>(m.levels.size()), [&m](int l, PyramidLevel& out) {
         const GradientLevel& L = m.levels[static_cast<size_t>(l)];
         const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
-        const bool have = !L.blurred.empty();
+        const bool have = !L.blurred.empty(), grads = have && L.gx.size() == L.blurred.size();
         out.blurred = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data())) : cv::Mat();
-        out.gx = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
-        out.gy = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
+        out.gx = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
+        out.gy = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
       });
     };
     view(*prev_, prev_view_);
