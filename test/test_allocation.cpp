@@ -83,6 +83,21 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
     counting = false;
     EXPECT_TRUE(e.valid);
     EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF";
+
+    // The same from 8-bit frames, the levels below the schedule's finest not computed (as the
+    // gradient nodelet and the tools build them).
+    const int finest = EstimatorConfig().finestLevel();
+    FramePyramid a, b;
+    a.build(frames[0].image, levels, finest, finest);
+    b.build(frames[1].image, levels, finest, finest);
+    ASSERT_TRUE(est.estimate(a, b).valid);
+    allocations = 0;
+    counting = true;
+    a.build(frames[2].image, levels, finest, finest);
+    const MotionEstimate e8 = est.estimate(b, a);
+    counting = false;
+    EXPECT_TRUE(e8.valid);
+    EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF, 8-bit frames from level " << finest;
   }
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;
