@@ -130,10 +130,16 @@ bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isome
     T = Eigen::Isometry3d::Identity();
     T.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
     T.translation() = Eigen::Vector3d(t.transform.translation.x, t.transform.translation.y, t.transform.translation.z);
+    // The mounting is looked up once per estimator: the listener would otherwise wake for every
+    // /tf message (this nodelet's own odom -> base_link at camera rate, and the robot's). Static
+    // transforms stay in the buffer; a later lookup that fails listens again.
+    tf_listener_.reset();
     return true;
   }
   catch (const tf2::TransformException& e)
   {
+    if (!tf_listener_)
+      tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh_));
     drops_.drop("no base-to-camera transform", e.what());
     return false;
   }
