@@ -86,18 +86,18 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
 
     // The same from 8-bit frames, the levels below the schedule's finest not computed (as the
     // gradient nodelet and the tools build them).
-    const int finest = EstimatorConfig().finestLevel();
+    const EstimatorConfig config;
     FramePyramid a, b;
-    a.build(frames[0].image, levels, finest, finest);
-    b.build(frames[1].image, levels, finest, finest);
+    buildSchedulePyramid(config, frames[0].image, a);
+    buildSchedulePyramid(config, frames[1].image, b);
     ASSERT_TRUE(est.estimate(a, b).valid);
     allocations = 0;
     counting = true;
-    a.build(frames[2].image, levels, finest, finest);
+    buildSchedulePyramid(config, frames[2].image, a);
     const MotionEstimate e8 = est.estimate(b, a);
     counting = false;
     EXPECT_TRUE(e8.valid);
-    EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF, 8-bit frames from level " << finest;
+    EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF, 8-bit frames from level " << config.finestLevel();
   }
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;

@@ -205,6 +205,11 @@ namespace hfr_egomotion
 {
 /// Parses a schedule such as "1:3,0:1" (level:iterations, coarse to fine).
 std::vector<LevelIterations> parseSchedule(const std::string& s);
+/// Builds `p` from a grey frame (8-bit, or float in [0, 1]) as an estimator with configuration
+/// `c` reads it: c.pyramidLevels() levels, images and gradients from the schedule's finest level
+/// on (the levels below are not computed), as the gradient nodelet with that
+/// ~first_gradient_level builds them.
+void buildSchedulePyramid(const EstimatorConfig& c, const cv::Mat& frame, FramePyramid& p);
 /// Formats a schedule as parseSchedule reads it.
 std::string formatSchedule(const std::vector<LevelIterations>& s);
 /// Reads an estimator parameter file (YAML, keys as in config/*.yaml); unknown keys and

@@ -708,6 +708,11 @@ std::vector<LevelIterations> parseSchedule(const std::string& s)
   return out;
 }
 
+void buildSchedulePyramid(const EstimatorConfig& c, const cv::Mat& frame, FramePyramid& p)
+{
+  p.build(frame, c.pyramidLevels(), c.finestLevel(), c.finestLevel());
+}
+
 std::string formatSchedule(const std::vector<LevelIterations>& s)
 {
   std::string o;

@@ -1,5 +1,5 @@
 // The per-frame kernels (the moment accumulation's per-row pass and its combination, the
-// pyramid's blur, Sobel and 2×2 mean), written once for a vector of HFR_MOMENT_LANES
+// pyramid's blur, Sobel, 2×2 mean and one-pass blur-and-mean), written once for a vector of HFR_MOMENT_LANES
 // floats (GCC vector extensions: vector ?:, __builtin_shuffle and __builtin_convertvector, which
 // Clang spells differently) and compiled once per instruction set: included by
 // moment_kernel_*.cpp, each with its own compiler flags and namespace (HFR_MOMENT_NAMESPACE).

@@ -218,13 +218,12 @@ int main(int argc, char** argv)
       return Task{ key, what,
                    [st, f, cfg](int k) {
                      FramePyramid& next = st->pyr[1 - st->cur];
-                     next.build(f->images[static_cast<size_t>(k)], cfg.pyramidLevels(), cfg.finestLevel(),
-                                cfg.finestLevel());
+                     buildSchedulePyramid(cfg, f->images[static_cast<size_t>(k)], next);
                      (void)st->est.estimate(st->pyr[st->cur], next);
                      st->cur = 1 - st->cur;
                    },
                    [st, f, cfg]() {
-                     st->pyr[0].build(f->images[0], cfg.pyramidLevels(), cfg.finestLevel(), cfg.finestLevel());
+                     buildSchedulePyramid(cfg, f->images[0], st->pyr[0]);
                      st->cur = 0;
                    } };
     };
@@ -288,7 +287,7 @@ int main(int argc, char** argv)
         EgomotionEstimator est(basis512, hz120);
         std::vector<FramePyramid> pyr(f512.images.size());
         for (size_t k = 0; k < pyr.size(); ++k)
-          pyr[k].build(f512.images[k], hz120.pyramidLevels(), hz120.finestLevel(), hz120.finestLevel());
+          buildSchedulePyramid(hz120, f512.images[k], pyr[k]);
         figs.push_back(measure("estimate_512_k6_ms_median",
                                "of which: the estimate from the two pyramids (passes, solves)", n, repeat,
                                [&](int k) {
@@ -298,8 +297,7 @@ int main(int argc, char** argv)
       FramePyramid p;
       figs.push_back(measure("pyramid_512_ms_median", "of which: the pyramid of the 512x512 8-bit frame", n, repeat,
                              [&](int k) {
-                               p.build(f512.images[static_cast<size_t>(k)], hz120.pyramidLevels(),
-                                       hz120.finestLevel(), hz120.finestLevel());
+                               buildSchedulePyramid(hz120, f512.images[static_cast<size_t>(k)], p);
                              }));
     }
 

@@ -199,14 +199,12 @@ int main(int argc, char** argv)
         EgomotionEstimator estimator(basis, config);
         MotionPrior prior(basis.dofs(), config, estimator.defaultPriorInformation());
         FramePyramid prev, cur;
-        // From the 8-bit frames; the levels below the schedule's finest are not computed.
-        const int levels = config.pyramidLevels(), finest = config.finestLevel();
-        prev.build(img(pairs[0].prev), levels, finest, finest);
+        buildSchedulePyramid(config, img(pairs[0].prev), prev);
         for (const Pair& p : pairs)
         {
           const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
           const auto t0 = std::chrono::steady_clock::now();
-          cur.build(img(p.cur), levels, finest, finest);
+          buildSchedulePyramid(config, img(p.cur), cur);
           VectorK mean;
           MatrixK info_prior;
           const bool has_prior = prior.predict(dt, mean, info_prior);

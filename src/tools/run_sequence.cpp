@@ -71,9 +71,7 @@ int main(int argc, char** argv)
     tum << std::setprecision(12);
 
     FramePyramid prev, cur;
-    // From the 8-bit frames; the levels below the schedule's finest are not computed.
-    const int levels = config.pyramidLevels(), finest = config.finestLevel();
-    prev.build(seq.image(a), levels, finest, finest);
+    buildSchedulePyramid(config, seq.image(a), prev);
     Eigen::Isometry3d pose = seq.info().frames[static_cast<size_t>(a)].T_odom_base;
     if (tum)
       tum << seq.info().frames[static_cast<size_t>(a)].stamp << " " << pose.translation().transpose() << " "
@@ -84,7 +82,7 @@ int main(int argc, char** argv)
     {
       const cv::Mat img = seq.image(k);
       const auto t0 = std::chrono::steady_clock::now();
-      cur.build(img, levels, finest, finest);
+      buildSchedulePyramid(config, img, cur);
       const MotionEstimate est = estimator.estimate(prev, cur);
       const auto t1 = std::chrono::steady_clock::now();
       const SequenceFrame& f = seq.info().frames[static_cast<size_t>(k)];
