@@ -35,5 +35,6 @@ egomotion:
   process_noise_translation: 0.0  # constant-velocity prior, m/s per √s; 0 = off
   process_noise_rotation: 0.0     # rad/s per √s; 0 = off
   threads: 1               # row-band threads of the estimator (0: all cores), 0..16
+  basis_block_px: 8        # basis W constant over blocks of at most 8×8 px (0: bilinear), 0..64
   expected_min_rate: 100.0 # Hz, diagnostics
   expected_max_rate: 200.0

@@ -44,3 +44,8 @@ threads: 1
 # Normal equations from per-cell moments of the gradients ("moments", exact for the bilinear
 # basis and faster, gain compensation included) or the per-pixel sum ("direct").
 accumulation: moments
+# The basis W per pixel: 0, bilinear between the grid's nodes (13 sums per pixel); B > 0,
+# constant over blocks of at most B×B pixels of each level, within one grid cell, at the block's
+# centre (5 sums per pixel; as accurate on the demo's training sequence and 7-Scenes frames
+# 0-349, README). 0..64.
+basis_block_px: 8

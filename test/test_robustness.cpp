@@ -411,40 +411,12 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
     const BasisFlowField basis = test::meanDepthBasis(c, frames, parseDofs(dofs));
     for (int variant = 0; variant < 4; ++variant)  // each loss, and Cauchy with gain compensation
     {
-      const RobustLoss loss = variant == 0 ? RobustLoss::L2 : variant == 2 ? RobustLoss::Tukey : RobustLoss::Cauchy;
-      EstimatorConfig direct = test::testConfig();
-      direct.loss = loss;
-      direct.gain_compensation = variant == 3;
+      EstimatorConfig direct = test::variantConfig(variant);
+      direct.basis_block_px = 0;  // bilinear W
       direct.moment_accumulation = false;
       EstimatorConfig moments = direct;
       moments.moment_accumulation = true;
-      // With gain compensation, an exposure change between the frames of every pair.
-      std::function<void(int, cv::Mat&, cv::Mat&)> alter;
-      if (direct.gain_compensation)
-        alter = [](int, cv::Mat&, cv::Mat& cur) { cur = cur * 1.08 + 0.03; };
-      std::vector<cv::Mat> wa, wb;
-      const auto a = test::runWith(basis, frames, direct, alter, nullptr, &wa);
-      ASSERT_FALSE(wa.empty());
-      EXPECT_GT(cv::mean(wa[0])[0], 0.3);  // the maps compared below are filled
-      for (const std::string& target : targets)
-      {
-        ASSERT_TRUE(setSimdTarget(target));
-        wb.clear();
-        const auto b = test::runWith(basis, frames, moments, alter, nullptr, &wb);
-        double worst_weight = 0.0;  // the per-pixel inlier weights of the last pass
-        for (size_t i = 0; i < wa.size(); ++i)
-          worst_weight = std::max(worst_weight, cv::norm(wa[i], wb[i], cv::NORM_INF));
-        EXPECT_LT(worst_weight, 1e-3) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
-        double worst_y = 0.0, worst_info = 0.0;
-        for (size_t i = 0; i < a.size(); ++i)
-        {
-          worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
-          worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
-        }
-        EXPECT_LT(worst_y, 1e-4) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
-        EXPECT_LT(worst_info, 1e-4) << dofs << " " << robustLossName(loss) << (direct.gain_compensation ? " gain " : " ") << target;
-      }
-      ASSERT_TRUE(setSimdTarget(initial));
+      test::expectSameEstimates(basis, frames, direct, moments, targets, dofs);
     }
   }
   // Negative control: a basis one node off (shifted grid) changes the estimate far beyond that.
@@ -455,4 +427,56 @@ TEST(Estimator, MomentAccumulationEqualsTheDirectSum)
       shifted.node(i, j) = basis.node(i - 1, j);
   const auto a = test::run(basis, frames), b = test::run(shifted, frames);
   EXPECT_GT((a[0].y - b[0].y).norm() / a[0].y.norm(), 1e-3);
+}
+
+TEST(Estimator, BlockConstantBasisMomentsEqualTheDirectSum)
+{
+  // W constant per block (basis_block_px): the five-sum moment path against the direct sum
+  // over the same per-pixel W, with every loss, gain compensation and every instruction set;
+  // at block size 1 the moment path with one block per pixel equals the bilinear direct sum.
+  const RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 35, 8);
+  const auto frames = test::render(c, true);
+  const std::vector<std::string> targets = availableSimdTargets();
+  for (const std::string dofs : { "wz", "pioneer", "6dof" })
+  {
+    const BasisFlowField basis = test::meanDepthBasis(c, frames, parseDofs(dofs));
+    for (const int block : { 8, 3 })
+      for (int variant = 0; variant < 4; ++variant)
+      {
+        EstimatorConfig direct = test::variantConfig(variant);
+        direct.basis_block_px = block;
+        direct.moment_accumulation = false;
+        EstimatorConfig moments = direct;
+        moments.moment_accumulation = true;
+        test::expectSameEstimates(basis, frames, direct, moments, targets, dofs + " block " + std::to_string(block));
+      }
+  }
+  const BasisFlowField basis = test::meanDepthBasis(c, frames, allDofs());
+  EstimatorConfig bilinear = test::variantConfig(3);
+  bilinear.basis_block_px = 0;
+  bilinear.moment_accumulation = false;
+  EstimatorConfig per_pixel = bilinear;
+  per_pixel.basis_block_px = 1;
+  per_pixel.moment_accumulation = true;
+  test::expectSameEstimates(basis, frames, bilinear, per_pixel, targets, "6dof block 1");
+  // The block-constant W is a different model, close to the bilinear one on this smooth basis:
+  // the estimates move, by less than their own error.
+  EstimatorConfig blocks = test::variantConfig(0);
+  blocks.basis_block_px = 8;
+  EstimatorConfig bilinear_l2 = blocks;
+  bilinear_l2.basis_block_px = 0;
+  const auto a = test::run(basis, frames, bilinear_l2), b = test::run(basis, frames, blocks);
+  double moved = 0.0, error = 0.0;
+  for (size_t i = 0; i < a.size(); ++i)
+  {
+    moved = std::max(moved, (a[i].y - b[i].y).norm());
+    error = std::max(error, (a[i].y - a[i].truth).norm());
+  }
+  EXPECT_GT(moved, 0.0);
+  EXPECT_LT(moved, error);
+  EstimatorConfig bad = test::testConfig();
+  bad.basis_block_px = -1;
+  EXPECT_NE(bad.validate().find("basis_block_px"), std::string::npos);
+  bad.basis_block_px = 65;
+  EXPECT_NE(bad.validate().find("basis_block_px"), std::string::npos);
 }

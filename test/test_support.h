@@ -11,6 +11,7 @@
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/evaluation.h"
 #include "hfr_egomotion/renderer.h"
+#include "hfr_egomotion/simd.h"
 
 namespace hfr_egomotion
 {
@@ -105,6 +106,52 @@ inline std::vector<FrameResult> run(const BasisFlowField& basis, const std::vect
                                     const EstimatorConfig& config = testConfig())
 {
   return runWith(basis, frames, config, {});
+}
+
+/// testConfig() with loss variant 0 L2, 1 Cauchy, 2 Tukey, 3 Cauchy with gain compensation.
+inline EstimatorConfig variantConfig(int variant)
+{
+  EstimatorConfig c = testConfig();
+  c.loss = variant == 0 ? RobustLoss::L2 : variant == 2 ? RobustLoss::Tukey : RobustLoss::Cauchy;
+  c.gain_compensation = variant == 3;
+  return c;
+}
+
+/// Expects `b`, run with each of `targets` (simd.h), to give `a`'s estimates, information and
+/// per-pixel inlier weights up to float rounding (1e-4 relative, 1e-3 in a weight). With gain
+/// compensation the frames of every pair differ by an exposure change.
+inline void expectSameEstimates(const BasisFlowField& basis, const std::vector<RenderedFrame>& frames,
+                                const EstimatorConfig& a_config, const EstimatorConfig& b_config,
+                                const std::vector<std::string>& targets, const std::string& what)
+{
+  const std::string initial = simdTarget();
+  std::function<void(int, cv::Mat&, cv::Mat&)> alter;
+  if (a_config.gain_compensation)
+    alter = [](int, cv::Mat&, cv::Mat& cur) { cur = cur * 1.08 + 0.03; };
+  std::vector<cv::Mat> wa, wb;
+  const auto a = runWith(basis, frames, a_config, alter, nullptr, &wa);
+  ASSERT_FALSE(wa.empty());
+  EXPECT_GT(cv::mean(wa[0])[0], 0.3);  // the maps compared below are filled
+  const std::string label = what + " " + robustLossName(a_config.loss) + (a_config.gain_compensation ? " gain " : " ");
+  for (const std::string& target : targets)
+  {
+    ASSERT_TRUE(setSimdTarget(target));
+    wb.clear();
+    const auto b = runWith(basis, frames, b_config, alter, nullptr, &wb);
+    double worst_weight = 0.0;  // the per-pixel inlier weights of the last pass
+    for (size_t i = 0; i < wa.size(); ++i)
+      worst_weight = std::max(worst_weight, cv::norm(wa[i], wb[i], cv::NORM_INF));
+    EXPECT_LT(worst_weight, 1e-3) << label << target;
+    double worst_y = 0.0, worst_info = 0.0;
+    for (size_t i = 0; i < a.size(); ++i)
+    {
+      worst_y = std::max(worst_y, (a[i].y - b[i].y).norm() / std::max(1e-9, a[i].y.norm()));
+      worst_info = std::max(worst_info, (a[i].information - b[i].information).norm() / a[i].information.norm());
+    }
+    EXPECT_LT(worst_y, 1e-4) << label << target;
+    EXPECT_LT(worst_info, 1e-4) << label << target;
+  }
+  ASSERT_TRUE(setSimdTarget(initial));
 }
 
 /// Per-DOF RMS error relative to the RMS of the ground truth on that DOF.

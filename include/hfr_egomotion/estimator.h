@@ -73,6 +73,12 @@ struct EstimatorConfig
   /// Normal equations from per-cell moments of the gradients (exact for the bilinear basis,
   /// the default, gain compensation included) or the direct per-pixel sum.
   bool moment_accumulation = true;
+  /// How the basis W is sampled per pixel: 0, bilinearly between the grid's nodes (13 moment
+  /// sums per pixel); B > 0, constant over blocks of at most B×B pixels of the level, each
+  /// within one grid cell, at the block's centre (5 sums per pixel, and the warped pass's flow
+  /// constant per block). Both accumulations honour it. Default 8: as accurate as bilinear on
+  /// the demo's training sequence and on 7-Scenes frames 0-349 (README), and twice as fast.
+  int basis_block_px = 8;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held

@@ -94,6 +94,8 @@ std::string EstimatorConfig::validate() const
     os << "max_condition must be > 1; ";
   if (threads < 0 || threads > 16)
     os << "threads must be in [0, 16] (0: all hardware threads); ";
+  if (basis_block_px < 0 || basis_block_px > 64)
+    os << "basis_block_px must be in [0, 64] (0: bilinear); ";
   if (!(loss_scale > 0.0) || !std::isfinite(loss_scale))
     os << "loss_scale must be > 0; ";
   if (!(prior_sigma_gain > 0.0) || !(prior_sigma_offset > 0.0))
@@ -133,7 +135,13 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     level_size_[static_cast<size_t>(l)] = cv::Size(w, h);
     if (!used[static_cast<size_t>(l)])
       continue;
-    if (direct)
+    if (direct && config_.basis_block_px > 0)
+    {
+      detail::MomentLayout blocks;
+      blocks.build(basis_, l, config_.basis_block_px);
+      blocks.blockBasisPerPixel(level_basis_[static_cast<size_t>(l)]);
+    }
+    else if (direct)
     {
       int bw = 0, bh = 0;
       basis_.sampleLevel(l, level_basis_[static_cast<size_t>(l)], bw, bh);
@@ -160,13 +168,14 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     {
       detail::MomentLayout& L = moments_->layout[static_cast<size_t>(step.level)];
       if (L.w == 0)
-        L.build(basis_, step.level);
+        L.build(basis_, step.level, config_.basis_block_px);
       for (auto& b : moments_->band)
         b.resize(L);
+      moments_->np.reserve(std::max(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) *
+                                        detail::kMomentCellGain,
+                                    static_cast<size_t>(detail::kBlockColGain) * L.bstride));
     }
     const size_t K = static_cast<size_t>(basis_.numDofs());
-    moments_->np.reserve(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) *
-                         detail::kMomentCellGain);
     moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K), basis_.gridCols())));
   }
   const int k = basis_.numDofs();
@@ -758,6 +767,8 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.max_condition = static_cast<double>(n);
     else if (key == "threads")
       c.threads = static_cast<int>(n);
+    else if (key == "basis_block_px")
+      c.basis_block_px = static_cast<int>(n);
     else if (key == "accumulation")
     {
       const std::string v = static_cast<std::string>(n);

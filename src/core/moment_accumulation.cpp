@@ -116,7 +116,7 @@ const SimdKernels& activeKernels()
 }
 
 
-void MomentLayout::build(const BasisFlowField& basis, int level)
+void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
 {
   const double s = std::ldexp(1.0, level);
   w = basis.imageWidth() >> level;
@@ -165,18 +165,88 @@ void MomentLayout::build(const BasisFlowField& basis, int level)
         for (int c = 0; c < 2; ++c)
           w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * S + 1 + i] =
               nodes[(static_cast<size_t>(j) * cols + i) * 2 * k + 2 * d + c];
+  this->block_px = block_px;
+  bcols = brows = bstride = 0;
+  col_block.clear();
+  row_block.clear();
+  block_begin.clear();
+  block_w.clear();
+  block_w_soa.clear();
+  if (block_px <= 0)
+    return;
+  // Each cell's pixels along an axis (contiguous, as the cell index grows with the pixel) split
+  // into the fewest near-equal runs of at most block_px; each run's centre in this level's pixels.
+  auto split = [block_px](const std::vector<int>& cell_of, std::vector<int>& block_of, std::vector<int>& begin,
+                          std::vector<double>& centre) {
+    const int n = static_cast<int>(cell_of.size());
+    block_of.resize(static_cast<size_t>(n));
+    for (int p0 = 0; p0 < n;)
+    {
+      int p1 = p0;
+      while (p1 < n && cell_of[static_cast<size_t>(p1)] == cell_of[static_cast<size_t>(p0)])
+        ++p1;
+      const int len = p1 - p0, nb = (len + block_px - 1) / block_px;
+      for (int t = 0; t < nb; ++t)
+      {
+        const int b0 = p0 + len * t / nb, b1 = p0 + len * (t + 1) / nb;
+        for (int q = b0; q < b1; ++q)
+          block_of[static_cast<size_t>(q)] = static_cast<int>(begin.size());
+        begin.push_back(b0);
+        centre.push_back(0.5 * (b0 + b1 - 1));
+      }
+      p0 = p1;
+    }
+    begin.push_back(n);
+  };
+  std::vector<double> cx, cy;
+  std::vector<int> row_begin;
+  split(col_cell, col_block, block_begin, cx);
+  split(row_cell, row_block, row_begin, cy);
+  bcols = static_cast<int>(cx.size());
+  brows = static_cast<int>(cy.size());
+  const int nb = bcols * brows;
+  bstride = blockStride(nb);
+  block_w.resize(static_cast<size_t>(nb) * 2 * k);
+  block_w_soa.assign(static_cast<size_t>(2 * k) * bstride, 0.0);
+  for (int j = 0; j < brows; ++j)
+    for (int i = 0; i < bcols; ++i)
+    {
+      const int n = j * bcols + i;
+      float* o = &block_w[static_cast<size_t>(n) * 2 * k];
+      basis.sample((cx[static_cast<size_t>(i)] + 0.5) * s - 0.5, (cy[static_cast<size_t>(j)] + 0.5) * s - 0.5, o);
+      for (int q = 0; q < 2 * k; ++q)
+        o[q] *= inv_s;
+      for (int d = 0; d < k; ++d)
+        for (int c = 0; c < 2; ++c)
+          block_w_soa[static_cast<size_t>(c * k + d) * bstride + n] = o[2 * d + c];
+    }
+}
+
+void MomentLayout::blockBasisPerPixel(std::vector<float>& out) const
+{
+  const size_t k2 = static_cast<size_t>(2 * k);
+  out.resize(static_cast<size_t>(w) * h * k2);
+  for (int r = 0; r < h; ++r)
+    for (int c = 0; c < w; ++c)
+    {
+      const size_t n = static_cast<size_t>(row_block[static_cast<size_t>(r)]) * bcols + col_block[static_cast<size_t>(c)];
+      std::copy(&block_w[n * k2], &block_w[n * k2] + k2, &out[(static_cast<size_t>(r) * w + c) * k2]);
+    }
 }
 
 void MomentScratch::resize(const MomentLayout& L)
 {
   if (col.size() < static_cast<size_t>(kMomentColGain * L.cw))
     col.assign(static_cast<size_t>(kMomentColGain * L.cw), 0.f);
-  if (row.size() < static_cast<size_t>(4 * L.cols + 3 * L.cw))
-    row.assign(static_cast<size_t>(4 * L.cols + 3 * L.cw), 0.f);
-  if (nodeflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
-    nodeflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
+  const int cols = std::max(L.cols, L.bcols + 1);
+  if (row.size() < static_cast<size_t>(4 * cols + 3 * L.cw))
+    row.assign(static_cast<size_t>(4 * cols + 3 * L.cw), 0.f);
+  const size_t flows = std::max(static_cast<size_t>(L.cols) * L.rows, static_cast<size_t>(L.bcols) * L.brows) * 4;
+  if (nodeflow.size() < flows)
+    nodeflow.assign(flows, 0.f);
   // Padded: the cells' sums are added by whole vectors (the last one's lanes past it are zero).
-  const size_t cells = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain + kMomentPad;
+  const size_t cells = std::max(static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain,
+                                static_cast<size_t>(kBlockColGain) * L.bstride) + kMomentPad;
   if (cell.size() < cells)
     cell.assign(cells, 0.f);
 }
@@ -185,15 +255,18 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
 {
   const MomentLayout& L = *in.layout;
   const int K = L.k;
-  const size_t ncells = static_cast<size_t>(L.cols - 1) * (L.rows - 1);
-  std::fill(s.cell.begin(), s.cell.begin() + ncells * (in.gain ? kMomentCellGain : kMomentCell) + kMomentPad, 0.f);
+  const bool blocks = L.block_px > 0;
+  const size_t nsums = blocks ? static_cast<size_t>(in.gain ? kBlockColGain : kBlockCol) * L.bstride
+                              : static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (in.gain ? kMomentCellGain : kMomentCell);
+  std::fill(s.cell.begin(), s.cell.begin() + nsums + kMomentPad, 0.f);
   std::fill(s.col.begin(), s.col.begin() + (in.gain ? kMomentColGain : kMomentCol) * L.cw, 0.f);
   if (in.warp)
   {
-    // Per node: the flow of the current estimate and of its translational part (level px).
-    for (int n = 0; n < L.cols * L.rows; ++n)
+    // Per node (per block): the flow of the current estimate and of its translational part (level px).
+    const float* W = blocks ? L.block_w.data() : L.nodes.data();
+    for (int n = 0; n < (blocks ? L.bcols * L.brows : L.cols * L.rows); ++n)
     {
-      const float* Wn = &L.nodes[static_cast<size_t>(n) * 2 * K];
+      const float* Wn = W + static_cast<size_t>(n) * 2 * K;
       float u = 0.f, v = 0.f, ut = 0.f, vt = 0.f;
       for (int d = 0; d < K; ++d)
       {
@@ -219,16 +292,18 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   MomentKernelArgs a{};
   a.w = L.w;
   a.h = L.h;
-  a.cols = L.cols;
-  a.rows = L.rows;
+  a.cols = blocks ? L.bcols + 1 : L.cols;
+  a.rows = blocks ? L.brows + 1 : L.rows;
   a.c0 = in.border;
   a.c1 = L.w - in.border;
   a.r0 = in.r0;
   a.r1 = in.r1;
-  a.col_cell = L.col_cell.data();
-  a.row_cell = L.row_cell.data();
+  a.col_cell = blocks ? L.col_block.data() : L.col_cell.data();
+  a.row_cell = blocks ? L.row_block.data() : L.row_cell.data();
   a.row_b = L.row_b.data();
-  a.cell_begin = L.cell_begin.data();
+  a.cell_begin = blocks ? L.block_begin.data() : L.cell_begin.data();
+  a.blocks = blocks ? 1 : 0;
+  a.block_stride = L.bstride;
   a.col_weights = L.col_weights.data();
   a.col_a = L.col_a.data();
   a.pb = in.prev->blurred.ptr<float>();
@@ -267,10 +342,12 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
                     double* b, double* Hg, double* Ho, std::vector<float>& np, std::vector<double>& work)
 {
   // The bands' cell sums, added in band order.
+  const bool blocks = L.block_px > 0;
   const float* cells = bands[0].cell.data();
   if (nbands > 1)
   {
-    const size_t n = static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (gain ? kMomentCellGain : kMomentCell);
+    const size_t n = blocks ? static_cast<size_t>(gain ? kBlockColGain : kBlockCol) * L.bstride
+                            : static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (gain ? kMomentCellGain : kMomentCell);
     np.assign(cells, cells + n);
     for (int t = 1; t < nbands; ++t)
     {
@@ -282,7 +359,21 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
   }
   const int K = L.k;
   work.resize(static_cast<size_t>(momentCombineWork(K, L.cols)));
-  const MomentCombineArgs a{ L.cols, L.rows, K, gain ? 1 : 0, cells, L.w_soa.data(), work.data(), H, b, Hg, Ho };
+  MomentCombineArgs a{};
+  a.cols = L.cols;
+  a.rows = L.rows;
+  a.k = K;
+  a.gain = gain ? 1 : 0;
+  a.cells = cells;
+  a.w_soa = L.w_soa.data();
+  a.block_w = blocks ? L.block_w_soa.data() : nullptr;
+  a.blocks = L.bcols * L.brows;
+  a.block_stride = L.bstride;
+  a.work = work.data();
+  a.H = H;
+  a.b = b;
+  a.Hg = Hg;
+  a.Ho = Ho;
   activeKernels().combine(a);
 }
 }  // namespace detail

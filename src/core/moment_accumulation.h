@@ -14,6 +14,11 @@
 // row ends. The pixels' flows for warping are the same bilinear interpolation of the nodes'
 // flows W_n y. Nothing of size h·w·2K is read per frame. The per-row pass is moment_kernel.inc,
 // built per instruction set.
+//
+// With W constant per block (EstimatorConfig::basis_block_px: blocks of at most B×B pixels,
+// each within one cell, W_c the bilinear W at the block's centre),
+//   H = Σ_c W_cᵀ M_c W_c,  M_c = Σ_{i∈c} w ∇I ∇Iᵀ,   b = −Σ_c W_cᵀ V_c,  V_c = Σ_{i∈c} w ∇I Dt:
+// five sums per pixel, and the warped pass's flow W_c y is constant per block.
 #pragma once
 
 #include <vector>
@@ -42,7 +47,19 @@ struct MomentLayout
   std::vector<int> cell_begin;          ///< first column of each cell (cols − 1 cells, + end)
   std::vector<float> nodes;             ///< cols·rows·2K, flows in this level's pixels
   std::vector<double> w_soa;            ///< the same per node row: K rows of u, K of v (momentCombineStride, padded)
-  void build(const BasisFlowField& basis, int level);
+  /// W constant per block (block_px > 0): each cell's columns (rows) split into the fewest
+  /// near-equal runs of at most block_px.
+  int block_px = 0;
+  int bcols = 0, brows = 0;             ///< blocks along a row and a column
+  int bstride = 0;                      ///< blockStride(bcols·brows)
+  std::vector<int> col_block, row_block;  ///< block index of each column and row
+  std::vector<int> block_begin;         ///< first column of each block column (bcols, + end)
+  std::vector<float> block_w;           ///< bcols·brows·2K: W at each block's centre, this level's pixels
+  std::vector<double> block_w_soa;      ///< the same, K rows of u and K of v, of stride bstride
+  void build(const BasisFlowField& basis, int level, int block_px = 0);
+  /// The per-pixel basis (h·w·2K, as BasisFlowField::sampleLevel) with W constant per block:
+  /// the direct sum's input for the same model.
+  void blockBasisPerPixel(std::vector<float>& out) const;
 };
 
 /// Per-band working memory, allocated once.
@@ -51,7 +68,7 @@ struct MomentScratch
   std::vector<float> col;       ///< kMomentColGain per-column accumulators of stride cw
   std::vector<float> row;       ///< per-row flows of the warped pass
   std::vector<float> cell;      ///< kMomentCell (kMomentCellGain) sums per cell, + kMomentPad
-  std::vector<float> nodeflow;  ///< per node: flow and translational flow of the estimate
+  std::vector<float> nodeflow;  ///< per node (per block): flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
   double gain_sums[5] = {};     ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain compensation)
   void resize(const MomentLayout& L);

@@ -22,6 +22,16 @@ constexpr int kMomentColGain = 21;
 constexpr int kMomentGlobal = 9;
 constexpr int kMomentCellGain = 51;
 constexpr int kMomentPad = 16;   ///< padding of every per-column array: the widest vector
+/// With W constant per block (EstimatorConfig::basis_block_px): per column and per block the
+/// five sums w·{IxIx, IxIy, IyIy, IxDt, IyDt}; with gain compensation also w∇I·{I_prev, 1}.
+/// The blocks' sums are stored per sum (rows of blockStride(blocks) floats).
+constexpr int kBlockCol = 5;
+constexpr int kBlockColGain = 9;
+/// Stride of the blocks' per-sum rows and of their W: whole vectors of every target.
+constexpr int blockStride(int blocks)
+{
+  return (blocks + 15) / 16 * 16;
+}
 
 struct MomentKernelArgs
 {
@@ -41,7 +51,12 @@ struct MomentKernelArgs
   const float* relvar;             ///< h·w basis uncertainty (step w), or null
   float su2, si2, tex2, inv_c2;
   int loss;                        ///< 0 L2, 1 Cauchy, 2 Tukey
-  const float* nodeflow;           ///< warped pass: per node u, v, translational u, v; else null
+  const float* nodeflow;           ///< warped pass: per node (per block) u, v, translational u, v; else null
+  /// 1: W constant per block. Then cols − 1 and rows − 1 count blocks, col_cell, row_cell and
+  /// cell_begin are the blocks', and `cell` holds kBlockCol (kBlockColGain) rows of
+  /// block_stride sums.
+  int blocks;
+  int block_stride;
   int gain;                        ///< 1: Dt = I_cur − (ga·I_prev + gb), and the gain sums
   float ga, gb;
   float* weights;                  ///< h·w robust weights out (step w), or null
@@ -61,6 +76,10 @@ struct MomentCombineArgs
   int gain;             ///< 1: the cells have kMomentCellGain sums, and Hg, Ho are wanted
   const float* cells;   ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells (all bands added)
   const double* w_soa;  ///< per node row: K rows of the nodes' u, then K of v, each of stride momentCombineStride(cols): 0, the cols nodes, zeros
+  /// W constant per block: `cells` holds kBlockCol (kBlockColGain) rows of block_stride sums,
+  /// block_w the blocks' W (K rows of u, K of v, of block_stride, zero past `blocks`); else null.
+  const double* block_w;
+  int blocks, block_stride;
   double* work;         ///< momentCombineWork(K, cols) doubles
   double* H;            ///< K(K+1)/2, packed lower triangle row by row
   double* b;            ///< K

@@ -137,7 +137,7 @@ struct RowWeights
 // One vector of pixels into the per-column accumulators at column c and the global sums g
 // (kMomentGlobal vectors); returns the robust weight. pv: the previous frame's intensity (the
 // gain sums).
-template <int Loss, bool Gain>
+template <int Loss, bool Gain, bool Blk>
 inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const MomentKernelArgs& a, const RowWeights& rw,
                 int c, vf* g)
 {
@@ -156,13 +156,22 @@ inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const Moment
   const vf ww = inv_j * wt * val;
   const vf pxx = ww * gx * gx, pxy = ww * gx * gy, pyy = ww * gy * gy;
   const vf qx = ww * gx * dt, qy = ww * gy * dt;
-  const vf terms[kMomentCol] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1,
-                                 pyy * rw.bb1, pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,
-                                 qy * rw.b0,   qx * rw.b1,   qy * rw.b1 };
   float* col = a.col + c;
   const size_t cw = static_cast<size_t>(a.cw);
-  for (int q = 0; q < kMomentCol; ++q)
-    addTo(col + static_cast<size_t>(q) * cw, terms[q]);
+  if (Blk)  // W constant per block: the five sums, unweighted
+  {
+    const vf terms[kBlockCol] = { pxx, pxy, pyy, qx, qy };
+    for (int q = 0; q < kBlockCol; ++q)
+      addTo(col + static_cast<size_t>(q) * cw, terms[q]);
+  }
+  else
+  {
+    const vf terms[kMomentCol] = { pxx * rw.bb0, pxy * rw.bb0, pyy * rw.bb0, pxx * rw.bb1, pxy * rw.bb1,
+                                   pyy * rw.bb1, pxx * rw.bb2, pxy * rw.bb2, pyy * rw.bb2, qx * rw.b0,
+                                   qy * rw.b0,   qx * rw.b1,   qy * rw.b1 };
+    for (int q = 0; q < kMomentCol; ++q)
+      addTo(col + static_cast<size_t>(q) * cw, terms[q]);
+  }
   g[0] += val;
   g[1] += grad2 >= a.tex2 ? val : splat(0.f);
   g[2] += val * dt * dt;
@@ -170,10 +179,19 @@ inline vf pixel(vf gx, vf gy, vf dt, vf pv, vf val, vf rvc, vf ut2, const Moment
   if (Gain)
   {
     const vf gx1 = ww * gx, gy1 = ww * gy, gxp = gx1 * pv, gyp = gy1 * pv, wp = ww * pv;
-    const vf more[kMomentColGain - kMomentCol] = { gxp * rw.b0, gyp * rw.b0, gxp * rw.b1, gyp * rw.b1,
-                                                   gx1 * rw.b0, gy1 * rw.b0, gx1 * rw.b1, gy1 * rw.b1 };
-    for (int q = 0; q < kMomentColGain - kMomentCol; ++q)
-      addTo(col + static_cast<size_t>(kMomentCol + q) * cw, more[q]);
+    if (Blk)
+    {
+      const vf more[kBlockColGain - kBlockCol] = { gxp, gyp, gx1, gy1 };
+      for (int q = 0; q < kBlockColGain - kBlockCol; ++q)
+        addTo(col + static_cast<size_t>(kBlockCol + q) * cw, more[q]);
+    }
+    else
+    {
+      const vf more[kMomentColGain - kMomentCol] = { gxp * rw.b0, gyp * rw.b0, gxp * rw.b1, gyp * rw.b1,
+                                                     gx1 * rw.b0, gy1 * rw.b0, gx1 * rw.b1, gy1 * rw.b1 };
+      for (int q = 0; q < kMomentColGain - kMomentCol; ++q)
+        addTo(col + static_cast<size_t>(kMomentCol + q) * cw, more[q]);
+    }
     g[4] += wp * pv;
     g[5] += wp;
     g[6] += ww;
@@ -200,7 +218,7 @@ inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
 }
 
 // A row without warping: both frames at the same pixel.
-template <int Loss, bool Gain>
+template <int Loss, bool Gain, bool Blk>
 void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
 {
   vf g[kMomentGlobal];  // in registers over the row
@@ -225,7 +243,7 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
     const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
     const vf pv = ldn(pb + c, n);
     const vf dt = residual<Gain>(ldn(qb + c, n), pv, a);
-    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c, g);
+    const vf wt = pixel<Loss, Gain, Blk>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c, g);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
@@ -233,23 +251,26 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
     sums[q] = g[q];
 }
 
-// A row of the warped pass: the current frame sampled at x + W(x) y.
-template <int Loss, bool Gain>
-void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw, vf* sums)
+// The warped pass's per-column flows u, v and |translational flow|² (rows of a.row after 4·cols
+// floats, of stride cw, zero past c1).
+inline float* flowRows(const MomentKernelArgs& a)
+{
+  return a.row + 4 * a.cols;
+}
+
+// The bilinear W: the flows of row r (in-cell coordinate b, cell row j), interpolated between
+// the node rows j and j + 1 (into a.row), then linear in a within each cell.
+void bilinearFlows(const MomentKernelArgs& a, int j, float b, float* ub, float* vb, float* tb)
 {
   const int cols = a.cols;
   float* nf = a.row;  // per node column of this row: u, v, translational u, v
-  float* ub = nf + 4 * cols;
-  float* vb = ub + a.cw;
-  float* tb = vb + a.cw;
   const float* n0 = a.nodeflow + static_cast<size_t>(j) * cols * 4;
   const float* n1 = n0 + static_cast<size_t>(cols) * 4;
   const float B0 = 1.f - b;
   for (int q = 0; q < 4 * cols; ++q)
     nf[q] = B0 * n0[q] + b * n1[q];
-  // The flows are linear in a within a cell: one vector expression per cell's columns. A
-  // vector that runs past its cell's end is overwritten by the next cell (the last one's runs
-  // into the padding).
+  // One vector expression per cell's columns. A vector that runs past its cell's end is
+  // overwritten by the next cell (the last one's runs into the padding).
   for (int i = 0; i < cols - 1; ++i)
   {
     const int e = a.cell_begin[i + 1];
@@ -267,6 +288,39 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   }
   for (int c = a.c1; c < a.c1 + V; ++c)
     ub[c] = vb[c] = tb[c] = 0.f;
+}
+
+// W constant per block: the flows of block row j, the same for all its rows.
+void blockFlows(const MomentKernelArgs& a, int j)
+{
+  float* ub = flowRows(a);
+  float* vb = ub + a.cw;
+  float* tb = vb + a.cw;
+  const int nb = a.cols - 1;
+  for (int i = 0; i < nb; ++i)
+  {
+    const float* f = a.nodeflow + (static_cast<size_t>(j) * nb + i) * 4;
+    const float t2 = f[2] * f[2] + f[3] * f[3];
+    for (int c = a.cell_begin[i]; c < a.cell_begin[i + 1]; ++c)
+    {
+      ub[c] = f[0];
+      vb[c] = f[1];
+      tb[c] = t2;
+    }
+  }
+  for (int c = a.c1; c < a.c1 + V; ++c)
+    ub[c] = vb[c] = tb[c] = 0.f;
+}
+
+// A row of the warped pass: the current frame sampled at x + W(x) y.
+template <int Loss, bool Gain, bool Blk>
+void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw, vf* sums)
+{
+  float* ub = flowRows(a);
+  float* vb = ub + a.cw;
+  float* tb = vb + a.cw;
+  if (!Blk)
+    bilinearFlows(a, j, b, ub, vb, tb);
 
   const float* pb = a.pb + static_cast<size_t>(r) * a.pstep;
   const float* pgx = a.pgx + static_cast<size_t>(r) * a.pstep;
@@ -328,7 +382,7 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
     const vf pv = ok ? ldn(pb + c, n) : zero;
     const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
-    const vf wt = pixel<Loss, Gain>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c, g);
+    const vf wt = pixel<Loss, Gain, Blk>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, ld(tb + c), a, rw, c, g);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
   }
@@ -354,6 +408,68 @@ inline void weightedSums(const float* col, const float* cwt, size_t cw, int a0, 
   }
   for (int q = 0; q < N; ++q)
     out[q] = sum[q];
+}
+
+// The global sums, in float lanes over a cell row's rows, into the doubles of `a`; then the
+// first n accumulator rows cleared.
+template <bool Gain>
+void flushGlobals(MomentKernelArgs& a, vf* sums, int n)
+{
+  double* const dst[kMomentGlobal] = { &a.pixels,       &a.textured,     &a.dt2,          &a.wsum,        a.gain_sums,
+                                       a.gain_sums + 1, a.gain_sums + 2, a.gain_sums + 3, a.gain_sums + 4 };
+  for (int q = 0; q < (Gain ? kMomentGlobal : 4); ++q)
+  {
+    double t = 0.0;
+    for (int l = 0; l < V; ++l)
+      t += static_cast<double>(sums[q][l]);
+    sums[q] = splat(0.f);
+    *dst[q] += t;
+  }
+  float* z = a.col;
+  for (size_t m = 0; m < static_cast<size_t>(n) * a.cw; ++m)
+    z[m] = 0.f;
+}
+
+// W constant per block: adds the column accumulators of block row j into the blocks' sums
+// (one row of block_stride per sum) and clears them.
+template <bool Gain>
+void flushBlocks(MomentKernelArgs& a, int j, vf* sums)
+{
+  constexpr int N = Gain ? kBlockColGain : kBlockCol;
+  typedef Vec<VF>::f vff;
+  const vff lane = laneIndex<VF>(), zero = vff{};
+  const size_t cw = static_cast<size_t>(a.cw);
+  const int nb = a.cols - 1;
+  for (int i = 0; i < nb; ++i)
+  {
+    const int a0 = a.c0 > a.cell_begin[i] ? a.c0 : a.cell_begin[i];
+    const int a1 = a.c1 < a.cell_begin[i + 1] ? a.c1 : a.cell_begin[i + 1];
+    if (a0 >= a1)
+      continue;
+    vff acc[VF];
+    for (int q = 0; q < VF; ++q)
+      acc[q] = zero;
+    float out[N];
+    for (int q0 = 0; q0 < N; q0 += VF)  // VF sums at a time: lane q of the pair sums is sum q0 + q
+    {
+      const int m = N - q0 < VF ? N - q0 : VF;
+      for (int q = 0; q < VF; ++q)
+        acc[q] = zero;
+      for (int c = a0; c < a1; c += VF)
+      {
+        const vff in = lane + static_cast<float>(c) < static_cast<float>(a1) ? vff{} + 1.f : zero;
+        for (int q = 0; q < m; ++q)
+          acc[q] += ld<vff>(a.col + (q0 + q) * cw + c) * in;
+      }
+      const vff t = laneSums<VF>(acc);
+      for (int q = 0; q < m; ++q)
+        out[q0 + q] = t[q];
+    }
+    float* cell = a.cell + static_cast<size_t>(j) * nb + i;
+    for (int q = 0; q < N; ++q)
+      cell[static_cast<size_t>(q) * a.block_stride] += out[q];
+  }
+  flushGlobals<Gain>(a, sums, N);
 }
 
 // Adds the column accumulators of cell row j into the cells' sums and clears them.
@@ -399,31 +515,18 @@ void flush(MomentKernelArgs& a, int j, vf* sums)
       *p += laneSums<VF>(acc + g * VF);
     }
   }
-  // The global sums, in float lanes over the cell row's rows, then in double.
-  double* const dst[kMomentGlobal] = { &a.pixels,       &a.textured,     &a.dt2,          &a.wsum,        a.gain_sums,
-                                       a.gain_sums + 1, a.gain_sums + 2, a.gain_sums + 3, a.gain_sums + 4 };
-  for (int q = 0; q < (Gain ? kMomentGlobal : 4); ++q)
-  {
-    double t = 0.0;
-    for (int l = 0; l < V; ++l)
-      t += static_cast<double>(sums[q][l]);
-    sums[q] = splat(0.f);
-    *dst[q] += t;
-  }
-  float* z = a.col;
-  for (size_t n = 0; n < (Gain ? kMomentColGain : kMomentCol) * cw; ++n)
-    z[n] = 0.f;
+  flushGlobals<Gain>(a, sums, Gain ? kMomentColGain : kMomentCol);
 }
 
-template <int Loss>
+template <int Loss, bool Blk>
 void row(const MomentKernelArgs& a, int r, int j, float b, vf* sums)
 {
   const float B0 = 1.f - b;
   const RowWeights rw{ B0 * B0, B0 * b, b * b, B0, b };
   if (a.nodeflow)
-    a.gain ? rowWarped<Loss, true>(a, r, j, b, rw, sums) : rowWarped<Loss, false>(a, r, j, b, rw, sums);
+    a.gain ? rowWarped<Loss, true, Blk>(a, r, j, b, rw, sums) : rowWarped<Loss, false, Blk>(a, r, j, b, rw, sums);
   else
-    a.gain ? rowPlain<Loss, true>(a, r, rw, sums) : rowPlain<Loss, false>(a, r, rw, sums);
+    a.gain ? rowPlain<Loss, true, Blk>(a, r, rw, sums) : rowPlain<Loss, false, Blk>(a, r, rw, sums);
 }
 
 // The combination's loops along the node columns, with restrict parameters (which GCC honours
@@ -586,18 +689,85 @@ void combineK(const MomentCombineArgs& a)
     a.Ho[d] = so;
   }
 }
+
+// W constant per block: per vector of VD blocks, T = M_c W_c and H += W_cᵀ T, b −= W_cᵀ V_c
+// (with gain, the gain's and offset's rows −W_cᵀ U_c, −W_cᵀ U'_c), summed over the lanes once at
+// the end. The blocks' sums and W are rows of block_stride, zero past the last block.
+template <int K>
+void combineBlocksK(const MomentCombineArgs& a)
+{
+  constexpr int NH = K * (K + 1) / 2;
+  typedef float vfd __attribute__((vector_size(4 * VD), aligned(4)));
+  const size_t S = static_cast<size_t>(a.block_stride);
+  auto ldc = [&a, S](int q, int i) { return __builtin_convertvector(*reinterpret_cast<const vfd*>(a.cells + q * S + i), vd); };
+  vd h[NH], bv[K], hg[K], ho[K];
+  for (int m = 0; m < NH; ++m)
+    h[m] = vd{};
+  for (int d = 0; d < K; ++d)
+    bv[d] = hg[d] = ho[d] = vd{};
+  for (int i = 0; i < a.blocks; i += VD)
+  {
+    const vd mxx = ldc(0, i), mxy = ldc(1, i), myy = ldc(2, i), qx = ldc(3, i), qy = ldc(4, i);
+    vd wx[K], wy[K];
+    for (int d = 0; d < K; ++d)
+    {
+      wx[d] = ldd(a.block_w + d * S + i);
+      wy[d] = ldd(a.block_w + (K + d) * S + i);
+    }
+    int idx = 0;
+    for (int d = 0; d < K; ++d)
+    {
+      const vd t0 = mxx * wx[d] + mxy * wy[d], t1 = mxy * wx[d] + myy * wy[d];
+      for (int q = 0; q <= d; ++q, ++idx)
+        h[idx] += wx[q] * t0 + wy[q] * t1;
+      bv[d] -= wx[d] * qx + wy[d] * qy;
+    }
+    if (a.gain)
+    {
+      const vd ux = ldc(5, i), uy = ldc(6, i), ox = ldc(7, i), oy = ldc(8, i);
+      for (int d = 0; d < K; ++d)
+      {
+        hg[d] -= wx[d] * ux + wy[d] * uy;
+        ho[d] -= wx[d] * ox + wy[d] * oy;
+      }
+    }
+  }
+  auto total = [](vd v) {
+    double t = 0.0;
+    for (int l = 0; l < VD; ++l)
+      t += v[l];
+    return t;
+  };
+  for (int m = 0; m < NH; ++m)
+    a.H[m] = total(h[m]);
+  for (int d = 0; d < K; ++d)
+  {
+    a.b[d] = total(bv[d]);
+    if (a.gain)
+    {
+      a.Hg[d] = total(hg[d]);
+      a.Ho[d] = total(ho[d]);
+    }
+  }
+}
+
+template <int K>
+void combineAny(const MomentCombineArgs& a)
+{
+  a.block_w ? combineBlocksK<K>(a) : combineK<K>(a);
+}
 }  // namespace
 
 void combine(const MomentCombineArgs& a)
 {
   switch (a.k)
   {
-    case 1: combineK<1>(a); break;
-    case 2: combineK<2>(a); break;
-    case 3: combineK<3>(a); break;
-    case 4: combineK<4>(a); break;
-    case 5: combineK<5>(a); break;
-    default: combineK<6>(a); break;
+    case 1: combineAny<1>(a); break;
+    case 2: combineAny<2>(a); break;
+    case 3: combineAny<3>(a); break;
+    case 4: combineAny<4>(a); break;
+    case 5: combineAny<5>(a); break;
+    default: combineAny<6>(a); break;
   }
 }
 
@@ -713,7 +883,12 @@ void accumulateRows(MomentKernelArgs& a)
   vf sums[kMomentGlobal];
   for (vf& v : sums)
     v = splat(0.f);
-  auto flushRow = [&a, &sums](int j) { a.gain ? flush<true>(a, j, sums) : flush<false>(a, j, sums); };
+  auto flushRow = [&a, &sums](int j) {
+    if (a.blocks)
+      a.gain ? flushBlocks<true>(a, j, sums) : flushBlocks<false>(a, j, sums);
+    else
+      a.gain ? flush<true>(a, j, sums) : flush<false>(a, j, sums);
+  };
   int current = -1;
   for (int r = a.r0; r < a.r1; ++r)
   {
@@ -723,13 +898,19 @@ void accumulateRows(MomentKernelArgs& a)
       if (current >= 0)
         flushRow(current);
       current = j;
+      if (a.blocks && a.nodeflow)
+        blockFlows(a, j);
     }
     const float b = a.row_b[r];
-    switch (a.loss)
+    const int kind = a.loss + (a.blocks ? 3 : 0);
+    switch (kind)
     {
-      case 1: row<1>(a, r, j, b, sums); break;
-      case 2: row<2>(a, r, j, b, sums); break;
-      default: row<0>(a, r, j, b, sums); break;
+      case 1: row<1, false>(a, r, j, b, sums); break;
+      case 2: row<2, false>(a, r, j, b, sums); break;
+      case 3: row<0, true>(a, r, j, b, sums); break;
+      case 4: row<1, true>(a, r, j, b, sums); break;
+      case 5: row<2, true>(a, r, j, b, sums); break;
+      default: row<0, false>(a, r, j, b, sums); break;
     }
   }
   if (current >= 0)

@@ -53,6 +53,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param("process_noise_translation", config_.process_noise_translation, config_.process_noise_translation);
   pnh_.param("process_noise_rotation", config_.process_noise_rotation, config_.process_noise_rotation);
   pnh_.param("threads", config_.threads, config_.threads);
+  pnh_.param("basis_block_px", config_.basis_block_px, config_.basis_block_px);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
   const std::string err = config_.validate();

@@ -305,6 +305,7 @@ int main(int argc, char** argv)
         .set("sigma_flow_px", config.sigma_flow_px)
         .set("process_noise_translation", config.process_noise_translation)
         .set("process_noise_rotation", config.process_noise_rotation)
+        .set("basis_block_px", config.basis_block_px)
         .set("threads", 1);
     std::ofstream js(args.str("json"));
     root.write(js);
