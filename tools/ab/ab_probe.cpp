@@ -31,6 +31,19 @@ struct Probe
   FramePyramid next;
 };
 Probe* probe = nullptr;
+
+// The configuration's basis blocks, where the revision has them (EstimatorConfig::basis_block_px
+// and the three-argument MomentLayout::build); else the bilinear layout.
+template <typename L, typename C>
+auto buildLayout(L& layout, const BasisFlowField& basis, const C& config, int) -> decltype(config.basis_block_px, void())
+{
+  layout.build(basis, 1, config.basis_block_px);
+}
+template <typename L, typename C>
+void buildLayout(L& layout, const BasisFlowField& basis, const C&, long)
+{
+  layout.build(basis, 1);
+}
 }  // namespace
 
 extern "C" int ab_parts()
@@ -68,7 +81,7 @@ extern "C" void ab_setup()
     toGrayFloat(f.image, PixelEncoding::Mono8, gray);
     p.pyr[static_cast<size_t>(k)].build(gray, config.pyramidLevels(), config.finestLevel());
   }
-  p.layout.build(*p.basis, 1);
+  buildLayout(p.layout, *p.basis, config, 0);
   p.scratch.resize(1);
   p.scratch[0].resize(p.layout);
 }
