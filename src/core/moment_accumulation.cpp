@@ -239,8 +239,10 @@ void MomentScratch::resize(const MomentLayout& L)
   if (col.size() < static_cast<size_t>(kMomentColGain * L.cw))
     col.assign(static_cast<size_t>(kMomentColGain * L.cw), 0.f);
   const int cols = std::max(L.cols, L.bcols + 1);
-  if (row.size() < static_cast<size_t>(4 * cols + 3 * L.cw))
-    row.assign(static_cast<size_t>(4 * cols + 3 * L.cw), 0.f);
+  if (row.size() < static_cast<size_t>(4 * cols + 7 * L.cw))
+    row.assign(static_cast<size_t>(4 * cols + 7 * L.cw), 0.f);
+  if (vec.size() < static_cast<size_t>(2 * L.cw))
+    vec.assign(static_cast<size_t>(2 * L.cw), 0);
   const size_t flows = std::max(static_cast<size_t>(L.cols) * L.rows, static_cast<size_t>(L.bcols) * L.brows) * 4;
   if (nodeflow.size() < flows)
     nodeflow.assign(flows, 0.f);
@@ -328,6 +330,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   a.cw = L.cw;
   a.col = s.col.data();
   a.row = s.row.data();
+  a.vec = s.vec.data();
   a.cell = s.cell.data();
   activeKernels().accumulate(a);
   s.pixels = a.pixels;

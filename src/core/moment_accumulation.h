@@ -67,6 +67,7 @@ struct MomentScratch
 {
   std::vector<float> col;       ///< kMomentColGain per-column accumulators of stride cw
   std::vector<float> row;       ///< per-row flows of the warped pass
+  std::vector<int> vec;         ///< per vector of a row: the blocks' shared sampling offsets
   std::vector<float> cell;      ///< kMomentCell (kMomentCellGain) sums per cell, + kMomentPad
   std::vector<float> nodeflow;  ///< per node (per block): flow and translational flow of the estimate
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;

@@ -290,26 +290,71 @@ void bilinearFlows(const MomentKernelArgs& a, int j, float b, float* ub, float* 
     ub[c] = vb[c] = tb[c] = 0.f;
 }
 
-// W constant per block: the flows of block row j, the same for all its rows.
+// W constant per block: the flows of block row j, the same for all its rows, and what the
+// warped pass's sampling needs of them. A column's sample lies at integer offsets (dx, dy) from
+// it with bilinear weights that do not change along the block row (dy and the fraction of v
+// are the same for every row: the sample at r + v has row floor(v) + r). Per vector of the row
+// (from c0 in steps of V), vec holds the offsets its lanes share, or a flag that they do not
+// (or that a lane's sample leaves the image along x): 3 ints, dx, dy and flags (bit 0: shared,
+// bit 1: the taps of the vector run past the end of row dy + 1, into the next one).
 void blockFlows(const MomentKernelArgs& a, int j)
 {
   float* ub = flowRows(a);
   float* vb = ub + a.cw;
   float* tb = vb + a.cw;
+  float* wr = tb + a.cw;  // 4 rows: w00, w10, w01, w11
+  int* ox = a.vec + a.cw; // per column (the vectors' ints come first)
   const int nb = a.cols - 1;
+  const float xmax = static_cast<float>(a.w - 1);
   for (int i = 0; i < nb; ++i)
   {
     const float* f = a.nodeflow + (static_cast<size_t>(j) * nb + i) * 4;
     const float t2 = f[2] * f[2] + f[3] * f[3];
+    // Finite flows only (NaN or huge ones: no shared vector, see below).
+    const float fy0 = f[1] > -1e6f && f[1] < 1e6f ? f[1] : 0.f;
+    const float oyf = __builtin_floorf(fy0);
+    const float by = fy0 - oyf;
     for (int c = a.cell_begin[i]; c < a.cell_begin[i + 1]; ++c)
     {
       ub[c] = f[0];
       vb[c] = f[1];
       tb[c] = t2;
+      const float xs = static_cast<float>(c) + f[0];
+      int x0 = -1000000;  // outside: this column is never shared
+      float ax = 0.f;
+      if (xs >= 0.f && xs <= xmax)
+      {
+        x0 = static_cast<int>(xs);
+        x0 = x0 < a.w - 1 ? x0 : a.w - 2;
+        ax = xs - static_cast<float>(x0);
+      }
+      ox[c] = x0 - c;
+      wr[c] = (1.f - ax) * (1.f - by);
+      wr[a.cw + c] = ax * (1.f - by);
+      wr[2 * a.cw + c] = (1.f - ax) * by;
+      wr[3 * a.cw + c] = ax * by;
     }
   }
   for (int c = a.c1; c < a.c1 + V; ++c)
     ub[c] = vb[c] = tb[c] = 0.f;
+  // Per vector: the offsets its lanes share.
+  int t = 0;
+  for (int c = a.c0; c < a.c1; c += V, ++t)
+  {
+    const int e = c + V < a.c1 ? c + V : a.c1;
+    const int dx = ox[c];
+    const float v0 = vb[c];
+    bool shared = v0 > -1e6f && v0 < 1e6f;
+    const int dy = shared ? static_cast<int>(__builtin_floorf(v0)) : 0;
+    for (int q = c; q < e && shared; ++q)
+      shared = ox[q] == dx && __builtin_floorf(vb[q]) == static_cast<float>(dy);
+    shared = shared && c + dx >= 0;
+    const bool past = c + dx + V + 1 > a.w;
+    int* o = a.vec + 3 * t;
+    o[0] = dx;
+    o[1] = dy;
+    o[2] = (shared ? 1 : 0) | (past ? 2 : 0);
+  }
 }
 
 // A row of the warped pass: the current frame sampled at x + W(x) y.
@@ -333,8 +378,37 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   vf g[kMomentGlobal];  // in registers over the row
   for (int q = 0; q < kMomentGlobal; ++q)
     g[q] = sums[q];
-  for (int c = a.c0; c < a.c1; c += V)
+  const float* wr = tb + a.cw;
+  const int* vec = a.vec;
+  for (int c = a.c0; c < a.c1; c += V, vec += 3)
   {
+    if (Blk && (vec[2] & 1))
+    {
+      // The lanes share their offsets and weights along the block row: no per-lane arithmetic,
+      // if the two rows of taps (and, past the row's end, the next row) are in the image.
+      const int y0 = r + vec[1];
+      if (y0 >= 0 && y0 + ((vec[2] & 2) ? 2 : 1) <= a.h - 1)
+      {
+        const size_t o = static_cast<size_t>(y0) * cs + static_cast<size_t>(c + vec[0]);
+        const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
+        auto tap = [&](const float* m) {
+          const float* p = m + o;
+          return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+        };
+        const vi ok = lane + static_cast<float>(c) < end;
+        const vf val = ok ? one : zero;
+        const int n = a.c1 - c;
+        const vf gx = 0.5f * (ldn(pgx + c, n) + tap(a.cgx));
+        const vf gy = 0.5f * (ldn(pgy + c, n) + tap(a.cgy));
+        const vf pv = ldn(pb + c, n);
+        const vf dt = ok ? residual<Gain>(tap(a.cb), pv, a) : zero;
+        const vf wt = pixel<Loss, Gain, Blk>(ok ? gx : zero, ok ? gy : zero, dt, pv, val, rv ? ldn(rv + c, n) : zero,
+                                             ld(tb + c), a, rw, c, g);
+        if (a.weights)
+          storeWeights(a, r, c, wt, ok);
+        continue;
+      }
+    }
     const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = rf + ld(vb + c);
     const vi ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & (lane + static_cast<float>(c) < end);
     // Clamped into the image (NaN to 0) before the conversion, so every lane has valid taps.
