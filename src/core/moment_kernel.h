@@ -64,7 +64,7 @@ struct MomentKernelArgs
   int cw;                          ///< stride of the per-column arrays: w + kMomentPad
   float* col;                      ///< kMomentCol (kMomentColGain) rows of stride cw, zero on entry
   float* row;                      ///< 4·cols floats, then 7 rows of stride cw
-  int* vec;                        ///< blocks' warped pass: 3 ints per vector of a row, then one per column (2·cw)
+  int* vec;                        ///< blocks' warped pass: 4 ints per vector of a row, then one per column (2·cw)
   float* cell;                     ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells and kMomentPad, zeroed by the caller
   double pixels, textured, dt2, wsum;
   double gain_sums[5];             ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain only)

@@ -295,8 +295,8 @@ void bilinearFlows(const MomentKernelArgs& a, int j, float b, float* ub, float* 
 // it with bilinear weights that do not change along the block row (dy and the fraction of v
 // are the same for every row: the sample at r + v has row floor(v) + r). Per vector of the row
 // (from c0 in steps of V), vec holds the offsets its lanes share, or a flag that they do not
-// (or that a lane's sample leaves the image along x): 3 ints, dx, dy and flags (bit 0: shared,
-// bit 1: the taps of the vector run past the end of row dy + 1, into the next one).
+// (or that a lane's sample leaves the image along x): 4 ints, dx, dy, shared, and how many
+// floats the vector's taps read past the end of their lower row (into the rows after it).
 void blockFlows(const MomentKernelArgs& a, int j)
 {
   float* ub = flowRows(a);
@@ -349,11 +349,11 @@ void blockFlows(const MomentKernelArgs& a, int j)
     for (int q = c; q < e && shared; ++q)
       shared = ox[q] == dx && __builtin_floorf(vb[q]) == static_cast<float>(dy);
     shared = shared && c + dx >= 0;
-    const bool past = c + dx + V + 1 > a.w;
-    int* o = a.vec + 3 * t;
+    int* o = a.vec + 4 * t;
     o[0] = dx;
     o[1] = dy;
-    o[2] = (shared ? 1 : 0) | (past ? 2 : 0);
+    o[2] = shared ? 1 : 0;
+    o[3] = c + dx + V + 1 - a.w;
   }
 }
 
@@ -380,14 +380,15 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     g[q] = sums[q];
   const float* wr = tb + a.cw;
   const int* vec = a.vec;
-  for (int c = a.c0; c < a.c1; c += V, vec += 3)
+  for (int c = a.c0; c < a.c1; c += V, vec += 4)
   {
-    if (Blk && (vec[2] & 1))
+    if (Blk && vec[2])
     {
       // The lanes share their offsets and weights along the block row: no per-lane arithmetic,
-      // if the two rows of taps (and, past the row's end, the next row) are in the image.
+      // if the two rows of taps are in the image and the whole vectors read stay in its memory.
       const int y0 = r + vec[1];
-      if (y0 >= 0 && y0 + ((vec[2] & 2) ? 2 : 1) <= a.h - 1)
+      if (y0 >= 0 && y0 + 1 <= a.h - 1 &&
+          static_cast<long>(vec[3]) <= static_cast<long>(a.h - 2 - y0) * static_cast<long>(cs))
       {
         const size_t o = static_cast<size_t>(y0) * cs + static_cast<size_t>(c + vec[0]);
         const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
