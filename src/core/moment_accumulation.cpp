@@ -241,8 +241,11 @@ void MomentScratch::resize(const MomentLayout& L)
   const int cols = std::max(L.cols, L.bcols + 1);
   if (row.size() < static_cast<size_t>(4 * cols + 7 * L.cw))
     row.assign(static_cast<size_t>(4 * cols + 7 * L.cw), 0.f);
-  if (vec.size() < static_cast<size_t>(2 * L.cw))
-    vec.assign(static_cast<size_t>(2 * L.cw), 0);
+  // The blocks' warped pass: a record per vector (at most cw / 4 + 1, moment_kernel.inc), then an
+  // int per column.
+  const size_t vecs = static_cast<size_t>(kBlockVecRecord) * (L.cw / 4 + 1) + L.cw;
+  if (vec.size() < vecs)
+    vec.assign(vecs, 0);
   const size_t flows = std::max(static_cast<size_t>(L.cols) * L.rows, static_cast<size_t>(L.bcols) * L.brows) * 4;
   if (nodeflow.size() < flows)
     nodeflow.assign(flows, 0.f);

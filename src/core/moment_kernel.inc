@@ -294,16 +294,20 @@ void bilinearFlows(const MomentKernelArgs& a, int j, float b, float* ub, float* 
 // warped pass's sampling needs of them. A column's sample lies at integer offsets (dx, dy) from
 // it with bilinear weights that do not change along the block row (dy and the fraction of v
 // are the same for every row: the sample at r + v has row floor(v) + r). Per vector of the row
-// (from c0 in steps of V), vec holds the offsets its lanes share, or a flag that they do not
-// (or that a lane's sample leaves the image along x): 4 ints, dx, dy, shared, and how many
-// floats the vector's taps read past the end of their lower row (into the rows after it).
+// (from c0 in steps of V), vec holds its lanes' groups of equal offsets (consecutive lanes, at
+// most kGroups): a record of kVecRecord ints, the count (0: too many, or a lane's sample leaves
+// the image along x), then per group dx, dy, its first and end lane, and how many floats a
+// whole vector's taps at its offsets read past the end of their lower row.
+constexpr int kGroups = 4;
+constexpr int kVecRecord = 1 + 5 * kGroups;
+static_assert(kVecRecord == kBlockVecRecord, "the scratch's record size");
 void blockFlows(const MomentKernelArgs& a, int j)
 {
   float* ub = flowRows(a);
   float* vb = ub + a.cw;
   float* tb = vb + a.cw;
   float* wr = tb + a.cw;  // 4 rows: w00, w10, w01, w11
-  int* ox = a.vec + a.cw; // per column (the vectors' ints come first)
+  int* ox = a.vec + kVecRecord * (a.cw / 4 + 1);  // per column, after the vectors' records
   const int nb = a.cols - 1;
   const float xmax = static_cast<float>(a.w - 1);
   for (int i = 0; i < nb; ++i)
@@ -337,23 +341,35 @@ void blockFlows(const MomentKernelArgs& a, int j)
   }
   for (int c = a.c1; c < a.c1 + V; ++c)
     ub[c] = vb[c] = tb[c] = 0.f;
-  // Per vector: the offsets its lanes share.
-  int t = 0;
-  for (int c = a.c0; c < a.c1; c += V, ++t)
+  // Per vector: its lanes' groups.
+  int* o = a.vec;
+  for (int c = a.c0; c < a.c1; c += V, o += kVecRecord)
   {
     const int e = c + V < a.c1 ? c + V : a.c1;
-    const int dx = ox[c];
-    const float v0 = vb[c];
-    bool shared = v0 > -1e6f && v0 < 1e6f;
-    const int dy = shared ? static_cast<int>(__builtin_floorf(v0)) : 0;
-    for (int q = c; q < e && shared; ++q)
-      shared = ox[q] == dx && __builtin_floorf(vb[q]) == static_cast<float>(dy);
-    shared = shared && c + dx >= 0;
-    int* o = a.vec + 4 * t;
-    o[0] = dx;
-    o[1] = dy;
-    o[2] = shared ? 1 : 0;
-    o[3] = c + dx + V + 1 - a.w;
+    int n = 0;
+    for (int q = c; q < e;)
+    {
+      const int dx = ox[q];
+      const float v0 = vb[q];
+      if (n == kGroups || !(v0 > -1e6f && v0 < 1e6f) || q + dx < 0 || dx < -a.w)
+      {
+        n = 0;  // lane by lane
+        break;
+      }
+      const int dy = static_cast<int>(__builtin_floorf(v0));
+      int q1 = q + 1;
+      while (q1 < e && ox[q1] == dx && __builtin_floorf(vb[q1]) == static_cast<float>(dy))
+        ++q1;
+      int* g = o + 1 + 5 * n;
+      g[0] = dx;
+      g[1] = dy;
+      g[2] = q - c;
+      g[3] = q1 == e ? V : q1 - c;  // the last group also takes the lanes past c1
+      g[4] = c + dx + V + 1 - a.w;
+      ++n;
+      q = q1;
+    }
+    o[0] = n;
   }
 }
 
@@ -380,29 +396,54 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     g[q] = sums[q];
   const float* wr = tb + a.cw;
   const int* vec = a.vec;
-  for (int c = a.c0; c < a.c1; c += V, vec += 4)
+  for (int c = a.c0; c < a.c1; c += V, vec += kVecRecord)
   {
-    if (Blk && vec[2])
+    if (Blk && vec[0] > 0)
     {
-      // The lanes share their offsets and weights along the block row: no per-lane arithmetic,
-      // if the two rows of taps are in the image and the whole vectors read stay in its memory.
-      const int y0 = r + vec[1];
-      if (y0 >= 0 && y0 + 1 <= a.h - 1 &&
-          static_cast<long>(vec[3]) <= static_cast<long>(a.h - 2 - y0) * static_cast<long>(cs))
+      const int ng = vec[0];
+      // Each group's two rows of taps in the image, and the whole vectors read in its memory.
+      auto inside = [&](const int* gq) {
+        const int y0 = r + gq[1];
+        return y0 >= 0 && y0 + 1 <= a.h - 1 &&
+               static_cast<long>(gq[4]) <= static_cast<long>(a.h - 2 - y0) * static_cast<long>(cs);
+      };
+      bool all = inside(vec + 1);
+      for (int q = 1; q < ng; ++q)
+        all = all && inside(vec + 1 + 5 * q);
+      if (all)
       {
-        const size_t o = static_cast<size_t>(y0) * cs + static_cast<size_t>(c + vec[0]);
+        // The lanes' offsets and weights are the block row's: no per-lane arithmetic. With
+        // several groups, each group's lanes are taken from whole vectors read at its offsets.
         const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
-        auto tap = [&](const float* m) {
-          const float* p = m + o;
-          return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+        auto taps = [&](const int* gq, vf& sb, vf& sgx, vf& sgy) {
+          const size_t o = static_cast<size_t>(r + gq[1]) * cs + static_cast<size_t>(c + gq[0]);
+          auto tap = [&](const float* m) {
+            const float* p = m + o;
+            return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+          };
+          sb = tap(a.cb);
+          sgx = tap(a.cgx);
+          sgy = tap(a.cgy);
         };
+        vf sb, sgx, sgy;
+        taps(vec + 1, sb, sgx, sgy);
+        for (int q = 1; q < ng; ++q)
+        {
+          const int* gq = vec + 1 + 5 * q;
+          vf tb2, tgx, tgy;
+          taps(gq, tb2, tgx, tgy);
+          const vi in = lane >= static_cast<float>(gq[2]);  // groups are consecutive: from here on
+          sb = in ? tb2 : sb;
+          sgx = in ? tgx : sgx;
+          sgy = in ? tgy : sgy;
+        }
         const vi ok = lane + static_cast<float>(c) < end;
         const vf val = ok ? one : zero;
         const int n = a.c1 - c;
-        const vf gx = 0.5f * (ldn(pgx + c, n) + tap(a.cgx));
-        const vf gy = 0.5f * (ldn(pgy + c, n) + tap(a.cgy));
+        const vf gx = 0.5f * (ldn(pgx + c, n) + sgx);
+        const vf gy = 0.5f * (ldn(pgy + c, n) + sgy);
         const vf pv = ldn(pb + c, n);
-        const vf dt = ok ? residual<Gain>(tap(a.cb), pv, a) : zero;
+        const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
         const vf wt = pixel<Loss, Gain, Blk>(ok ? gx : zero, ok ? gy : zero, dt, pv, val, rv ? ldn(rv + c, n) : zero,
                                              ld(tb + c), a, rw, c, g);
         if (a.weights)
