@@ -943,6 +943,21 @@ void blurDownRow(const T* __restrict a, const T* __restrict b, const T* __restri
     o[x] = (v[2 * x - 1] + 3.f * (v[2 * x] + v[2 * x + 1]) + v[2 * x + 2]) * s;
 }
 
+// The same from 8-bit pixels in 16-bit integers (at most 64·255), converted once per output
+// pixel: the same values as in float, where every sum is an exact integer too.
+void blurDownRow8(const unsigned char* __restrict a, const unsigned char* __restrict b,
+                  const unsigned char* __restrict c, const unsigned char* __restrict d, unsigned short* __restrict v,
+                  float* __restrict o, int w, float scale)
+{
+  for (int x = 0; x < w; ++x)
+    v[x] = static_cast<unsigned short>(a[x] + 3 * (b[x] + c[x]) + d[x]);
+  v[-1] = v[0];
+  v[w] = v[w - 1];
+  const float s = scale * (1.f / 64.f);
+  for (int x = 0; x < w / 2; ++x)
+    o[x] = static_cast<float>(static_cast<unsigned short>(v[2 * x - 1] + 3 * (v[2 * x] + v[2 * x + 1]) + v[2 * x + 2])) * s;
+}
+
 // The 2×2 mean of the 3×3 blur (blur, then downsample) in one pass: the same filter, [1 3 3 1]/8
 // in each direction at stride 2, also at the replicated edges.
 template <typename T>
@@ -951,9 +966,13 @@ void blurDownT(const T* in, size_t istep, float* out, size_t ostep, int w, int h
   for (int r = 0; r < h / 2; ++r)
   {
     const int r0 = 2 * r > 0 ? 2 * r - 1 : 0, r3 = 2 * r + 2 < h ? 2 * r + 2 : h - 1;
-    blurDownRow<T>(in + static_cast<size_t>(r0) * istep, in + static_cast<size_t>(2 * r) * istep,
-                   in + static_cast<size_t>(2 * r + 1) * istep, in + static_cast<size_t>(r3) * istep, row + 1,
-                   out + static_cast<size_t>(r) * ostep, w, scale);
+    const T *pa = in + static_cast<size_t>(r0) * istep, *pb = in + static_cast<size_t>(2 * r) * istep,
+            *pc = in + static_cast<size_t>(2 * r + 1) * istep, *pd = in + static_cast<size_t>(r3) * istep;
+    float* o = out + static_cast<size_t>(r) * ostep;
+    if constexpr (sizeof(T) == 1)  // the row buffer (w + 2 floats) holds w + 2 shorts
+      blurDownRow8(pa, pb, pc, pd, reinterpret_cast<unsigned short*>(row) + 1, o, w, scale);
+    else
+      blurDownRow<T>(pa, pb, pc, pd, row + 1, o, w, scale);
   }
 }
 }  // namespace
