@@ -547,43 +547,39 @@ void flushGlobals(MomentKernelArgs& a, vf* sums, int n)
 }
 
 // W constant per block: adds the column accumulators of block row j into the blocks' sums
-// (one row of block_stride per sum) and clears them.
+// (one row of block_stride per sum) and clears them. VF blocks at a time: per sum, each block's
+// columns summed into a vector, then the VF vectors' lane sums, block i0 + t in lane t, added to
+// the sums' row as one vector. A block's columns outside [c0, c1) hold zeros (no pixel there),
+// and the lanes past the last block add zeros (into the padding or the next row).
 template <bool Gain>
 void flushBlocks(MomentKernelArgs& a, int j, vf* sums)
 {
   constexpr int N = Gain ? kBlockColGain : kBlockCol;
   typedef Vec<VF>::f vff;
+  typedef float vffu __attribute__((vector_size(4 * VF), aligned(4)));
   const vff lane = laneIndex<VF>(), zero = vff{};
   const size_t cw = static_cast<size_t>(a.cw);
   const int nb = a.cols - 1;
-  for (int i = 0; i < nb; ++i)
+  for (int i0 = 0; i0 < nb; i0 += VF)
   {
-    const int a0 = a.c0 > a.cell_begin[i] ? a.c0 : a.cell_begin[i];
-    const int a1 = a.c1 < a.cell_begin[i + 1] ? a.c1 : a.cell_begin[i + 1];
-    if (a0 >= a1)
-      continue;
-    vff acc[VF];
-    for (int q = 0; q < VF; ++q)
-      acc[q] = zero;
-    float out[N];
-    for (int q0 = 0; q0 < N; q0 += VF)  // VF sums at a time: lane q of the pair sums is sum q0 + q
+    vff x[N][VF];
+    for (int t = 0; t < VF; ++t)
     {
-      const int m = N - q0 < VF ? N - q0 : VF;
-      for (int q = 0; q < VF; ++q)
-        acc[q] = zero;
-      for (int c = a0; c < a1; c += VF)
+      for (int q = 0; q < N; ++q)
+        x[q][t] = zero;
+      if (i0 + t >= nb)
+        continue;
+      const int b0 = a.cell_begin[i0 + t], b1 = a.cell_begin[i0 + t + 1];
+      for (int c = b0; c < b1; c += VF)
       {
-        const vff in = lane + static_cast<float>(c) < static_cast<float>(a1) ? vff{} + 1.f : zero;
-        for (int q = 0; q < m; ++q)
-          acc[q] += ld<vff>(a.col + (q0 + q) * cw + c) * in;
+        const vff in = lane + static_cast<float>(c) < static_cast<float>(b1) ? vff{} + 1.f : zero;
+        for (int q = 0; q < N; ++q)
+          x[q][t] += ld<vff>(a.col + q * cw + c) * in;
       }
-      const vff t = laneSums<VF>(acc);
-      for (int q = 0; q < m; ++q)
-        out[q0 + q] = t[q];
     }
-    float* cell = a.cell + static_cast<size_t>(j) * nb + i;
+    float* cell = a.cell + static_cast<size_t>(j) * nb + i0;
     for (int q = 0; q < N; ++q)
-      cell[static_cast<size_t>(q) * a.block_stride] += out[q];
+      *reinterpret_cast<vffu*>(cell + static_cast<size_t>(q) * a.block_stride) += laneSums<VF>(x[q]);
   }
   flushGlobals<Gain>(a, sums, N);
 }
