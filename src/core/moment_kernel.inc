@@ -11,7 +11,10 @@
 // when a cell row ends, each cell's columns are reduced with the a-weights into its 35 sums.
 // The warped pass samples the current frame at x + W(x) y bilinearly; where the lanes of a
 // vector share their integer offset (the flow changes slowly across the image) the four taps
-// are vector loads, elsewhere each lane is sampled on its own.
+// are vector loads, elsewhere each lane is sampled on its own. With W constant per block
+// (MomentKernelArgs::blocks) a pixel adds five unweighted sums, a block row's flows, offsets and
+// weights are set once (blockFlows), and a vector's lanes take their taps from at most four
+// groups of shared offsets.
 #include "moment_kernel.h"
 
 #ifndef HFR_MOMENT_LANES
