@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <memory>
+#include <random>
 #include <stdexcept>
 
 #include <sys/mman.h>
@@ -277,7 +278,8 @@ namespace
 class GuardedImage
 {
 public:
-  GuardedImage(const cv::Mat& src)
+  /// The image ends right before an inaccessible page, or (`before`) starts right after one.
+  GuardedImage(const cv::Mat& src, bool before = false)
   {
     const size_t page = static_cast<size_t>(sysconf(_SC_PAGESIZE));
     const size_t bytes = src.total() * sizeof(float);
@@ -286,8 +288,8 @@ public:
     base_ = static_cast<char*>(mmap(nullptr, size_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0));
     if (base_ == MAP_FAILED)
       throw std::runtime_error("mmap failed");
-    mprotect(base_ + data_pages * page, page, PROT_NONE);
-    float* data = reinterpret_cast<float*>(base_ + data_pages * page - bytes);
+    mprotect(before ? base_ : base_ + data_pages * page, page, PROT_NONE);
+    float* data = reinterpret_cast<float*>(before ? base_ + page : base_ + data_pages * page - bytes);
     mat_ = cv::Mat(src.rows, src.cols, CV_32F, data);
     src.copyTo(mat_);
   }
@@ -306,8 +308,9 @@ private:
 TEST(Estimator, ReadsNothingPastTheImagesOfTheSmallestLevel)
 {
   // The narrowest level the estimator accepts (8 columns) with a one-pixel border: the vector
-  // kernels' last vector of a row must not read past the image (a fault here, not a wrong
-  // figure), with every instruction set, in the plain and the warped pass.
+  // kernels' last vector of a row must not read past the image, nor the first before it (a
+  // fault here, not a wrong figure), with every instruction set, in the plain and the warped
+  // pass, also when the iterations start from motions whose flows leave the image.
   RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 36, 3);
   c.width = 32;
   c.height = 32;
@@ -322,31 +325,53 @@ TEST(Estimator, ReadsNothingPastTheImagesOfTheSmallestLevel)
   built[0].build(frames[0].intensity, 3, 2);
   built[1].build(frames[1].intensity, 3, 2);
   std::vector<std::unique_ptr<GuardedImage>> keep;
-  FramePyramid guarded[2];
-  for (int f = 0; f < 2; ++f)
-    guarded[f].setViews(3, [&](int l, PyramidLevel& out) {
-      const PyramidLevel& in = built[f].level(l);
-      if (l < 2)
-      {
-        out = in;
-        return;
-      }
-      for (const cv::Mat* m : { &in.blurred, &in.gx, &in.gy })
-        keep.push_back(std::make_unique<GuardedImage>(*m));
-      out.blurred = keep[keep.size() - 3]->mat();
-      out.gx = keep[keep.size() - 2]->mat();
-      out.gy = keep[keep.size() - 1]->mat();
-    });
+  FramePyramid guarded[2][2];  // [guard after, guard before][frame]
+  for (int side = 0; side < 2; ++side)
+    for (int f = 0; f < 2; ++f)
+      guarded[side][f].setViews(3, [&](int l, PyramidLevel& out) {
+        const PyramidLevel& in = built[f].level(l);
+        if (l < 2)
+        {
+          out = in;
+          return;
+        }
+        for (const cv::Mat* m : { &in.blurred, &in.gx, &in.gy })
+          keep.push_back(std::make_unique<GuardedImage>(*m, side == 1));
+        out.blurred = keep[keep.size() - 3]->mat();
+        out.gx = keep[keep.size() - 2]->mat();
+        out.gy = keep[keep.size() - 1]->mat();
+      });
+  // Starting motions: none, and random ones whose flows reach several pixels of the 8×8 level
+  // in every direction, varying across it (the first pass warps by them).
+  std::vector<VectorK> starts(1, VectorK::Zero(6));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int n = 0; n < 200; ++n)
+  {
+    VectorK y(6);
+    for (int d = 0; d < 6; ++d)
+      y[d] = u(rng) * (d < 3 ? 1.0 : 0.6);
+    starts.push_back(y);
+  }
   const std::string initial = simdTarget();
   for (const std::string& target : availableSimdTargets())
   {
     ASSERT_TRUE(setSimdTarget(target));
-    EgomotionEstimator est(basis, cfg);
-    est.keepInlierWeights(true);
-    const MotionEstimate e = est.estimate(guarded[0], guarded[1]);
-    const MotionEstimate ref = est.estimate(built[0], built[1]);
-    EXPECT_TRUE(e.y.allFinite()) << target;
-    EXPECT_EQ(e.y, ref.y) << target;  // the same pixels, wherever they live
+    for (const int block : { 8, 0 })
+    {
+      EstimatorConfig bc = cfg;
+      bc.basis_block_px = block;
+      EgomotionEstimator est(basis, bc);
+      est.keepInlierWeights(true);
+      for (const VectorK& y0 : starts)
+        for (int side = 0; side < 2; ++side)
+        {
+          const MotionEstimate e = est.estimate(guarded[side][0], guarded[side][1], &y0);
+          const MotionEstimate ref = est.estimate(built[0], built[1], &y0);
+          EXPECT_TRUE(e.y.allFinite()) << target;
+          EXPECT_EQ(e.y, ref.y) << target << " block " << block;  // the same pixels, wherever they live
+        }
+    }
   }
   ASSERT_TRUE(setSimdTarget(initial));
 }

@@ -404,10 +404,11 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
     if (Blk && vec[0] > 0)
     {
       const int ng = vec[0];
-      // Each group's two rows of taps in the image, and the whole vectors read in its memory.
+      // Each group's two rows of taps in the image, and the whole vectors read in its memory
+      // (a group's vectors start at lane 0: before its first lane, maybe before the row).
       auto inside = [&](const int* gq) {
         const int y0 = r + gq[1];
-        return y0 >= 0 && y0 + 1 <= a.h - 1 &&
+        return y0 >= 0 && y0 + 1 <= a.h - 1 && static_cast<long>(y0) * static_cast<long>(cs) + c + gq[0] >= 0 &&
                static_cast<long>(gq[4]) <= static_cast<long>(a.h - 2 - y0) * static_cast<long>(cs);
       };
       bool all = inside(vec + 1);
