@@ -171,9 +171,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
         L.build(basis_, step.level, config_.basis_block_px);
       for (auto& b : moments_->band)
         b.resize(L);
-      moments_->np.reserve(std::max(static_cast<size_t>(basis_.gridCols() - 1) * (basis_.gridRows() - 1) *
-                                        detail::kMomentCellGain,
-                                    static_cast<size_t>(detail::kBlockColGain) * L.bstride));
+      moments_->np.reserve(L.sums(true));  // never shrinks: the largest of the levels
     }
     const size_t K = static_cast<size_t>(basis_.numDofs());
     moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K), basis_.gridCols())));

@@ -222,6 +222,12 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
     }
 }
 
+size_t MomentLayout::sums(bool gain) const
+{
+  return block_px > 0 ? static_cast<size_t>(gain ? kBlockColGain : kBlockCol) * bstride
+                      : static_cast<size_t>(cols - 1) * (rows - 1) * (gain ? kMomentCellGain : kMomentCell);
+}
+
 void MomentLayout::blockBasisPerPixel(std::vector<float>& out) const
 {
   const size_t k2 = static_cast<size_t>(2 * k);
@@ -250,8 +256,7 @@ void MomentScratch::resize(const MomentLayout& L)
   if (nodeflow.size() < flows)
     nodeflow.assign(flows, 0.f);
   // Padded: the cells' sums are added by whole vectors (the last one's lanes past it are zero).
-  const size_t cells = std::max(static_cast<size_t>(L.cols - 1) * (L.rows - 1) * kMomentCellGain,
-                                static_cast<size_t>(kBlockColGain) * L.bstride) + kMomentPad;
+  const size_t cells = L.sums(true) + kMomentPad;
   if (cell.size() < cells)
     cell.assign(cells, 0.f);
 }
@@ -261,9 +266,7 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
   const MomentLayout& L = *in.layout;
   const int K = L.k;
   const bool blocks = L.block_px > 0;
-  const size_t nsums = blocks ? static_cast<size_t>(in.gain ? kBlockColGain : kBlockCol) * L.bstride
-                              : static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (in.gain ? kMomentCellGain : kMomentCell);
-  std::fill(s.cell.begin(), s.cell.begin() + nsums + kMomentPad, 0.f);
+  std::fill(s.cell.begin(), s.cell.begin() + L.sums(in.gain) + kMomentPad, 0.f);
   std::fill(s.col.begin(), s.col.begin() + (in.gain ? kMomentColGain : kMomentCol) * L.cw, 0.f);
   if (in.warp)
   {
@@ -352,8 +355,7 @@ void combineMoments(const MomentLayout& L, const std::vector<MomentScratch>& ban
   const float* cells = bands[0].cell.data();
   if (nbands > 1)
   {
-    const size_t n = blocks ? static_cast<size_t>(gain ? kBlockColGain : kBlockCol) * L.bstride
-                            : static_cast<size_t>(L.cols - 1) * (L.rows - 1) * (gain ? kMomentCellGain : kMomentCell);
+    const size_t n = L.sums(gain);
     np.assign(cells, cells + n);
     for (int t = 1; t < nbands; ++t)
     {

@@ -57,6 +57,8 @@ struct MomentLayout
   std::vector<float> block_w;           ///< bcols·brows·2K: W at each block's centre, this level's pixels
   std::vector<double> block_w_soa;      ///< the same, K rows of u and K of v, of stride bstride
   void build(const BasisFlowField& basis, int level, int block_px = 0);
+  /// Floats of a band's cell (block) sums, with or without the gain's sums.
+  size_t sums(bool gain) const;
   /// The per-pixel basis (h·w·2K, as BasisFlowField::sampleLevel) with W constant per block:
   /// the direct sum's input for the same model.
   void blockBasisPerPixel(std::vector<float>& out) const;
