@@ -220,6 +220,12 @@ inline void storeWeights(const MomentKernelArgs& a, int r, int c, vf wt, vi ok)
       out[c + l] = wt[l];
 }
 
+// The first column of a row's vectors: c0 rounded down to a multiple of V.
+inline int alignedStart(const MomentKernelArgs& a)
+{
+  return a.c0 - a.c0 % V;
+}
+
 // A row without warping: both frames at the same pixel.
 template <int Loss, bool Gain, bool Blk>
 void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
@@ -235,17 +241,19 @@ void rowPlain(const MomentKernelArgs& a, int r, const RowWeights& rw, vf* sums)
   const float* qgy = a.cgy + static_cast<size_t>(r) * a.cstep;
   const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
   const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
-  const float end = static_cast<float>(a.c1);
-  // The last vector's lanes past c1 are zero and weigh nothing.
-  for (int c = a.c0; c < a.c1; c += V)
+  const float begin = static_cast<float>(a.c0), end = static_cast<float>(a.c1);
+  // Vectors aligned to V columns from column 0 (whole blocks per vector, aligned loads); the
+  // lanes outside [c0, c1) weigh nothing.
+  for (int c = alignedStart(a); c < a.c1; c += V)
   {
-    const vi ok = lane + static_cast<float>(c) < end;
+    const vf lc = lane + static_cast<float>(c);
+    const vi ok = (lc >= begin) & (lc < end);
     const vf val = ok ? one : zero;
-    const int n = a.c1 - c;
-    const vf gx = 0.5f * (ldn(pgx + c, n) + ldn(qgx + c, n));
-    const vf gy = 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n));
-    const vf pv = ldn(pb + c, n);
-    const vf dt = residual<Gain>(ldn(qb + c, n), pv, a);
+    const int n = a.w - c;  // the row's columns from c
+    const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + ldn(qgx + c, n)) : zero;
+    const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + ldn(qgy + c, n)) : zero;
+    const vf pv = ok ? ldn(pb + c, n) : zero;
+    const vf dt = ok ? residual<Gain>(ldn(qb + c, n), pv, a) : zero;
     const vf wt = pixel<Loss, Gain, Blk>(gx, gy, dt, pv, val, rv ? ldn(rv + c, n) : zero, zero, a, rw, c, g);
     if (a.weights)
       storeWeights(a, r, c, wt, ok);
@@ -346,11 +354,12 @@ void blockFlows(const MomentKernelArgs& a, int j)
     ub[c] = vb[c] = tb[c] = 0.f;
   // Per vector: its lanes' groups.
   int* o = a.vec;
-  for (int c = a.c0; c < a.c1; c += V, o += kVecRecord)
+  for (int c = alignedStart(a); c < a.c1; c += V, o += kVecRecord)
   {
     const int e = c + V < a.c1 ? c + V : a.c1;
     int n = 0;
-    for (int q = c; q < e;)
+    // The lanes before c0 (masked) go with the first group.
+    for (int q = c > a.c0 ? c : a.c0; q < e;)
     {
       const int dx = ox[q];
       const float v0 = vb[q];
@@ -392,15 +401,17 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
   const size_t cs = a.cstep;
   const float xmax = static_cast<float>(a.w - 1), ymax = static_cast<float>(a.h - 1);
-  const float end = static_cast<float>(a.c1), rf = static_cast<float>(r);
+  const float begin = static_cast<float>(a.c0), end = static_cast<float>(a.c1), rf = static_cast<float>(r);
   const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
   vf g[kMomentGlobal];  // in registers over the row
   for (int q = 0; q < kMomentGlobal; ++q)
     g[q] = sums[q];
   const float* wr = tb + a.cw;
   const int* vec = a.vec;
-  for (int c = a.c0; c < a.c1; c += V, vec += kVecRecord)
+  for (int c = alignedStart(a); c < a.c1; c += V, vec += kVecRecord)
   {
+    const vf lc = lane + static_cast<float>(c);
+    const vi cols = (lc >= begin) & (lc < end);  // the lanes of accumulated columns
     if (Blk && vec[0] > 0)
     {
       const int ng = vec[0];
@@ -441,12 +452,12 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
           sgx = in ? tgx : sgx;
           sgy = in ? tgy : sgy;
         }
-        const vi ok = lane + static_cast<float>(c) < end;
+        const vi ok = cols;
         const vf val = ok ? one : zero;
-        const int n = a.c1 - c;
+        const int n = a.w - c;  // the row's columns from c
         const vf gx = 0.5f * (ldn(pgx + c, n) + sgx);
         const vf gy = 0.5f * (ldn(pgy + c, n) + sgy);
-        const vf pv = ldn(pb + c, n);
+        const vf pv = ok ? ldn(pb + c, n) : zero;
         const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
         const vf wt = pixel<Loss, Gain, Blk>(ok ? gx : zero, ok ? gy : zero, dt, pv, val, rv ? ldn(rv + c, n) : zero,
                                              ld(tb + c), a, rw, c, g);
@@ -456,7 +467,7 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
       }
     }
     const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = rf + ld(vb + c);
-    const vi ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & (lane + static_cast<float>(c) < end);
+    const vi ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & cols;
     // Clamped into the image (NaN to 0) before the conversion, so every lane has valid taps.
     const vf xc = xs >= 0.f ? (xs <= xmax ? xs : splat(xmax)) : zero;
     const vf yc = ys >= 0.f ? (ys <= ymax ? ys : splat(ymax)) : zero;
@@ -497,7 +508,7 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
       }
     }
     const vf val = ok ? one : zero;
-    const int n = a.c1 - c;
+    const int n = a.w - c;  // the row's columns from c
     const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + sgx) : zero;
     const vf gy = ok ? 0.5f * (ldn(pgy + c, n) + sgy) : zero;
     const vf pv = ok ? ldn(pb + c, n) : zero;
