@@ -249,7 +249,7 @@ void MomentScratch::resize(const MomentLayout& L)
     row.assign(static_cast<size_t>(4 * cols + 7 * L.cw), 0.f);
   // The blocks' warped pass: a record per vector (at most cw / 4 + 1, moment_kernel.inc), then an
   // int per column.
-  const size_t vecs = static_cast<size_t>(kBlockVecRecord) * (L.cw / 4 + 1) + L.cw;
+  const size_t vecs = static_cast<size_t>(kBlockVecRecord) * (L.cw / 4 + 1) + 2 * static_cast<size_t>(L.cw);
   if (vec.size() < vecs)
     vec.assign(vecs, 0);
   const size_t flows = std::max(static_cast<size_t>(L.cols) * L.rows, static_cast<size_t>(L.bcols) * L.brows) * 4;

@@ -28,8 +28,9 @@ constexpr int kMomentPad = 16;   ///< padding of every per-column array: the wid
 constexpr int kBlockCol = 5;
 constexpr int kBlockColGain = 9;
 /// The blocks' warped pass: per vector of a row, a record of its lanes' groups of shared
-/// sampling offsets (at most four groups, five ints each, and their count).
-constexpr int kBlockVecRecord = 21;
+/// sampling offsets (their count, the rows at which they read inside the image, then at most
+/// four groups of two ints: the taps' offset and the first lane).
+constexpr int kBlockVecRecord = 11;
 /// Stride of the blocks' per-sum rows and of their W: whole vectors of every target.
 constexpr int blockStride(int blocks)
 {
@@ -67,7 +68,7 @@ struct MomentKernelArgs
   int cw;                          ///< stride of the per-column arrays: w + kMomentPad
   float* col;                      ///< kMomentCol (kMomentColGain) rows of stride cw, zero on entry
   float* row;                      ///< 4·cols floats, then 7 rows of stride cw
-  int* vec;                        ///< blocks' warped pass: kBlockVecRecord ints per vector of a row (cw / 4 + 1 vectors), then one per column
+  int* vec;                        ///< blocks' warped pass: kBlockVecRecord ints per vector of a row (cw / 4 + 1 vectors), then two per block
   float* cell;                     ///< kMomentCell (kMomentCellGain) per cell, (cols − 1)·(rows − 1) cells and kMomentPad, zeroed by the caller
   double pixels, textured, dt2, wsum;
   double gain_sums[5];             ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain only)

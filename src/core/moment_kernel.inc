@@ -302,90 +302,153 @@ void bilinearFlows(const MomentKernelArgs& a, int j, float b, float* ub, float* 
 }
 
 // W constant per block: the flows of block row j, the same for all its rows, and what the
-// warped pass's sampling needs of them. A column's sample lies at integer offsets (dx, dy) from
-// it with bilinear weights that do not change along the block row (dy and the fraction of v
-// are the same for every row: the sample at r + v has row floor(v) + r). Per vector of the row
-// (from c0 in steps of V), vec holds its lanes' groups of equal offsets (consecutive lanes, at
-// most kGroups): a record of kVecRecord ints, the count (0: too many, or a lane's sample leaves
-// the image along x), then per group dx, dy, its first and end lane, and how many floats a
-// whole vector's taps at its offsets read past the end of their lower row.
+// warped pass's sampling needs of them. A block's samples lie at integer offsets (dx, dy) =
+// (⌊u⌋, ⌊v⌋) from its pixels with the same bilinear weights for all of them (the fractions of u
+// and v). Per column: u, v, |translational flow|² and the four weights (rows of a.row after
+// 4·cols floats, of stride cw). Per vector of the row (from alignedStart in steps of V), vec
+// holds a record of kVecRecord ints: its groups of consecutive lanes with equal offsets (at most
+// kGroups; 0: lane by lane, for too many groups, a non-finite flow or a sample leaving the
+// image along x), the rows [rmin, rmax] at which whole vectors read at every group's offsets lie
+// in the image's memory, then per group the offset of its whole vector's first tap from the
+// start of row r of the current frame, less r·cstep, and its first lane.
 constexpr int kGroups = 4;
-constexpr int kVecRecord = 1 + 5 * kGroups;
+constexpr int kVecRecord = 3 + 2 * kGroups;
 static_assert(kVecRecord == kBlockVecRecord, "the scratch's record size");
+constexpr int kOutside = -2147483647 - 1;  // a block whose samples may leave the image along x
 void blockFlows(const MomentKernelArgs& a, int j)
 {
+  typedef Vec<VF>::f vff;
   float* ub = flowRows(a);
   float* vb = ub + a.cw;
   float* tb = vb + a.cw;
   float* wr = tb + a.cw;  // 4 rows: w00, w10, w01, w11
-  int* ox = a.vec + kVecRecord * (a.cw / 4 + 1);  // per column, after the vectors' records
+  int* bo = a.vec + kVecRecord * (a.cw / 4 + 1);  // per block: dx (or kOutside), dy
   const int nb = a.cols - 1;
-  const float xmax = static_cast<float>(a.w - 1);
   for (int i = 0; i < nb; ++i)
   {
     const float* f = a.nodeflow + (static_cast<size_t>(j) * nb + i) * 4;
     const float t2 = f[2] * f[2] + f[3] * f[3];
-    // Finite flows only (NaN or huge ones: no shared vector, see below).
-    const float fy0 = f[1] > -1e6f && f[1] < 1e6f ? f[1] : 0.f;
-    const float oyf = __builtin_floorf(fy0);
-    const float by = fy0 - oyf;
-    for (int c = a.cell_begin[i]; c < a.cell_begin[i + 1]; ++c)
-    {
-      ub[c] = f[0];
-      vb[c] = f[1];
-      tb[c] = t2;
-      const float xs = static_cast<float>(c) + f[0];
-      int x0 = -1000000;  // outside: this column is never shared
-      float ax = 0.f;
-      if (xs >= 0.f && xs <= xmax)
+    const bool finite = f[0] > -1e6f && f[0] < 1e6f && f[1] > -1e6f && f[1] < 1e6f;
+    const float fx = finite ? f[0] : 0.f, fy = finite ? f[1] : 0.f;
+    const float oxf = __builtin_floorf(fx), oyf = __builtin_floorf(fy);
+    const float ax = fx - oxf, by = fy - oyf;
+    const int b0 = a.cell_begin[i], b1 = a.cell_begin[i + 1];
+    const int dx = static_cast<int>(oxf), dy = static_cast<int>(oyf);
+    // The accumulated columns' samples and their right-hand taps stay in the row.
+    const int lo = b0 > a.c0 ? b0 : a.c0, hi = (b1 < a.c1 ? b1 : a.c1) - 1;
+    const bool inside = finite && lo + dx >= 0 && hi + dx <= a.w - 2 && dy > -a.h && dy < a.h;
+    bo[2 * i] = inside ? dx : kOutside;
+    bo[2 * i + 1] = dy;
+    // Whole vectors from the block's first column: a vector running past the block is
+    // overwritten by the next one (the last one's runs into the padding).
+    const float row[7] = { f[0], f[1], t2, (1.f - ax) * (1.f - by), ax * (1.f - by), (1.f - ax) * by, ax * by };
+    float* const dst[7] = { ub, vb, tb, wr, wr + a.cw, wr + 2 * a.cw, wr + 3 * a.cw };
+    for (int c = b0; c < b1; c += VF)
+      for (int q = 0; q < 7; ++q)
       {
-        x0 = static_cast<int>(xs);
-        x0 = x0 < a.w - 1 ? x0 : a.w - 2;
-        ax = xs - static_cast<float>(x0);
+        const vff v = vff{} + row[q];
+        __builtin_memcpy(dst[q] + c, &v, sizeof(v));
       }
-      ox[c] = x0 - c;
-      wr[c] = (1.f - ax) * (1.f - by);
-      wr[a.cw + c] = ax * (1.f - by);
-      wr[2 * a.cw + c] = (1.f - ax) * by;
-      wr[3 * a.cw + c] = ax * by;
-    }
   }
   for (int c = a.c1; c < a.c1 + V; ++c)
     ub[c] = vb[c] = tb[c] = 0.f;
-  // Per vector: its lanes' groups.
+  // Per vector: its lanes' groups and the rows at which they read inside the image.
+  const long cs = static_cast<long>(a.cstep);
   int* o = a.vec;
   for (int c = alignedStart(a); c < a.c1; c += V, o += kVecRecord)
   {
     const int e = c + V < a.c1 ? c + V : a.c1;
     int n = 0;
-    // The lanes before c0 (masked) go with the first group.
+    long rmin = -2147483647L, rmax = 2147483647L;
+    // The lanes before c0 (masked) go with the first group, those past c1 with the last.
     for (int q = c > a.c0 ? c : a.c0; q < e;)
     {
-      const int dx = ox[q];
-      const float v0 = vb[q];
-      if (n == kGroups || !(v0 > -1e6f && v0 < 1e6f) || q + dx < 0 || dx < -a.w)
+      const int bi = a.col_cell[q];
+      const int dx = bo[2 * bi], dy = bo[2 * bi + 1];
+      if (n == kGroups || dx == kOutside)
       {
         n = 0;  // lane by lane
         break;
       }
-      const int dy = static_cast<int>(__builtin_floorf(v0));
-      int q1 = q + 1;
-      while (q1 < e && ox[q1] == dx && __builtin_floorf(vb[q1]) == static_cast<float>(dy))
-        ++q1;
-      int* g = o + 1 + 5 * n;
-      g[0] = dx;
-      g[1] = dy;
-      g[2] = q - c;
-      g[3] = q1 == e ? V : q1 - c;  // the last group also takes the lanes past c1
-      g[4] = c + dx + V + 1 - a.w;
+      int q1 = a.cell_begin[bi + 1];
+      while (q1 < e && bo[2 * a.col_cell[q1]] == dx && bo[2 * a.col_cell[q1] + 1] == dy)
+        q1 = a.cell_begin[a.col_cell[q1] + 1];
+      // Lane 0's taps at column c + dx of rows y0 = r + dy and y0 + 1, V + 1 floats each: from
+      // y0·cs + c + dx ≥ 0 to g4 floats past the end of row y0 + 1, at most the rows below it.
+      const long start = c + dx, g4 = start + V + 1 - a.w;
+      const long ylo = start < 0 ? (-start + cs - 1) / cs : 0;
+      const long yhi = a.h - 2 - (g4 > 0 ? (g4 + cs - 1) / cs : 0);
+      rmin = rmin > ylo - dy ? rmin : ylo - dy;
+      rmax = rmax < yhi - dy ? rmax : yhi - dy;
+      int* g = o + 3 + 2 * n;
+      g[0] = static_cast<int>(dy * cs + start);
+      g[1] = q - c;
       ++n;
       q = q1;
     }
+    const bool fast = n > 0 && rmin <= rmax;
     o[0] = n;
+    o[1] = fast ? static_cast<int>(rmin) : 1;
+    o[2] = fast ? static_cast<int>(rmax) : 0;
   }
 }
 
-// A row of the warped pass: the current frame sampled at x + W(x) y.
+// The lane-by-lane sampling of the warped pass at column c: per lane the bilinear taps of the
+// current frame at x + u, y + v (where the lanes share their integer offsets, as vectors); ok
+// is set for the accumulated lanes whose sample lies in the image.
+inline void sampleLanes(const MomentKernelArgs& a, const float* ub, const float* vb, int r, int c, vi cols, vf& sb,
+                        vf& sgx, vf& sgy, vi& ok)
+{
+  const size_t cs = a.cstep;
+  const float xmax = static_cast<float>(a.w - 1), ymax = static_cast<float>(a.h - 1);
+  const vf lane = laneIndex(), zero = splat(0.f);
+  const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = static_cast<float>(r) + ld(vb + c);
+  ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & cols;
+  // Clamped into the image (NaN to 0) before the conversion, so every lane has valid taps.
+  const vf xc = xs >= 0.f ? (xs <= xmax ? xs : splat(xmax)) : zero;
+  const vf yc = ys >= 0.f ? (ys <= ymax ? ys : splat(ymax)) : zero;
+  vi x0 = __builtin_convertvector(xc, vi), y0 = __builtin_convertvector(yc, vi);
+  x0 = x0 < a.w - 1 ? x0 : x0 * 0 + (a.w - 2);
+  y0 = y0 < a.h - 1 ? y0 : y0 * 0 + (a.h - 2);
+  const vf ax = xc - __builtin_convertvector(x0, vf), by = yc - __builtin_convertvector(y0, vf);
+  const vf w00 = (1.f - ax) * (1.f - by), w10 = ax * (1.f - by), w01 = (1.f - ax) * by, w11 = ax * by;
+  const int dx = x0[0], dy = y0[0];
+  if (allLanes(ok & (x0 == laneInt() + dx) & (y0 == dy)))
+  {
+    const size_t o = static_cast<size_t>(dy) * cs + static_cast<size_t>(dx);
+    auto tap = [&](const float* m) {
+      const float* p = m + o;
+      return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+    };
+    sb = tap(a.cb);
+    sgx = tap(a.cgx);
+    sgy = tap(a.cgy);
+    return;
+  }
+  sb = sgx = sgy = zero;
+  for (int l = 0; l < V; ++l)
+  {
+    if (!ok[l])
+      continue;
+    const size_t o = static_cast<size_t>(y0[l]) * cs + static_cast<size_t>(x0[l]);
+    auto tap = [&](const float* m) {
+      const float* p = m + o;
+      return w00[l] * p[0] + w10[l] * p[1] + w01[l] * p[cs] + w11[l] * p[cs + 1];
+    };
+    sb[l] = tap(a.cb);
+    sgx[l] = tap(a.cgx);
+    sgy[l] = tap(a.cgy);
+  }
+}
+
+// The same, out of line: with W constant per block it is the exception (image borders), and
+// inline its registers would crowd the blocks' fast path.
+__attribute__((noinline)) void sampleLanesCold(const MomentKernelArgs& a, const float* ub, const float* vb, int r,
+                                               int c, vi cols, vf& sb, vf& sgx, vf& sgy, vi& ok)
+{
+  sampleLanes(a, ub, vb, r, c, cols, sb, sgx, sgy, ok);
+}
+
 template <int Loss, bool Gain, bool Blk>
 void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeights& rw, vf* sums)
 {
@@ -400,113 +463,55 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
   const float* pgy = a.pgy + static_cast<size_t>(r) * a.pstep;
   const float* rv = a.relvar ? a.relvar + static_cast<size_t>(r) * a.w : nullptr;
   const size_t cs = a.cstep;
-  const float xmax = static_cast<float>(a.w - 1), ymax = static_cast<float>(a.h - 1);
-  const float begin = static_cast<float>(a.c0), end = static_cast<float>(a.c1), rf = static_cast<float>(r);
+  const float begin = static_cast<float>(a.c0), end = static_cast<float>(a.c1);
   const vf lane = laneIndex(), zero = splat(0.f), one = splat(1.f);
   vf g[kMomentGlobal];  // in registers over the row
   for (int q = 0; q < kMomentGlobal; ++q)
     g[q] = sums[q];
   const float* wr = tb + a.cw;
   const int* vec = a.vec;
+  // Row r of the current frame's images, where a group's taps are its record's offset away.
+  const float* const cb = a.cb + static_cast<size_t>(r) * cs;
+  const float* const cgx = a.cgx + static_cast<size_t>(r) * cs;
+  const float* const cgy = a.cgy + static_cast<size_t>(r) * cs;
   for (int c = alignedStart(a); c < a.c1; c += V, vec += kVecRecord)
   {
     const vf lc = lane + static_cast<float>(c);
     const vi cols = (lc >= begin) & (lc < end);  // the lanes of accumulated columns
-    if (Blk && vec[0] > 0)
-    {
-      const int ng = vec[0];
-      // Each group's two rows of taps in the image, and the whole vectors read in its memory
-      // (a group's vectors start at lane 0: before its first lane, maybe before the row).
-      auto inside = [&](const int* gq) {
-        const int y0 = r + gq[1];
-        return y0 >= 0 && y0 + 1 <= a.h - 1 && static_cast<long>(y0) * static_cast<long>(cs) + c + gq[0] >= 0 &&
-               static_cast<long>(gq[4]) <= static_cast<long>(a.h - 2 - y0) * static_cast<long>(cs);
-      };
-      bool all = inside(vec + 1);
-      for (int q = 1; q < ng; ++q)
-        all = all && inside(vec + 1 + 5 * q);
-      if (all)
-      {
-        // The lanes' offsets and weights are the block row's: no per-lane arithmetic. With
-        // several groups, each group's lanes are taken from whole vectors read at its offsets.
-        const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
-        auto taps = [&](const int* gq, vf& sb, vf& sgx, vf& sgy) {
-          const size_t o = static_cast<size_t>(r + gq[1]) * cs + static_cast<size_t>(c + gq[0]);
-          auto tap = [&](const float* m) {
-            const float* p = m + o;
-            return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
-          };
-          sb = tap(a.cb);
-          sgx = tap(a.cgx);
-          sgy = tap(a.cgy);
-        };
-        vf sb, sgx, sgy;
-        taps(vec + 1, sb, sgx, sgy);
-        for (int q = 1; q < ng; ++q)
-        {
-          const int* gq = vec + 1 + 5 * q;
-          vf tb2, tgx, tgy;
-          taps(gq, tb2, tgx, tgy);
-          const vi in = lane >= static_cast<float>(gq[2]);  // groups are consecutive: from here on
-          sb = in ? tb2 : sb;
-          sgx = in ? tgx : sgx;
-          sgy = in ? tgy : sgy;
-        }
-        const vi ok = cols;
-        const vf val = ok ? one : zero;
-        const int n = a.w - c;  // the row's columns from c
-        const vf gx = 0.5f * (ldn(pgx + c, n) + sgx);
-        const vf gy = 0.5f * (ldn(pgy + c, n) + sgy);
-        const vf pv = ok ? ldn(pb + c, n) : zero;
-        const vf dt = ok ? residual<Gain>(sb, pv, a) : zero;
-        const vf wt = pixel<Loss, Gain, Blk>(ok ? gx : zero, ok ? gy : zero, dt, pv, val, rv ? ldn(rv + c, n) : zero,
-                                             ld(tb + c), a, rw, c, g);
-        if (a.weights)
-          storeWeights(a, r, c, wt, ok);
-        continue;
-      }
-    }
-    const vf xs = lane + static_cast<float>(c) + ld(ub + c), ys = rf + ld(vb + c);
-    const vi ok = (xs >= 0.f) & (xs <= xmax) & (ys >= 0.f) & (ys <= ymax) & cols;
-    // Clamped into the image (NaN to 0) before the conversion, so every lane has valid taps.
-    const vf xc = xs >= 0.f ? (xs <= xmax ? xs : splat(xmax)) : zero;
-    const vf yc = ys >= 0.f ? (ys <= ymax ? ys : splat(ymax)) : zero;
-    vi x0 = __builtin_convertvector(xc, vi), y0 = __builtin_convertvector(yc, vi);
-    x0 = x0 < a.w - 1 ? x0 : x0 * 0 + (a.w - 2);
-    y0 = y0 < a.h - 1 ? y0 : y0 * 0 + (a.h - 2);
-    const vf ax = xc - __builtin_convertvector(x0, vf), by = yc - __builtin_convertvector(y0, vf);
-    const vf w00 = (1.f - ax) * (1.f - by), w10 = ax * (1.f - by), w01 = (1.f - ax) * by, w11 = ax * by;
-    const int dx = x0[0], dy = y0[0];
-    const bool shared = allLanes(ok & (x0 == laneInt() + dx) & (y0 == dy));
     vf sb, sgx, sgy;
-    if (shared)
+    vi ok;
+    if (Blk && r >= vec[1] && r <= vec[2])
     {
-      const size_t o = static_cast<size_t>(dy) * cs + static_cast<size_t>(dx);
-      auto tap = [&](const float* m) {
-        const float* p = m + o;
-        return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
-      };
-      sb = tap(a.cb);
-      sgx = tap(a.cgx);
-      sgy = tap(a.cgy);
-    }
-    else
-    {
-      sb = sgx = sgy = zero;
-      for (int l = 0; l < V; ++l)
-      {
-        if (!ok[l])
-          continue;
-        const size_t o = static_cast<size_t>(y0[l]) * cs + static_cast<size_t>(x0[l]);
+      // The lanes' offsets and weights are the block row's: no per-lane arithmetic. With
+      // several groups, each group's lanes are taken from whole vectors read at its offsets.
+      const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
+      auto taps = [&](const int* gq, vf& tb0, vf& tgx, vf& tgy) {
+        const long o = gq[0];
         auto tap = [&](const float* m) {
           const float* p = m + o;
-          return w00[l] * p[0] + w10[l] * p[1] + w01[l] * p[cs] + w11[l] * p[cs + 1];
+          return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
         };
-        sb[l] = tap(a.cb);
-        sgx[l] = tap(a.cgx);
-        sgy[l] = tap(a.cgy);
+        tb0 = tap(cb);
+        tgx = tap(cgx);
+        tgy = tap(cgy);
+      };
+      taps(vec + 3, sb, sgx, sgy);
+      for (int q = 1; q < vec[0]; ++q)
+      {
+        const int* gq = vec + 3 + 2 * q;
+        vf tb2, tgx, tgy;
+        taps(gq, tb2, tgx, tgy);
+        const vi in = lane >= static_cast<float>(gq[1]);  // groups are consecutive: from here on
+        sb = in ? tb2 : sb;
+        sgx = in ? tgx : sgx;
+        sgy = in ? tgy : sgy;
       }
+      ok = cols;
     }
+    else if (Blk)
+      sampleLanesCold(a, ub, vb, r, c, cols, sb, sgx, sgy, ok);
+    else
+      sampleLanes(a, ub, vb, r, c, cols, sb, sgx, sgy, ok);
     const vf val = ok ? one : zero;
     const int n = a.w - c;  // the row's columns from c
     const vf gx = ok ? 0.5f * (ldn(pgx + c, n) + sgx) : zero;
