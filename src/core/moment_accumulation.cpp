@@ -247,8 +247,8 @@ void MomentScratch::resize(const MomentLayout& L)
   const int cols = std::max(L.cols, L.bcols + 1);
   if (row.size() < static_cast<size_t>(4 * cols + 7 * L.cw))
     row.assign(static_cast<size_t>(4 * cols + 7 * L.cw), 0.f);
-  // The blocks' warped pass: a record per vector (at most cw / 4 + 1, moment_kernel.inc), then an
-  // int per column.
+  // The blocks' warped pass: a record per vector (at most cw / 4 + 1, moment_kernel.inc), then two
+  // ints per block (at most one block per column).
   const size_t vecs = static_cast<size_t>(kBlockVecRecord) * (L.cw / 4 + 1) + 2 * static_cast<size_t>(L.cw);
   if (vec.size() < vecs)
     vec.assign(vecs, 0);

@@ -393,6 +393,12 @@ void blockFlows(const MomentKernelArgs& a, int j)
   }
 }
 
+// Whole vectors of the four bilinear taps at p (rows of step cs), weighted.
+inline vf taps4(const float* p, size_t cs, vf w00, vf w10, vf w01, vf w11)
+{
+  return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
+}
+
 // The lane-by-lane sampling of the warped pass at column c: per lane the bilinear taps of the
 // current frame at x + u, y + v (where the lanes share their integer offsets, as vectors); ok
 // is set for the accumulated lanes whose sample lies in the image.
@@ -416,13 +422,9 @@ inline void sampleLanes(const MomentKernelArgs& a, const float* ub, const float*
   if (allLanes(ok & (x0 == laneInt() + dx) & (y0 == dy)))
   {
     const size_t o = static_cast<size_t>(dy) * cs + static_cast<size_t>(dx);
-    auto tap = [&](const float* m) {
-      const float* p = m + o;
-      return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
-    };
-    sb = tap(a.cb);
-    sgx = tap(a.cgx);
-    sgy = tap(a.cgy);
+    sb = taps4(a.cb + o, cs, w00, w10, w01, w11);
+    sgx = taps4(a.cgx + o, cs, w00, w10, w01, w11);
+    sgy = taps4(a.cgy + o, cs, w00, w10, w01, w11);
     return;
   }
   sb = sgx = sgy = zero;
@@ -487,13 +489,9 @@ void rowWarped(const MomentKernelArgs& a, int r, int j, float b, const RowWeight
       const vf w00 = ld(wr + c), w10 = ld(wr + a.cw + c), w01 = ld(wr + 2 * a.cw + c), w11 = ld(wr + 3 * a.cw + c);
       auto taps = [&](const int* gq, vf& tb0, vf& tgx, vf& tgy) {
         const long o = gq[0];
-        auto tap = [&](const float* m) {
-          const float* p = m + o;
-          return w00 * ld(p) + w10 * ld(p + 1) + w01 * ld(p + cs) + w11 * ld(p + cs + 1);
-        };
-        tb0 = tap(cb);
-        tgx = tap(cgx);
-        tgy = tap(cgy);
+        tb0 = taps4(cb + o, cs, w00, w10, w01, w11);
+        tgx = taps4(cgx + o, cs, w00, w10, w01, w11);
+        tgy = taps4(cgy + o, cs, w00, w10, w01, w11);
       };
       taps(vec + 3, sb, sgx, sgy);
       for (int q = 1; q < vec[0]; ++q)
