@@ -10,7 +10,7 @@
   <arg name="image_topic" default="/camera/image_raw"/>
   <arg name="info_topic" default="/camera/camera_info"/>
   <arg name="odom_topic" default="/odom" doc="nav_msgs/Odometry, or tf"/>
-  <arg name="method" default="flow" doc="flow (dense optical flow) or gradients"/>
+  <arg name="method" default="flow" doc="flow (dense optical flow), gradients or combined (the mean of both)"/>
   <arg name="step" default="1" doc="learn from frame pairs this many frames apart"/>
   <arg name="time_offset" default="0.0" doc="pose time minus image time, s"/>
   <arg name="extra" default="" doc="further options of learn_basis, e.g. --camera-mount 0.15,0,0.4,0"/>

@@ -34,11 +34,13 @@ expect_failure() {  # expect_failure WHAT PATTERN OUT -- command...
   for f in basis.json basis.json.png basis.json.report.txt; do test -s "$tmp/$f"; done
   /usr/bin/python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['format']=='hfr_egomotion_basis' and j['dofs']==['vx','wy','wz'], j['dofs']" "$tmp/basis.json"
   echo "ok: learned from the bag"
-  # The launch file, as a ROS user runs it (roslaunch starts its own master).
+  # The launch file, as a ROS user runs it (roslaunch starts its own master), with the
+  # combined learner.
   roslaunch hfr_egomotion learn_basis.launch bag:="$tmp/seq.bag" out:="$tmp/launch.json" \
-    odom_topic:=/ground_truth/odom > "$tmp/launch.txt" 2>&1
+    odom_topic:=/ground_truth/odom method:=combined > "$tmp/launch.txt" 2>&1
   test -s "$tmp/launch.json"
-  echo "ok: learned through learn_basis.launch"
+  grep -q "mean of the per-node maps of two learners" "$tmp/launch.json.report.txt"
+  echo "ok: learned through learn_basis.launch (combined learner)"
   head -c 20000 "$tmp/seq.bag" > "$tmp/corrupt.bag"
   expect_failure "a truncated bag" "bag" "$tmp/c.json" -- "$bin/learn_basis" "$tmp/corrupt.bag" --out "$tmp/c.json"
   expect_failure "a bag without the pose topic" "no poses on /odom" "$tmp/c.json" -- \

@@ -64,16 +64,28 @@ TEST(Learner, TranslationalBasisMatchesTheScenesMeanInverseDepth)
   const BasisFlowField analytic = test::meanDepthBasis(c, frames, lc.dofs);
   const BasisFlowField flow = learn<FlowBasisLearner>(c, frames, lc, 1);
   const BasisFlowField grad = learn<GradientBasisLearner>(c, frames, lc, 1);
+  const BasisFlowField comb = learn<CombinedBasisLearner>(c, frames, lc, 1);
   // Negative control: the constant-depth basis at 2 m, a plausible but wrong scene.
   const BasisFlowField wrong =
       BasisFlowField::analytic(c.camera(), c.baseToCamera(), lc.dofs, 33, 33, constantInverseDepth(2.0), "2 m");
   const double e_flow = relativeDifference(flow, analytic, 0), e_grad = relativeDifference(grad, analytic, 0);
+  const double e_comb = relativeDifference(comb, analytic, 0);
   const double e_wrong = relativeDifference(wrong, analytic, 0);
   std::cout << "[ measured ] vx basis relative difference to the mean-inverse-depth basis: flow learner " << e_flow
-            << ", gradient learner " << e_grad << ", constant 2 m " << e_wrong << std::endl;
+            << ", gradient learner " << e_grad << ", combined " << e_comb << ", constant 2 m " << e_wrong << std::endl;
   EXPECT_LT(e_flow, 0.25);
   EXPECT_LT(e_grad, 0.25);
+  EXPECT_LT(e_comb, 0.25);
   EXPECT_GT(e_wrong, 0.25);
+  // The combined map is the mean of the other two wherever both learners reached a node.
+  BasisFlowField mean = flow;
+  for (int j = 0; j < mean.gridRows(); ++j)
+    for (int i = 0; i < mean.gridCols(); ++i)
+      mean.node(i, j) = 0.5f * (flow.node(i, j) + grad.node(i, j));
+  const double e_mean = relativeDifference(comb, mean, 0);
+  std::cout << "[ measured ] combined against the mean of the two learners' bases: " << e_mean << std::endl;
+  EXPECT_LT(e_mean, 1e-6);
+  EXPECT_FALSE(comb.translation_rel_var.empty());
   // Yaw moves the camera sideways (it sits 0.15 m ahead of the axis): the learned lever-arm
   // part makes the yaw basis the scene's too; the 2 m basis gets it wrong.
   const double y_flow = relativeDifference(flow, analytic, 2), y_wrong = relativeDifference(wrong, analytic, 2);

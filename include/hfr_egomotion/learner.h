@@ -3,7 +3,7 @@
 /// capture or any pose source): per grid node, robust regularised least squares of the
 /// measured flow against the per-frame motion y.
 ///
-/// Two learners share the grid and the report:
+/// Three learners share the grid and the report:
 /// - `FlowBasisLearner`: dense optical flow per frame pair (OpenCV DIS by default, TV-L1
 ///   selectable), reduced to the grid nodes by the median over each node's cell, then per node
 ///   a Cauchy-weighted ridge regression of flow on y over all pairs.
@@ -11,6 +11,7 @@
 ///   linear in W for known y, so each pixel adds one equation on the W of its nearest node
 ///   (W constant over a node's cell), at a pyramid level where the residual flow after the
 ///   known rotational flow is small.
+/// - `CombinedBasisLearner`: both on the same pairs, their per-node maps averaged.
 ///
 /// By default the camera-rotation part of the flow stays analytic (exact given the intrinsics)
 /// and is subtracted first; what is learned per node is the 2×3 map from the camera's
@@ -123,6 +124,7 @@ public:
   void addFlow(const cv::Mat& flow, const cv::Mat& prev8, const Vector6d& motion);
 
 private:
+  friend class CombinedBasisLearner;
   void solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count, std::vector<double>& rms,
                   double ridge) const override;
   struct State;
@@ -139,6 +141,7 @@ public:
   void addPair(const cv::Mat& prev8, const cv::Mat& cur8, const Vector6d& motion) override;
 
 private:
+  friend class CombinedBasisLearner;
   void solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count, std::vector<double>& rms,
                   double ridge) const override;
   std::vector<Eigen::MatrixXd> A_;  ///< per node (2L × 2L)
@@ -149,8 +152,31 @@ private:
   std::vector<int> last_pair_;      ///< per node: the last pair that contributed
 };
 
-/// The learner named `method`: "flow" (FlowBasisLearner) or "gradients" (GradientBasisLearner);
-/// throws LearnerError for another name.
+/// Both learners on the same pairs, their per-node maps averaged. Their errors differ in kind
+/// (the dense flow is smoothed across depth edges and reduced by a median per cell; the gradient
+/// fit linearises brightness constancy). On three learning splits of 7-Scenes frames 0-349 the
+/// mean beat the flow learner on rotation in all three and on direction and translation in two
+/// (README); on the rendered corridor it is worse. The basis uncertainty comes from the flow
+/// learner's residual.
+class CombinedBasisLearner : public BasisLearnerBase
+{
+public:
+  CombinedBasisLearner(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera, LearnerConfig config);
+  void addPair(const cv::Mat& prev8, const cv::Mat& cur8, const Vector6d& motion) override;
+
+private:
+  void solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count, std::vector<double>& rms,
+                  double ridge) const override;
+  FlowBasisLearner flow_;
+  GradientBasisLearner gradients_;
+};
+
+/// The learner of the tools when none is named: dense flow. The combined learner is better on
+/// 7-Scenes, worse on the rendered corridor (README).
+constexpr const char* kDefaultLearner = "flow";
+
+/// The learner named `method`: "flow" (FlowBasisLearner), "gradients" (GradientBasisLearner) or
+/// "combined" (CombinedBasisLearner); throws LearnerError for another name.
 std::unique_ptr<BasisLearnerBase> makeLearner(const std::string& method, const PinholeCamera& camera,
                                               const Eigen::Isometry3d& T_base_camera, const LearnerConfig& config);
 

@@ -458,6 +458,42 @@ void GradientBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vect
 }
 
 // ---------------------------------------------------------------------------------------------
+// ---------------------------------------------------------------------------------------------
+CombinedBasisLearner::CombinedBasisLearner(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera,
+                                           LearnerConfig config)
+  : BasisLearnerBase(camera, T_base_camera, config), flow_(camera, T_base_camera, config),
+    gradients_(camera, T_base_camera, config)
+{
+  residual_unit_ = "px";
+  method_ = "mean of the per-node maps of two learners: " + flow_.method_ + "; " + gradients_.method_;
+}
+
+void CombinedBasisLearner::addPair(const cv::Mat& prev8, const cv::Mat& cur8, const Vector6d& motion)
+{
+  flow_.addPair(prev8, cur8, motion);
+  gradients_.addPair(prev8, cur8, motion);
+  ys_.push_back(motion);
+}
+
+void CombinedBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vector<int>& count,
+                                      std::vector<double>& rms, double ridge) const
+{
+  std::vector<Eigen::MatrixXd> Wg(W.size());
+  std::vector<int> cg(count.size(), 0);
+  std::vector<double> rg(rms.size(), 0.0);
+  flow_.solveNodes(W, count, rms, ridge);
+  gradients_.solveNodes(Wg, cg, rg, ridge);
+  for (size_t id = 0; id < W.size(); ++id)
+  {
+    const bool f = count[id] >= config_.min_samples && W[id].allFinite();
+    const bool g = cg[id] >= config_.min_samples && Wg[id].allFinite();
+    if (f && g)
+      W[id] = 0.5 * (W[id] + Wg[id]);
+    else if (!f)
+      count[id] = 0;  // no flow residual for its uncertainty: filled from the neighbours
+  }
+}
+
 std::unique_ptr<BasisLearnerBase> makeLearner(const std::string& method, const PinholeCamera& camera,
                                               const Eigen::Isometry3d& T_base_camera, const LearnerConfig& config)
 {
@@ -465,7 +501,9 @@ std::unique_ptr<BasisLearnerBase> makeLearner(const std::string& method, const P
     return std::unique_ptr<BasisLearnerBase>(new FlowBasisLearner(camera, T_base_camera, config));
   if (method == "gradients")
     return std::unique_ptr<BasisLearnerBase>(new GradientBasisLearner(camera, T_base_camera, config));
-  throw LearnerError("unknown learner '" + method + "' (flow or gradients)");
+  if (method == "combined")
+    return std::unique_ptr<BasisLearnerBase>(new CombinedBasisLearner(camera, T_base_camera, config));
+  throw LearnerError("unknown learner '" + method + "' (flow, gradients or combined)");
 }
 
 int learnFromSequence(const FrameSource& seq, int a, int b, double time_offset_s, BasisLearnerBase& learner,

@@ -34,7 +34,8 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --basis FILE       a basis file instead of the analytic one (6 DOF or fewer)
   --train-frames A:B learn the translational bases on these frames (analytic rotation), then
                      evaluate with them; they must not overlap --frames
-  --learner L        flow (default: dense optical flow, DIS) or gradients (no optical flow)
+  --learner L        flow (default: dense optical flow, DIS), gradients (no optical flow) or
+                     combined (the mean of the two learners' maps)
   --save-basis FILE  keep the learned basis (and its picture and report next to it)
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
   --schedule S       override the level schedule, e.g. 2:3,1:3
@@ -110,7 +111,7 @@ int main(int argc, char** argv)
                                     std::to_string(a) + ":" + std::to_string(b));
       LearnerConfig lc;
       lc.dofs = parseDofs(args.str("dof", "6dof"));
-      const std::string method = args.str("learner", "flow");
+      const std::string method = args.str("learner", kDefaultLearner);
       const std::unique_ptr<BasisLearnerBase> learner = makeLearner(method, info.camera, info.T_base_camera, lc);
       cli::Progress progress("learning (" + method + ")", tb - ta);
       learnFromSequence(seq, ta, tb, 0.0, *learner, [&](int done, int) { progress.update(done); });

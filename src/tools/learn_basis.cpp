@@ -27,7 +27,8 @@ const char* const kUsage = R"(usage: learn_basis RECORDING --out FILE [options]
   --camera-mount F,L,U,PITCH_DEG   camera on base_link when the bag has no /tf_static
   --dof D              pioneer (vx, wy, wz), 6dof (default) or a list such as vx,vy,vz,wz
   --learn-rotation     learn the rotational bases too (default: analytic from the intrinsics)
-  --method M           flow (default: dense optical flow) or gradients (no optical flow)
+  --method M           flow (default: dense optical flow), gradients (no optical flow) or
+                       combined (the mean of the two learners' maps)
   --flow F             dis (default) or tvl1 (about 2.5 s per 512x512 frame)
   --grid CxR           learning grid nodes (default 32x32)
   --frames A:B         frame subset (inclusive; default all)
@@ -70,13 +71,13 @@ int main(int argc, char** argv)
     lc.gradient_level = args.integer("gradient-level", 1);
     if (args.has("grid") && std::sscanf(args.str("grid").c_str(), "%dx%d", &lc.grid_cols, &lc.grid_rows) != 2)
       throw std::invalid_argument("--grid expects COLSxROWS");
-    const std::string method = args.str("method", "flow");
+    const std::string method = args.str("method", kDefaultLearner);
     const std::unique_ptr<BasisLearnerBase> learner = makeLearner(method, info.camera, info.T_base_camera, lc);
 
     int a = 0, b = 0;
     cli::frameRange(args, "frames", seq.size(), a, b);
     const double offset = args.num("time-offset", 0.0);
-    cli::Progress progress(method == "flow" ? "measuring flow and learning" : "learning from gradients", b - a);
+    cli::Progress progress(method == "gradients" ? "learning from gradients" : "measuring flow and learning", b - a);
     const int step = args.integer("step", 1);
     learnFromSequence(seq, a, b, offset, *learner, [&](int done, int) { progress.update(done); }, step);
 
