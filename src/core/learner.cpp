@@ -458,7 +458,6 @@ void GradientBasisLearner::solveNodes(std::vector<Eigen::MatrixXd>& W, std::vect
 }
 
 // ---------------------------------------------------------------------------------------------
-// ---------------------------------------------------------------------------------------------
 CombinedBasisLearner::CombinedBasisLearner(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera,
                                            LearnerConfig config)
   : BasisLearnerBase(camera, T_base_camera, config), flow_(camera, T_base_camera, config),
