@@ -3,7 +3,8 @@
 # frame repeated: the JSON must hold the four methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
 # rotation. The plots must be written. Then --train-frames: learned on other frames, and
-# refused when they overlap the evaluated ones. Writes a JUnit result for catkin_test_results.
+# refused when they overlap the evaluated ones; the saved basis given back with --basis gives the
+# same figures. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
 set -uo pipefail
 root="$1"
@@ -42,13 +43,16 @@ PY
   "$bin/render_sequence" --out "$tmp/long" --scene corridor --trajectory pioneer --fps 30 --frames 60 \
     --width 256 --height 192 --no-depth --seed 6 > /dev/null
   "$root/scripts/evaluate" "$tmp/long" --format render --frames 40:59 --train-frames 0:39 \
-    --dof pioneer --json "$tmp/learned.json" --methods hfr_egomotion,zero_motion
+    --dof pioneer --json "$tmp/learned.json" --methods hfr_egomotion,zero_motion --save-basis "$tmp/learned_basis.json"
+  # The saved basis, given back with --basis, gets the learned basis's defaults: the same run.
+  "$root/scripts/evaluate" "$tmp/long" --format render --frames 40:59 --basis "$tmp/learned_basis.json" \
+    --json "$tmp/reloaded.json" --methods hfr_egomotion,zero_motion
   if "$root/scripts/evaluate" "$tmp/long" --format render --frames 30:59 --train-frames 0:39 \
       --json "$tmp/overlap.json" 2> "$tmp/overlap.txt"; then
     echo "overlapping training and evaluation frames were accepted"; exit 1
   fi
   grep -q "overlap" "$tmp/overlap.txt"
-  /usr/bin/python3 - "$tmp/learned.json" <<'PY'
+  /usr/bin/python3 - "$tmp/learned.json" "$tmp/reloaded.json" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
 h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
@@ -56,6 +60,10 @@ assert j["train_frames"] == "0:39" and "learned" in j["basis_provenance"], j["ba
 assert h["rotation_error_deg_median"] < 0.5 * z["rotation_error_deg_median"], (h, z)
 print("evaluate with a learned basis: rotation median %.3f deg, translation rmse %.2f mm (zero motion %.2f)"
       % (h["rotation_error_deg_median"], h["translation_rmse_mm"], z["translation_rmse_mm"]))
+r = json.load(open(sys.argv[2]))["methods"]["hfr_egomotion"]
+for k in ("rotation_error_deg_median", "translation_rmse_mm", "translation_direction_deg_median"):
+    assert abs(r[k] - h[k]) <= 1e-6 * max(1.0, abs(h[k])), ("--basis differs from --train-frames", k, r[k], h[k])
+print("the same basis through --basis: translation rmse %.2f mm" % r["translation_rmse_mm"])
 PY
 ) > "$log" 2>&1 && status=0
 cat "$log"

@@ -31,7 +31,9 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --depth M          constant depth of the analytic translational basis, m (default 2.0)
   --depth-spread S   relative std of the inverse depth around it, a basis uncertainty that grows
                      with the translational flow (default 2.0; 0: none)
-  --basis FILE       a basis file instead of the analytic one (6 DOF or fewer)
+  --basis FILE       a basis file instead of the analytic one (6 DOF or fewer); one that carries
+                     its scene's depth statistics (learn_basis, make_basis --mean-depth) gets
+                     the learned basis's defaults, as --train-frames does
   --train-frames A:B learn the translational bases on these frames (analytic rotation), then
                      evaluate with them; they must not overlap --frames
   --learner L        flow (default: dense optical flow, DIS), gradients (no optical flow) or
@@ -133,6 +135,10 @@ int main(int argc, char** argv)
       basis = BasisFlowField::load(args.str("basis"));
       if (basis.imageWidth() != info.camera.width || basis.imageHeight() != info.camera.height)
         throw std::invalid_argument("the basis is for another image size");
+      // A learned file (or one from depth images) holds the spread of its scene's inverse depth
+      // per node: its translation has the scene's scale, and it gets the same defaults as a basis
+      // learned with --train-frames. An analytic constant-depth file has none.
+      learned = !basis.translation_rel_var.empty();
     }
     else
     {
