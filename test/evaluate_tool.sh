@@ -2,7 +2,8 @@
 # scripts/evaluate as a user runs it, on a sequence the package renders (30 Hz, 6 DOF) with one
 # frame repeated: the JSON must hold the four methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
-# rotation. The plots must be written. Then --train-frames: learned on other frames, and
+# rotation. The plots must be written. The hfr_true_depth reference beats the constant-depth
+# basis where the scene has depth, and is refused without depth images. Then --train-frames: learned on other frames, and
 # refused when they overlap the evaluated ones; the saved basis given back with --basis gives the
 # same figures. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
@@ -38,6 +39,28 @@ print("evaluate: rotation median %.3f deg (zero motion %.3f)" % (h["rotation_err
       z["rotation_error_deg_median"]))
 PY
   for f in velocities errors trajectory; do test -s "$tmp/plots/$f.png"; done
+  # hfr_true_depth, the reference whose basis holds each pair's ground-truth depth: on a room
+  # (depth varying across the image) it must beat the constant-depth basis clearly; a sequence
+  # without depth images is refused with a message that says so.
+  "$bin/render_sequence" --out "$tmp/deep" --scene room --trajectory 6dof --fps 30 --frames 24 \
+    --width 256 --height 192 --seed 5 > /dev/null
+  "$root/scripts/evaluate" "$tmp/deep" --format render --json "$tmp/deep.json" \
+    --methods hfr_egomotion,hfr_true_depth,zero_motion
+  if "$root/scripts/evaluate" "$tmp/seq" --format render --json "$tmp/nodepth.json" \
+      --methods hfr_true_depth 2> "$tmp/nodepth.txt"; then
+    echo "hfr_true_depth ran without depth images"; exit 1
+  fi
+  grep -q "hfr_true_depth needs the sequence's depth images" "$tmp/nodepth.txt"
+  /usr/bin/python3 - "$tmp/deep.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["methods"]
+h, d = m["hfr_egomotion"], m["hfr_true_depth"]
+assert d["translation_rmse_mm"] < 0.6 * h["translation_rmse_mm"], (d, h)
+assert d["rotation_error_deg_median"] < h["rotation_error_deg_median"], (d, h)
+print("hfr_true_depth: rotation median %.3f deg, translation rmse %.2f mm (constant depth %.3f, %.2f)"
+      % (d["rotation_error_deg_median"], d["translation_rmse_mm"], h["rotation_error_deg_median"],
+         h["translation_rmse_mm"]))
+PY
   # Learning the translational bases on other frames of the same drive first (a corridor: the
   # structure a learned basis captures stays the same along the drive).
   "$bin/render_sequence" --out "$tmp/long" --scene corridor --trajectory pioneer --fps 30 --frames 60 \

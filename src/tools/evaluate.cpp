@@ -5,8 +5,10 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include <opencv2/core/utility.hpp>
@@ -42,11 +44,16 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
   --schedule S       override the level schedule, e.g. 2:3,1:3
   --methods LIST     comma-separated subset of hfr_egomotion,orb_essential,klt_basis_ls,zero_motion
+                     (default: all four), or hfr_true_depth: a reference that gives each pair a
+                     basis from its first frame's ground-truth depth image (the solver's floor
+                     when the basis knows the depth; the learned basis's defaults)
   --pairs-csv FILE   per-pair estimates, errors and integrated positions (for the plots)
   --grid CxR         basis grid nodes of the analytic basis (default 33x33)
 )";
 
 const std::vector<std::string> kMethods = { "hfr_egomotion", "orb_essential", "klt_basis_ls", "zero_motion" };
+/// Run only when asked for (--methods): it reads the depth images.
+const std::string kTrueDepth = "hfr_true_depth";
 
 double ms(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b)
 {
@@ -95,12 +102,28 @@ int main(int argc, char** argv)
       std::string m;
       while (std::getline(ss, m, ','))
       {
-        if (std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end())
+        if (m != kTrueDepth && std::find(kMethods.begin(), kMethods.end(), m) == kMethods.end())
           throw std::invalid_argument("unknown method '" + m + "'");
         methods.push_back(m);
       }
     }
 
+    if (std::find(methods.begin(), methods.end(), kTrueDepth) != methods.end())
+    {
+      try
+      {
+        (void)seq.depth(a);
+      }
+      catch (const std::exception& e)
+      {
+        throw std::invalid_argument(kTrueDepth + " needs the sequence's depth images: " + e.what());
+      }
+    }
+    // Grid of the analytic bases (the constant-depth one and hfr_true_depth's).
+    int grid_cols = 33, grid_rows = 33;
+    if (args.has("grid") && (std::sscanf(args.str("grid").c_str(), "%dx%d", &grid_cols, &grid_rows) != 2 ||
+                             grid_cols < 2 || grid_rows < 2))
+      throw std::invalid_argument("--grid expects COLSxROWS, each at least 2");
     // The basis: analytic rotation and constant-depth translation, never fitted to these frames.
     BasisFlowField basis;
     bool learned = false;
@@ -142,9 +165,7 @@ int main(int argc, char** argv)
     }
     else
     {
-      int cols = 33, rows = 33;
-      if (args.has("grid") && std::sscanf(args.str("grid").c_str(), "%dx%d", &cols, &rows) != 2)
-        throw std::invalid_argument("--grid expects COLSxROWS");
+      const int cols = grid_cols, rows = grid_rows;
       const double depth = args.num("depth", 2.0);
       if (!(depth > 0.0))
         throw std::invalid_argument("--depth must be > 0");
@@ -196,6 +217,41 @@ int main(int argc, char** argv)
     for (const Pair& p : pairs)
       truth.push_back(cameraPose(p.prev).inverse() * cameraPose(p.cur));
 
+    // The package's estimator over the pairs; `estimatorFor` gives the estimator of each pair
+    // (`first` sets the motion prior's zero-motion part).
+    auto runEstimator = [&](const EgomotionEstimator& first, const EstimatorConfig& cfg,
+                            const std::function<EgomotionEstimator&(const Pair&)>& estimatorFor, MethodRun& run,
+                            cli::Progress& progress) {
+      MotionPrior prior(first.basis().dofs(), cfg, first.defaultPriorInformation());
+      FramePyramid prev, cur;
+      buildSchedulePyramid(cfg, img(pairs[0].prev), prev);
+      for (const Pair& p : pairs)
+      {
+        const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
+        const auto t0 = std::chrono::steady_clock::now();
+        EgomotionEstimator& estimator = estimatorFor(p);
+        buildSchedulePyramid(cfg, img(p.cur), cur);
+        VectorK mean;
+        MatrixK info_prior;
+        const bool has_prior = prior.predict(dt, mean, info_prior);
+        const MotionEstimate e =
+            has_prior ? estimator.estimate(prev, cur, &mean, &info_prior) : estimator.estimate(prev, cur);
+        prior.update(e, dt);
+        const auto t1 = std::chrono::steady_clock::now();
+        PairMotion pm;
+        const Eigen::Isometry3d T = cameraMotion(e.y, first.basis().dofs(), info.T_base_camera);
+        pm.ok = true;  // a flagged frame still publishes its (prior) answer
+        pm.R = T.linear();
+        pm.t = T.translation();
+        pm.metric = true;
+        pm.support = e.quality.pixels_used;
+        run.est.push_back(pm);
+        run.valid.push_back(e.valid ? 1 : 0);
+        run.ms.push_back(ms(t0, t1));
+        std::swap(prev, cur);
+        progress.update(static_cast<int>(run.est.size()));
+      }
+    };
     std::map<std::string, MethodRun> runs;
     for (const std::string& m : methods)
     {
@@ -204,34 +260,29 @@ int main(int argc, char** argv)
       if (m == "hfr_egomotion")
       {
         EgomotionEstimator estimator(basis, config);
-        MotionPrior prior(basis.dofs(), config, estimator.defaultPriorInformation());
-        FramePyramid prev, cur;
-        buildSchedulePyramid(config, img(pairs[0].prev), prev);
-        for (const Pair& p : pairs)
-        {
-          const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
-          const auto t0 = std::chrono::steady_clock::now();
-          buildSchedulePyramid(config, img(p.cur), cur);
-          VectorK mean;
-          MatrixK info_prior;
-          const bool has_prior = prior.predict(dt, mean, info_prior);
-          const MotionEstimate e =
-              has_prior ? estimator.estimate(prev, cur, &mean, &info_prior) : estimator.estimate(prev, cur);
-          prior.update(e, dt);
-          const auto t1 = std::chrono::steady_clock::now();
-          PairMotion pm;
-          const Eigen::Isometry3d T = cameraMotion(e.y, basis.dofs(), info.T_base_camera);
-          pm.ok = true;  // a flagged frame still publishes its (prior) answer
-          pm.R = T.linear();
-          pm.t = T.translation();
-          pm.metric = true;
-          pm.support = e.quality.pixels_used;
-          run.est.push_back(pm);
-          run.valid.push_back(e.valid ? 1 : 0);
-          run.ms.push_back(ms(t0, t1));
-          std::swap(prev, cur);
-          progress.update(static_cast<int>(run.est.size()));
-        }
+        runEstimator(estimator, config, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, run, progress);
+      }
+      else if (m == "hfr_true_depth")
+      {
+        // A reference, not a method: each pair's basis holds the previous frame's ground-truth
+        // depth (mean inverse depth per node, and its spread within the node). Against
+        // hfr_egomotion it measures what the fixed basis costs.
+        EstimatorConfig tc = args.has("config") ? config : EstimatorConfig::forFrameRate(fps, true);
+        if (args.has("schedule"))
+          tc.schedule = config.schedule;
+        std::unique_ptr<EgomotionEstimator> e;
+        auto forPair = [&](const Pair& p) -> EgomotionEstimator& {
+          const cv::Mat d = seq.depth(p.prev);
+          InverseDepthGrid grid(grid_cols, grid_rows, info.camera.width, info.camera.height);
+          grid.add(d);
+          BasisFlowField b = BasisFlowField::analytic(info.camera, info.T_base_camera, basis.dofs(), grid_cols,
+                                                      grid_rows, grid.field(), "ground-truth depth of the pair's first frame");
+          b.translation_rel_var = grid.relativeVariance();
+          e.reset(new EgomotionEstimator(b, tc));
+          return *e;
+        };
+        EgomotionEstimator first(basis, tc);
+        runEstimator(first, tc, forPair, run, progress);
       }
       else if (m == "orb_essential" || m == "klt_basis_ls")
       {
@@ -271,7 +322,7 @@ int main(int argc, char** argv)
       const MethodRun& run = runs[m];
       const PairScores s = scorePairs(run.est, truth, run.ms, 0.005, m == "zero_motion");
       JsonObject j = toJson(s);
-      if (m == "hfr_egomotion")
+      if (m == "hfr_egomotion" || m == kTrueDepth)
       {
         int flagged = 0;
         for (int v : run.valid)
