@@ -3,7 +3,8 @@
 # frame repeated: the JSON must hold the four methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
 # rotation. The plots must be written. The hfr_true_depth reference beats the constant-depth
-# basis where the scene has depth, and is refused without depth images. Then --train-frames: learned on other frames, and
+# basis where the scene has depth, goes on over an unreadable depth image, and is refused
+# without depth images. Then --train-frames: learned on other frames, and
 # refused when they overlap the evaluated ones; the saved basis given back with --basis gives the
 # same figures. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
@@ -44,8 +45,10 @@ PY
   # without depth images is refused with a message that says so.
   "$bin/render_sequence" --out "$tmp/deep" --scene room --trajectory 6dof --fps 30 --frames 24 \
     --width 256 --height 192 --seed 5 > /dev/null
+  echo "not a png" > "$tmp/deep/depth/000007.png"  # one unreadable depth image: the last basis again
   "$root/scripts/evaluate" "$tmp/deep" --format render --json "$tmp/deep.json" \
-    --methods hfr_egomotion,hfr_true_depth,zero_motion
+    --methods hfr_egomotion,hfr_true_depth,zero_motion 2> "$tmp/deep.txt"
+  grep -q "hfr_true_depth: 1 frames without a readable, valid depth image kept the previous basis" "$tmp/deep.txt"
   if "$root/scripts/evaluate" "$tmp/seq" --format render --json "$tmp/nodepth.json" \
       --methods hfr_true_depth 2> "$tmp/nodepth.txt"; then
     echo "hfr_true_depth ran without depth images"; exit 1

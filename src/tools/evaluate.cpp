@@ -262,7 +262,7 @@ int main(int argc, char** argv)
         EgomotionEstimator estimator(basis, config);
         runEstimator(estimator, config, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, run, progress);
       }
-      else if (m == "hfr_true_depth")
+      else if (m == kTrueDepth)
       {
         // A reference, not a method: each pair's basis holds the previous frame's ground-truth
         // depth (mean inverse depth per node, and its spread within the node). Against
@@ -270,19 +270,31 @@ int main(int argc, char** argv)
         EstimatorConfig tc = args.has("config") ? config : EstimatorConfig::forFrameRate(fps, true);
         if (args.has("schedule"))
           tc.schedule = config.schedule;
+        EgomotionEstimator first(basis, tc);
         std::unique_ptr<EgomotionEstimator> e;
+        int without_depth = 0;
         auto forPair = [&](const Pair& p) -> EgomotionEstimator& {
-          const cv::Mat d = seq.depth(p.prev);
           InverseDepthGrid grid(grid_cols, grid_rows, info.camera.width, info.camera.height);
-          grid.add(d);
+          std::function<double(double, double)> rho;
+          try
+          {
+            grid.add(seq.depth(p.prev));
+            rho = grid.field();
+          }
+          catch (const std::exception&)
+          {
+            ++without_depth;  // no valid depth in this frame: the last basis (or the main one) again
+            return e ? *e : first;
+          }
           BasisFlowField b = BasisFlowField::analytic(info.camera, info.T_base_camera, basis.dofs(), grid_cols,
-                                                      grid_rows, grid.field(), "ground-truth depth of the pair's first frame");
+                                                      grid_rows, rho, "ground-truth depth of the pair's first frame");
           b.translation_rel_var = grid.relativeVariance();
           e.reset(new EgomotionEstimator(b, tc));
           return *e;
         };
-        EgomotionEstimator first(basis, tc);
         runEstimator(first, tc, forPair, run, progress);
+        if (without_depth > 0)
+          std::cerr << kTrueDepth << ": " << without_depth << " frames without a readable, valid depth image kept the previous basis\n";
       }
       else if (m == "orb_essential" || m == "klt_basis_ls")
       {
