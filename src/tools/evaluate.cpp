@@ -228,8 +228,8 @@ int main(int argc, char** argv)
       for (const Pair& p : pairs)
       {
         const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
+        EgomotionEstimator& estimator = estimatorFor(p);  // outside the timing: the estimate alone
         const auto t0 = std::chrono::steady_clock::now();
-        EgomotionEstimator& estimator = estimatorFor(p);
         buildSchedulePyramid(cfg, img(p.cur), cur);
         VectorK mean;
         MatrixK info_prior;
@@ -294,7 +294,8 @@ int main(int argc, char** argv)
         };
         runEstimator(first, tc, forPair, run, progress);
         if (without_depth > 0)
-          std::cerr << kTrueDepth << ": " << without_depth << " frames without a readable, valid depth image kept the previous basis\n";
+          std::cerr << kTrueDepth << ": " << without_depth
+                    << " frames without a readable, valid depth image kept the previous basis\n";
       }
       else if (m == "orb_essential" || m == "klt_basis_ls")
       {
