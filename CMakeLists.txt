@@ -53,6 +53,7 @@ add_library(hfr_egomotion_core
   src/core/basis_flow.cpp
   src/core/camera.cpp
   src/core/dataset_readers.cpp
+  src/core/depth_filter.cpp
   src/core/estimator.cpp
   src/core/evaluation.cpp
   src/core/geometry.cpp
@@ -66,7 +67,7 @@ add_library(hfr_egomotion_core
 target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::OpenMP_CXX)
 # The per-frame loops (filters, accumulation) vectorise at -O3 (measured: pyramid 1.5 -> 0.6 ms
 # per 512x512 frame); still no -march, so one binary runs on any x86-64 or ARM.
-set_source_files_properties(src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
+set_source_files_properties(src/core/depth_filter.cpp src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
   src/core/moment_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 # On x86-64 the per-frame kernels (accumulation, pyramid filters) are also built for AVX2 and
 # AVX-512F, each in its own translation unit with its own flags, and chosen at run time from

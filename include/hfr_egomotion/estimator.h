@@ -131,6 +131,10 @@ public:
 
   const BasisFlowField& basis() const { return basis_; }
   const EstimatorConfig& config() const { return config_; }
+  /// Replaces the basis by one of the same image size, grid and DOF (a basis that follows the
+  /// scene's depth, NodeDepthFilter), keeping the working memory; throws std::invalid_argument
+  /// otherwise.
+  void setBasis(BasisFlowField basis);
 
   /// Motion from `prev` to `cur`. `prior_mean` (size K) defaults to zero motion and is where
   /// the iterations start; `prior_information` (K×K) defaults to the configured diagonal prior.
@@ -163,6 +167,7 @@ private:
     double dt2 = 0.0;
     double weight_sum = 0.0;
   };
+  void prepareBasis();
   void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y, double gain,
                   double offset, bool robust, float* weights, Accumulation& acc) const;
 

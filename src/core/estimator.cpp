@@ -123,18 +123,39 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   level_basis_.resize(static_cast<size_t>(levels));
   level_relvar_.resize(static_cast<size_t>(levels));
   level_size_.resize(static_cast<size_t>(levels));
+  for (int l = 0; l < levels; ++l)
+    level_size_[static_cast<size_t>(l)] = cv::Size(basis_.imageWidth() >> l, basis_.imageHeight() >> l);
+  threads_ = config_.threads > 0 ? config_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  threads_ = std::min(threads_, 16);
+  if (config_.moment_accumulation)
+  {
+    moments_ = std::make_shared<MomentState>();
+    moments_->layout.resize(static_cast<size_t>(levels));
+    moments_->band.resize(static_cast<size_t>(threads_));
+  }
+  prepareBasis();
+  const int k = basis_.numDofs();
+  for (int d = 0; d < k; ++d)
+    if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
+      translation_dofs_.push_back(d);
+  prior_info_ = MatrixK::Zero(k, k);
+  for (int d = 0; d < k; ++d)
+  {
+    const double s = isTranslation(basis_.dofs()[static_cast<size_t>(d)]) ? config_.prior_sigma_translation
+                                                                          : config_.prior_sigma_rotation;
+    prior_info_(d, d) = 1.0 / (s * s);
+  }
+}
+
+void EgomotionEstimator::prepareBasis()
+{
   // Per-pixel bases (h·w·2K floats) only for the direct sum, and per-level data only for the
   // levels the schedule uses: the moment path reads the grid's nodes instead.
   const bool direct = !config_.moment_accumulation;
-  std::vector<bool> used(static_cast<size_t>(levels), false);
   for (const auto& step : config_.schedule)
-    used[static_cast<size_t>(step.level)] = true;
-  for (int l = 0; l < levels; ++l)
   {
-    const int w = basis_.imageWidth() >> l, h = basis_.imageHeight() >> l;
-    level_size_[static_cast<size_t>(l)] = cv::Size(w, h);
-    if (!used[static_cast<size_t>(l)])
-      continue;
+    const int l = step.level;
+    const int w = level_size_[static_cast<size_t>(l)].width, h = level_size_[static_cast<size_t>(l)].height;
     if (direct && config_.basis_block_px > 0)
     {
       detail::MomentLayout blocks;
@@ -146,9 +167,11 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
       int bw = 0, bh = 0;
       basis_.sampleLevel(l, level_basis_[static_cast<size_t>(l)], bw, bh);
     }
-    if (!basis_.translation_rel_var.empty())
+    auto& rv = level_relvar_[static_cast<size_t>(l)];
+    if (basis_.translation_rel_var.empty())
+      rv.clear();
+    else
     {
-      auto& rv = level_relvar_[static_cast<size_t>(l)];
       rv.resize(static_cast<size_t>(w) * h);
       const double s = std::ldexp(1.0, l);
       for (int r = 0; r < h; ++r)
@@ -156,14 +179,11 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
           rv[static_cast<size_t>(r) * w + c] = basis_.sampleRelVar((c + 0.5) * s - 0.5, (r + 0.5) * s - 0.5);
     }
   }
-  threads_ = config_.threads > 0 ? config_.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  threads_ = std::min(threads_, 16);
   if (config_.moment_accumulation)
   {
-    // Working memory for every level of the schedule and every band, allocated once.
-    moments_ = std::make_shared<MomentState>();
-    moments_->layout.resize(static_cast<size_t>(levels));
-    moments_->band.resize(static_cast<size_t>(threads_));
+    // Working memory for every level of the schedule and every band; kept when the basis changes.
+    for (const auto& step : config_.schedule)
+      moments_->layout[static_cast<size_t>(step.level)].w = 0;
     for (const auto& step : config_.schedule)
     {
       detail::MomentLayout& L = moments_->layout[static_cast<size_t>(step.level)];
@@ -176,17 +196,15 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     const size_t K = static_cast<size_t>(basis_.numDofs());
     moments_->work.reserve(static_cast<size_t>(detail::momentCombineWork(static_cast<int>(K), basis_.gridCols())));
   }
-  const int k = basis_.numDofs();
-  for (int d = 0; d < k; ++d)
-    if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
-      translation_dofs_.push_back(d);
-  prior_info_ = MatrixK::Zero(k, k);
-  for (int d = 0; d < k; ++d)
-  {
-    const double s = isTranslation(basis_.dofs()[static_cast<size_t>(d)]) ? config_.prior_sigma_translation
-                                                                          : config_.prior_sigma_rotation;
-    prior_info_(d, d) = 1.0 / (s * s);
-  }
+}
+
+void EgomotionEstimator::setBasis(BasisFlowField basis)
+{
+  if (basis.imageWidth() != basis_.imageWidth() || basis.imageHeight() != basis_.imageHeight() ||
+      basis.gridCols() != basis_.gridCols() || basis.gridRows() != basis_.gridRows() || basis.dofs() != basis_.dofs())
+    throw std::invalid_argument("setBasis needs a basis of the same image size, grid and DOF");
+  basis_ = std::move(basis);
+  prepareBasis();
 }
 
 namespace
