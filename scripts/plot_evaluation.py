@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 
 AXES = ["vx", "vy", "vz", "wx", "wy", "wz"]
 UNITS = {"v": "m/s", "w": "rad/s"}
-COLOURS = {"hfr_egomotion": "tab:red", "orb_essential": "tab:blue", "klt_basis_ls": "tab:green",
+COLOURS = {"hfr_egomotion": "tab:red", "hfr_fixed_basis": "tab:orange", "orb_essential": "tab:blue", "klt_basis_ls": "tab:green",
            "zero_motion": "tab:grey"}
 
 

@@ -99,6 +99,26 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
     EXPECT_TRUE(e8.valid);
     EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF, 8-bit frames from level " << config.finestLevel();
   }
+  // The 30 Hz set: its depth feedback rewrites the basis after every frame, in place.
+  {
+    const EstimatorConfig slow = EstimatorConfig::forFrameRate(30.0);
+    ASSERT_TRUE(slow.depth_filter);
+    BasisFlowField basis =
+        BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(2.0), "test");
+    EgomotionEstimator est(basis, slow);
+    ASSERT_NE(est.depthFilter(), nullptr);
+    FramePyramid a, b;
+    buildSchedulePyramid(slow, frames[0].image, a);
+    buildSchedulePyramid(slow, frames[1].image, b);
+    ASSERT_TRUE(est.estimate(a, b).valid);
+    allocations = 0;
+    counting = true;
+    buildSchedulePyramid(slow, frames[2].image, a);
+    const MotionEstimate e = est.estimate(b, a);
+    counting = false;
+    EXPECT_TRUE(e.valid);
+    EXPECT_EQ(allocations.load(), 0) << "30 Hz set with depth feedback";
+  }
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;
   counting = true;

@@ -33,6 +33,7 @@ struct NodeDepthFilterConfig
   double process_rel_sigma = 0.05;      ///< per frame, relative to the node's inverse depth
   double prior_rel_sigma = 2.0;         ///< relative std of the starting inverse depth
   double basis_rel_sigma_floor = 0.3;   ///< relative std the basis keeps at least per node
+  double min_gradient = 2.0 / 255.0;    ///< |∇I| below which a pixel is skipped (no depth information)
 };
 
 /// Per-node inverse-depth filter on the grid of a translational basis. Not thread-safe.
@@ -52,6 +53,9 @@ public:
   /// The starting basis with each node's translational flows scaled by its factor, and the
   /// relative variance of that factor per node (plus the configured floor).
   BasisFlowField basis() const;
+  /// The same into `out`, reusing its storage when it already has this grid and DOF (the
+  /// estimator's own basis: nothing is allocated per frame).
+  void writeBasis(BasisFlowField& out) const;
 
   /// Per node (row-major): the factor on the starting basis's translational flows, its
   /// variance, and the inverse depth it stands for (1/m, factor × the start's).
@@ -86,6 +90,6 @@ private:
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
   int level_w_ = 0, level_h_ = 0;
   std::vector<Tap> col_taps_, row_taps_;
-  std::vector<float> level_basis_;   ///< the start sampled at the measured level, 2K per pixel
+  std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): U and V flows
 };
 }  // namespace hfr_egomotion

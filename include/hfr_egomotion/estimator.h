@@ -20,6 +20,8 @@
 
 namespace hfr_egomotion
 {
+class NodeDepthFilter;
+
 /// Iterations at one pyramid level (0 = full resolution).
 struct LevelIterations
 {
@@ -79,13 +81,22 @@ struct EstimatorConfig
   /// constant per block). Both accumulations honour it. Default 8: as accurate as bilinear on
   /// the demo's training sequence and on 7-Scenes frames 0-349 (README), and twice as fast.
   int basis_block_px = 8;
+  /// Depth feedback (NodeDepthFilter, depth_filter.h): after each estimate, the scene's inverse
+  /// depth per node of the basis grid is measured from the brightness residual at the schedule's
+  /// finest level and fused over time, and the translational flows of the next frame's basis
+  /// follow it (the mean scale stays the starting basis's). Only with translational DOF.
+  bool depth_filter = false;
+  double depth_filter_process_noise = 0.1;  ///< relative std added to a node's inverse depth per frame
+  double depth_filter_inflation = 9.0;      ///< measurement variance factor (correlated pixels)
+  double depth_filter_prior = 2.0;          ///< relative std of the starting basis's inverse depth
+  double depth_filter_floor = 0.3;          ///< relative std of each node's depth the basis keeps at least
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
   /// sequences (deeper coarse-to-fine start, Cauchy weights, gain compensation, and a
   /// translation prior of 1 mm per frame for an analytic constant-depth basis or 1 cm per frame,
   /// the true scale of hand-held motion, with the constant-velocity prior, for a learned one:
-  /// `learned_translation`).
+  /// `learned_translation`; and the depth feedback).
   static EstimatorConfig forFrameRate(double fps, bool learned_translation = false);
 
   /// Number of pyramid levels the schedule needs.
@@ -128,13 +139,21 @@ class EgomotionEstimator
 public:
   /// Throws std::invalid_argument on an invalid config.
   EgomotionEstimator(BasisFlowField basis, EstimatorConfig config);
+  ~EgomotionEstimator();
+  EgomotionEstimator(EgomotionEstimator&&) noexcept;
+  EgomotionEstimator& operator=(EgomotionEstimator&&) noexcept;
 
   const BasisFlowField& basis() const { return basis_; }
   const EstimatorConfig& config() const { return config_; }
-  /// Replaces the basis by one of the same image size, grid and DOF (a basis that follows the
-  /// scene's depth, NodeDepthFilter), keeping the working memory; throws std::invalid_argument
-  /// otherwise.
+  /// The basis of the next estimate: the one given, or with depth feedback the one that follows
+  /// the filtered depth.
+  /// Replaces the basis by one of the same image size, grid and DOF, keeping the working
+  /// memory (the depth feedback starts again from it); throws std::invalid_argument otherwise.
   void setBasis(BasisFlowField basis);
+  /// With depth feedback: back to the starting basis (after a time jump or a lost track).
+  void resetDepth();
+  /// The depth feedback's filter, or null without it.
+  const NodeDepthFilter* depthFilter() const { return depth_.get(); }
 
   /// Motion from `prev` to `cur`. `prior_mean` (size K) defaults to zero motion and is where
   /// the iterations start; `prior_information` (K×K) defaults to the configured diagonal prior.
@@ -167,7 +186,8 @@ private:
     double dt2 = 0.0;
     double weight_sum = 0.0;
   };
-  void prepareBasis();
+  /// Per-level basis data; `keep_geometry`: the layouts exist and only their values change.
+  void prepareBasis(bool keep_geometry);
   void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y, double gain,
                   double offset, bool robust, float* weights, Accumulation& acc) const;
 
@@ -175,6 +195,8 @@ private:
   EstimatorConfig config_;
   std::vector<std::vector<float>> level_basis_;  ///< per level: h·w·2K floats
   std::vector<std::vector<float>> level_relvar_; ///< per level: h·w basis uncertainty (or empty)
+  std::vector<int> relvar_col_cell_;             ///< working memory of prepareBasis
+  std::vector<float> relvar_col_a_;
   std::vector<int> translation_dofs_;            ///< indices of translational DOF in y
   std::vector<cv::Size> level_size_;
   MatrixK prior_info_;
@@ -183,6 +205,7 @@ private:
   struct MomentState;
   std::shared_ptr<MomentState> moments_;  ///< layouts and per-band working memory
   cv::Mat weights_;
+  std::unique_ptr<NodeDepthFilter> depth_;  ///< depth feedback, or null
 };
 
 /// Constant-velocity prior for the next frame from the last estimate: the prediction

@@ -16,7 +16,7 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   const NodeDepthFilterConfig& c = config_;
   if (c.level < 0 || c.level > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
       !(c.measurement_inflation > 0.0) || !(c.process_rel_sigma >= 0.0) || !(c.prior_rel_sigma > 0.0) ||
-      !(c.basis_rel_sigma_floor >= 0.0) || !std::isfinite(c.sigma_intensity + c.sigma_flow_px + c.loss_scale +
+      !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(c.min_gradient +c.sigma_intensity + c.sigma_flow_px + c.loss_scale +
                                                               c.measurement_inflation + c.process_rel_sigma +
                                                               c.prior_rel_sigma + c.basis_rel_sigma_floor))
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; sigmas, scale and inflation "
@@ -119,35 +119,43 @@ void NodeDepthFilter::prepareLevel(int w, int h)
   };
   axis(w, start_.gridCols(), start_.nodeX(1), col_taps_);
   axis(h, start_.gridRows(), start_.nodeY(1), row_taps_);
-  int bw = 0, bh = 0;
-  start_.sampleLevel(config_.level, level_basis_, bw, bh);
-  if (bw != w || bh != h)
-  {
-    level_w_ = level_h_ = 0;
-    throw std::invalid_argument("the depth filter's level does not match the basis's image size");
-  }
 }
 
 void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
 {
   const int w = prev.blurred.cols, h = prev.blurred.rows;
-  try
-  {
-    prepareLevel(w, h);
-  }
-  catch (const std::invalid_argument&)
-  {
+  const double s = std::ldexp(1.0, config_.level);
+  if (w != (start_.imageWidth() >> config_.level) || h != (start_.imageHeight() >> config_.level))
     return;  // frames of another size than the basis's: nothing to measure
-  }
-  const int cols = start_.gridCols();
-  const size_t k2 = static_cast<size_t>(2 * start_.numDofs());
+  prepareLevel(w, h);
+  const int cols = start_.gridCols(), rows = start_.gridRows();
+  // Per node, in this level's pixels: the flow of the estimate with the current map (U) and the
+  // flow of its translation alone (V); between nodes both are bilinear, as the estimator's W.
+  node_uv_.resize(static_cast<size_t>(cols) * rows * 4);
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const size_t n = static_cast<size_t>(j) * cols + i;
+      const auto W = start_.node(i, j);
+      Eigen::Vector2d uw = Eigen::Vector2d::Zero(), uv = Eigen::Vector2d::Zero();
+      for (int d : rot_)
+        uw += W.col(d).cast<double>() * e.y[d];
+      for (int d : trans_)
+        uv += W.col(d).cast<double>() * e.y[d];
+      float* o = &node_uv_[n * 4];
+      o[0] = static_cast<float>((uw.x() + f_[n] * uv.x()) / s);
+      o[1] = static_cast<float>((uw.y() + f_[n] * uv.y()) / s);
+      o[2] = static_cast<float>(uv.x() / s);
+      o[3] = static_cast<float>(uv.y() / s);
+    }
   h_.assign(f_.size(), 0.0);
   b_.assign(f_.size(), 0.0);
-  const double s = std::ldexp(1.0, config_.level);
-  const double su2 = std::pow(config_.sigma_flow_px / s, 2);
-  const double si2 = config_.sigma_intensity * config_.sigma_intensity;
-  const double inv_c2 = 1.0 / (config_.loss_scale * config_.loss_scale);
-  const double gain = e.quality.gain, offset = e.quality.offset;
+  row_uv_.resize(static_cast<size_t>(cols) * 4);
+  const float su2 = static_cast<float>(std::pow(config_.sigma_flow_px / s, 2));
+  const float si2 = static_cast<float>(config_.sigma_intensity * config_.sigma_intensity);
+  const float inv_c2 = static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale));
+  const float gain = static_cast<float>(e.quality.gain), offset = static_cast<float>(e.quality.offset);
+  const float min_g2 = static_cast<float>(config_.min_gradient * config_.min_gradient);
   const int border = 2;
   for (int r = border; r < h - border; ++r)
   {
@@ -155,39 +163,32 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     const float* gxr = prev.gx.ptr<float>(r);
     const float* gyr = prev.gy.ptr<float>(r);
     const Tap& rt = row_taps_[static_cast<size_t>(r)];
-    const double* f0 = &f_[static_cast<size_t>(rt.node) * cols];
-    const double* f1 = f0 + cols;
-    const size_t near_row = static_cast<size_t>(rt.nearest) * cols;
-    const double b = rt.frac;
+    const float b = static_cast<float>(rt.frac);
+    const float* n0 = &node_uv_[static_cast<size_t>(rt.node) * cols * 4];
+    const float* n1 = n0 + static_cast<size_t>(cols) * 4;
+    for (int q = 0; q < cols * 4; ++q)
+      row_uv_[static_cast<size_t>(q)] = (1.f - b) * n0[q] + b * n1[q];
+    double* hr = &h_[static_cast<size_t>(rt.nearest) * cols];
+    double* br = &b_[static_cast<size_t>(rt.nearest) * cols];
     for (int c = border; c < w - border; ++c)
     {
-      const float* W = &level_basis_[(static_cast<size_t>(r) * w + c) * k2];
-      double uwx = 0.0, uwy = 0.0, uvx = 0.0, uvy = 0.0;
-      for (int d : rot_)
-      {
-        uwx += W[2 * d] * e.y[d];
-        uwy += W[2 * d + 1] * e.y[d];
-      }
-      for (int d : trans_)
-      {
-        uvx += W[2 * d] * e.y[d];
-        uvy += W[2 * d + 1] * e.y[d];
-      }
+      const float dx = gxr[c], dy = gyr[c];
+      if (dx * dx + dy * dy < min_g2)
+        continue;  // no texture: no information on the depth, and most of a scene's pixels
       const Tap& ct = col_taps_[static_cast<size_t>(c)];
-      const int i0 = ct.node;
-      const double a = ct.frac;
-      const double f = (1 - b) * ((1 - a) * f0[i0] + a * f0[i0 + 1]) + b * ((1 - a) * f1[i0] + a * f1[i0 + 1]);
-      const float xw = static_cast<float>(c + uwx + f * uvx), yw = static_cast<float>(r + uwy + f * uvy);
+      const float a = static_cast<float>(ct.frac);
+      const float* p = &row_uv_[static_cast<size_t>(ct.node) * 4];
+      const float ux = p[0] + a * (p[4] - p[0]), uy = p[1] + a * (p[5] - p[1]);
+      const float vx = p[2] + a * (p[6] - p[2]), vy = p[3] + a * (p[7] - p[3]);
+      const float xw = c + ux, yw = r + uy;
       if (!(xw >= 0.f && yw >= 0.f && xw <= w - 1 && yw <= h - 1))
         continue;
-      const double dx = gxr[c], dy = gyr[c];
-      const double g = dx * uvx + dy * uvy;
-      const double res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
-      const double J = si2 + su2 * (dx * dx + dy * dy);
-      const double wgt = 1.0 / (1.0 + res * res * inv_c2 / J);
-      const size_t n = near_row + static_cast<size_t>(ct.nearest);
-      h_[n] += wgt * g * g / J;
-      b_[n] -= wgt * g * res / J;
+      const float g = dx * vx + dy * vy;
+      const float res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
+      const float inv_j = 1.f / (si2 + su2 * (dx * dx + dy * dy));
+      const float wj = inv_j / (1.f + res * res * inv_c2 * inv_j);
+      hr[ct.nearest] += wj * g * g;
+      br[ct.nearest] -= wj * g * res;
     }
   }
   for (size_t n = 0; n < f_.size(); ++n)
@@ -278,7 +279,20 @@ void NodeDepthFilter::holdMean()
 
 BasisFlowField NodeDepthFilter::basis() const
 {
-  BasisFlowField b = start_;
+  BasisFlowField b;
+  writeBasis(b);
+  return b;
+}
+
+void NodeDepthFilter::writeBasis(BasisFlowField& b) const
+{
+  const bool same = b.gridCols() == start_.gridCols() && b.gridRows() == start_.gridRows() &&
+                    b.numDofs() == start_.numDofs() && b.data().size() == start_.data().size();
+  if (!same)
+  {
+    b = start_;
+    b.provenance = start_.provenance + ", translational flows scaled by the inverse depth filtered from the images";
+  }
   const int cols = start_.gridCols();
   const double floor2 = config_.basis_rel_sigma_floor * config_.basis_rel_sigma_floor;
   b.translation_rel_var.resize(f_.size());
@@ -287,11 +301,11 @@ BasisFlowField NodeDepthFilter::basis() const
     {
       const size_t n = static_cast<size_t>(j) * cols + i;
       auto W = b.node(i, j);
+      const auto W0 = start_.node(i, j);
+      W = W0;
       for (int d : trans_)
         W.col(d) *= static_cast<float>(f_[n]);
       b.translation_rel_var[n] = static_cast<float>(var_[n] / (f_[n] * f_[n]) + floor2);
     }
-  b.provenance = start_.provenance + ", translational flows scaled by the inverse depth filtered from the images";
-  return b;
 }
 }  // namespace hfr_egomotion

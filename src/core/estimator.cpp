@@ -1,5 +1,7 @@
 #include "hfr_egomotion/estimator.h"
 
+#include "hfr_egomotion/depth_filter.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -44,6 +46,24 @@ std::string robustLossName(RobustLoss l)
   return l == RobustLoss::Cauchy ? "cauchy" : l == RobustLoss::Tukey ? "tukey" : "l2";
 }
 
+namespace
+{
+NodeDepthFilterConfig depthFilterConfig(const EstimatorConfig& c)
+{
+  NodeDepthFilterConfig d;
+  d.level = c.finestLevel();
+  d.sigma_intensity = c.sigma_intensity;
+  d.sigma_flow_px = c.sigma_flow_px;
+  d.loss_scale = c.loss_scale;
+  d.min_gradient = c.texture_gradient * 2.0;
+  d.measurement_inflation = c.depth_filter_inflation;
+  d.process_rel_sigma = c.depth_filter_process_noise;
+  d.prior_rel_sigma = c.depth_filter_prior;
+  d.basis_rel_sigma_floor = c.depth_filter_floor;
+  return d;
+}
+}  // namespace
+
 EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translation)
 {
   EstimatorConfig c;
@@ -65,6 +85,9 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translati
     c.process_noise_translation = 0.01;
     c.process_noise_rotation = 1.0;
   }
+  // The scene's depth, filtered from the images, in the translational basis: on frames 0-349
+  // rotation 0.180 -> 0.121 deg median, direction 39.4 -> 21.2 deg (analytic basis; README).
+  c.depth_filter = true;
   return c;
 }
 
@@ -84,6 +107,11 @@ std::string EstimatorConfig::validate() const
     if (i > 0 && schedule[i].level > schedule[i - 1].level)
       os << "the schedule must go from coarse to fine; ";
   }
+  if (!(depth_filter_process_noise >= 0.0) || !(depth_filter_process_noise <= 10.0) ||
+      !(depth_filter_inflation > 0.0) || !std::isfinite(depth_filter_inflation) || !(depth_filter_prior > 0.0) ||
+      !std::isfinite(depth_filter_prior) || !(depth_filter_floor >= 0.0) || !std::isfinite(depth_filter_floor))
+    os << "depth_filter_process_noise must be in [0, 10], depth_filter_inflation and depth_filter_prior > 0, "
+          "depth_filter_floor >= 0; ";
   if (!(prior_sigma_translation > 0.0) || !(prior_sigma_rotation > 0.0))
     os << "prior sigmas must be > 0; ";
   if (border_px < 1)
@@ -133,7 +161,9 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     moments_->layout.resize(static_cast<size_t>(levels));
     moments_->band.resize(static_cast<size_t>(threads_));
   }
-  prepareBasis();
+  prepareBasis(false);
+  if (config_.depth_filter && std::any_of(basis_.dofs().begin(), basis_.dofs().end(), isTranslation))
+    depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)
     if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
@@ -147,7 +177,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   }
 }
 
-void EgomotionEstimator::prepareBasis()
+void EgomotionEstimator::prepareBasis(bool keep_geometry)
 {
   // Per-pixel bases (h·w·2K floats) only for the direct sum, and per-level data only for the
   // levels the schedule uses: the moment path reads the grid's nodes instead.
@@ -167,6 +197,7 @@ void EgomotionEstimator::prepareBasis()
       int bw = 0, bh = 0;
       basis_.sampleLevel(l, level_basis_[static_cast<size_t>(l)], bw, bh);
     }
+    // The basis uncertainty per pixel: bilinear between the nodes, as BasisFlowField::sampleRelVar.
     auto& rv = level_relvar_[static_cast<size_t>(l)];
     if (basis_.translation_rel_var.empty())
       rv.clear();
@@ -174,21 +205,50 @@ void EgomotionEstimator::prepareBasis()
     {
       rv.resize(static_cast<size_t>(w) * h);
       const double s = std::ldexp(1.0, l);
+      const int cols = basis_.gridCols(), rows = basis_.gridRows();
+      auto locate = [s](int p, double step, int n, int& cell, float& t) {
+        const double g = std::clamp(((p + 0.5) * s - 0.5) / step, 0.0, n - 1.0);
+        cell = std::min(static_cast<int>(g), n - 2);
+        t = static_cast<float>(g - cell);
+      };
+      std::vector<int>& ci = relvar_col_cell_;
+      std::vector<float>& ca = relvar_col_a_;
+      ci.resize(static_cast<size_t>(w));  // the finest level comes last: no growth after the first basis
+      ca.resize(static_cast<size_t>(w));
+      for (int c = 0; c < w; ++c)
+        locate(c, basis_.nodeX(1), cols, ci[static_cast<size_t>(c)], ca[static_cast<size_t>(c)]);
+      const float* nv = basis_.translation_rel_var.data();
       for (int r = 0; r < h; ++r)
+      {
+        int rj = 0;
+        float b = 0.f;
+        locate(r, basis_.nodeY(1), rows, rj, b);
+        const float* p0 = nv + static_cast<size_t>(rj) * cols;
+        const float* p1 = p0 + cols;
+        float* o = &rv[static_cast<size_t>(r) * w];
         for (int c = 0; c < w; ++c)
-          rv[static_cast<size_t>(r) * w + c] = basis_.sampleRelVar((c + 0.5) * s - 0.5, (r + 0.5) * s - 0.5);
+        {
+          const int i = ci[static_cast<size_t>(c)];
+          const float a = ca[static_cast<size_t>(c)];
+          o[c] = (1 - a) * (1 - b) * p0[i] + a * (1 - b) * p0[i + 1] + (1 - a) * b * p1[i] + a * b * p1[i + 1];
+        }
+      }
     }
   }
   if (config_.moment_accumulation)
   {
-    // Working memory for every level of the schedule and every band; kept when the basis changes.
-    for (const auto& step : config_.schedule)
-      moments_->layout[static_cast<size_t>(step.level)].w = 0;
+    // Working memory for every level of the schedule and every band, allocated once; a new
+    // basis of the same grid only refreshes the layouts' basis values.
     for (const auto& step : config_.schedule)
     {
       detail::MomentLayout& L = moments_->layout[static_cast<size_t>(step.level)];
-      if (L.w == 0)
-        L.build(basis_, step.level, config_.basis_block_px);
+      if (L.w != 0)
+      {
+        if (keep_geometry)
+          L.setNodes(basis_);
+        continue;
+      }
+      L.build(basis_, step.level, config_.basis_block_px);
       for (auto& b : moments_->band)
         b.resize(L);
       moments_->np.reserve(L.sums(true));  // never shrinks: the largest of the levels
@@ -198,13 +258,28 @@ void EgomotionEstimator::prepareBasis()
   }
 }
 
+EgomotionEstimator::~EgomotionEstimator() = default;
+EgomotionEstimator::EgomotionEstimator(EgomotionEstimator&&) noexcept = default;
+EgomotionEstimator& EgomotionEstimator::operator=(EgomotionEstimator&&) noexcept = default;
+
 void EgomotionEstimator::setBasis(BasisFlowField basis)
 {
   if (basis.imageWidth() != basis_.imageWidth() || basis.imageHeight() != basis_.imageHeight() ||
       basis.gridCols() != basis_.gridCols() || basis.gridRows() != basis_.gridRows() || basis.dofs() != basis_.dofs())
     throw std::invalid_argument("setBasis needs a basis of the same image size, grid and DOF");
   basis_ = std::move(basis);
-  prepareBasis();
+  if (depth_)
+    depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
+  prepareBasis(true);
+}
+
+void EgomotionEstimator::resetDepth()
+{
+  if (!depth_)
+    return;
+  depth_->reset();
+  depth_->writeBasis(basis_);
+  prepareBasis(true);
 }
 
 namespace
@@ -666,6 +741,14 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
   {
     out.covariance = prior.inverse();
   }
+  if (depth_)
+  {
+    // The next frame's basis follows the depth this pair measured (a flagged pair only makes
+    // the map less certain).
+    depth_->update(prev, cur, out);
+    depth_->writeBasis(basis_);
+    prepareBasis(true);
+  }
   return out;
 }
 
@@ -806,6 +889,16 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.process_noise_translation = static_cast<double>(n);
     else if (key == "process_noise_rotation")
       c.process_noise_rotation = static_cast<double>(n);
+    else if (key == "depth_filter")
+      c.depth_filter = static_cast<int>(n) != 0;
+    else if (key == "depth_filter_process_noise")
+      c.depth_filter_process_noise = static_cast<double>(n);
+    else if (key == "depth_filter_inflation")
+      c.depth_filter_inflation = static_cast<double>(n);
+    else if (key == "depth_filter_prior")
+      c.depth_filter_prior = static_cast<double>(n);
+    else if (key == "depth_filter_floor")
+      c.depth_filter_floor = static_cast<double>(n);
     else
       throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
   }

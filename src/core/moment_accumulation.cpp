@@ -153,27 +153,21 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
     for (int k = 0; k < 5; ++k)
       col_weights[static_cast<size_t>(k * cw + c)] = wt[k];
   }
-  const float inv_s = static_cast<float>(1.0 / s);
-  nodes = basis.data();
-  for (float& v : nodes)
-    v *= inv_s;
-  const size_t S = static_cast<size_t>(momentCombineStride(cols));
-  w_soa.assign(static_cast<size_t>(rows) * 2 * k * S, 0.0);
-  for (int j = 0; j < rows; ++j)
-    for (int i = 0; i < cols; ++i)
-      for (int d = 0; d < k; ++d)
-        for (int c = 0; c < 2; ++c)
-          w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * S + 1 + i] =
-              nodes[(static_cast<size_t>(j) * cols + i) * 2 * k + 2 * d + c];
+  this->level = level;
   this->block_px = block_px;
   bcols = brows = bstride = 0;
   col_block.clear();
   row_block.clear();
   block_begin.clear();
+  block_cx.clear();
+  block_cy.clear();
   block_w.clear();
   block_w_soa.clear();
   if (block_px <= 0)
+  {
+    setNodes(basis);
     return;
+  }
   // Each cell's pixels along an axis (contiguous, as the cell index grows with the pixel) split
   // into the fewest near-equal runs of at most block_px; each run's centre in this level's pixels.
   auto split = [block_px](const std::vector<int>& cell_of, std::vector<int>& block_of, std::vector<int>& begin,
@@ -198,14 +192,33 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
     }
     begin.push_back(n);
   };
-  std::vector<double> cx, cy;
   std::vector<int> row_begin;
-  split(col_cell, col_block, block_begin, cx);
-  split(row_cell, row_block, row_begin, cy);
-  bcols = static_cast<int>(cx.size());
-  brows = static_cast<int>(cy.size());
+  split(col_cell, col_block, block_begin, block_cx);
+  split(row_cell, row_block, row_begin, block_cy);
+  bcols = static_cast<int>(block_cx.size());
+  brows = static_cast<int>(block_cy.size());
+  bstride = blockStride(bcols * brows);
+  setNodes(basis);
+}
+
+void MomentLayout::setNodes(const BasisFlowField& basis)
+{
+  const double s = std::ldexp(1.0, level);
+  const float inv_s = static_cast<float>(1.0 / s);
+  nodes = basis.data();
+  for (float& v : nodes)
+    v *= inv_s;
+  const size_t S = static_cast<size_t>(momentCombineStride(cols));
+  w_soa.assign(static_cast<size_t>(rows) * 2 * k * S, 0.0);
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+      for (int d = 0; d < k; ++d)
+        for (int c = 0; c < 2; ++c)
+          w_soa[(static_cast<size_t>(j) * 2 * k + c * k + d) * S + 1 + i] =
+              nodes[(static_cast<size_t>(j) * cols + i) * 2 * k + 2 * d + c];
+  if (block_px <= 0)
+    return;
   const int nb = bcols * brows;
-  bstride = blockStride(nb);
   block_w.resize(static_cast<size_t>(nb) * 2 * k);
   block_w_soa.assign(static_cast<size_t>(2 * k) * bstride, 0.0);
   for (int j = 0; j < brows; ++j)
@@ -213,7 +226,7 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
     {
       const int n = j * bcols + i;
       float* o = &block_w[static_cast<size_t>(n) * 2 * k];
-      basis.sample((cx[static_cast<size_t>(i)] + 0.5) * s - 0.5, (cy[static_cast<size_t>(j)] + 0.5) * s - 0.5, o);
+      basis.sample((block_cx[static_cast<size_t>(i)] + 0.5) * s - 0.5, (block_cy[static_cast<size_t>(j)] + 0.5) * s - 0.5, o);
       for (int q = 0; q < 2 * k; ++q)
         o[q] *= inv_s;
       for (int d = 0; d < k; ++d)

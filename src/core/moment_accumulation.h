@@ -37,6 +37,7 @@ namespace detail
 /// Grid geometry of one pyramid level.
 struct MomentLayout
 {
+  int level = 0;
   int w = 0, h = 0;        ///< level image size
   int cols = 0, rows = 0;  ///< grid nodes
   int k = 0;
@@ -54,9 +55,13 @@ struct MomentLayout
   int bstride = 0;                      ///< blockStride(bcols·brows)
   std::vector<int> col_block, row_block;  ///< block index of each column and row
   std::vector<int> block_begin;         ///< first column of each block column (bcols, + end)
+  std::vector<double> block_cx, block_cy;  ///< block centres along a row and a column, this level's pixels
   std::vector<float> block_w;           ///< bcols·brows·2K: W at each block's centre, this level's pixels
   std::vector<double> block_w_soa;      ///< the same, K rows of u and K of v, of stride bstride
   void build(const BasisFlowField& basis, int level, int block_px = 0);
+  /// Refreshes the basis values (nodes, w_soa, block_w, block_w_soa) from a basis of the same
+  /// image size and grid, keeping the geometry.
+  void setNodes(const BasisFlowField& basis);
   /// Floats of a band's cell (block) sums, with or without the gain's sums.
   size_t sums(bool gain) const;
   /// The per-pixel basis (h·w·2K, as BasisFlowField::sampleLevel) with W constant per block:

@@ -51,7 +51,8 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --grid CxR         basis grid nodes of the analytic basis (default 33x33)
 )";
 
-const std::vector<std::string> kMethods = { "hfr_egomotion", "orb_essential", "klt_basis_ls", "zero_motion" };
+const std::vector<std::string> kMethods = { "hfr_egomotion", "hfr_fixed_basis", "orb_essential", "klt_basis_ls",
+                                            "zero_motion" };
 /// Run only when asked for (--methods): it reads the depth images.
 const std::string kTrueDepth = "hfr_true_depth";
 
@@ -257,10 +258,14 @@ int main(int argc, char** argv)
     {
       MethodRun& run = runs[m];
       cli::Progress progress(m, static_cast<int>(pairs.size()));
-      if (m == "hfr_egomotion")
+      if (m == "hfr_egomotion" || m == "hfr_fixed_basis")
       {
-        EgomotionEstimator estimator(basis, config);
-        runEstimator(estimator, config, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, run, progress);
+        // hfr_fixed_basis: the same without depth feedback, the basis as given all along.
+        EstimatorConfig c = config;
+        if (m == "hfr_fixed_basis")
+          c.depth_filter = false;
+        EgomotionEstimator estimator(basis, c);
+        runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, run, progress);
       }
       else if (m == kTrueDepth)
       {
@@ -270,6 +275,7 @@ int main(int argc, char** argv)
         EstimatorConfig tc = args.has("config") ? config : EstimatorConfig::forFrameRate(fps, true);
         if (args.has("schedule"))
           tc.schedule = config.schedule;
+        tc.depth_filter = false;  // the depth images are the depth
         EgomotionEstimator first(basis, tc);
         std::unique_ptr<EgomotionEstimator> e;
         int without_depth = 0;
@@ -335,7 +341,7 @@ int main(int argc, char** argv)
       const MethodRun& run = runs[m];
       const PairScores s = scorePairs(run.est, truth, run.ms, 0.005, m == "zero_motion");
       JsonObject j = toJson(s);
-      if (m == "hfr_egomotion" || m == kTrueDepth)
+      if (m == "hfr_egomotion" || m == "hfr_fixed_basis" || m == kTrueDepth)
       {
         int flagged = 0;
         for (int v : run.valid)
