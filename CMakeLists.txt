@@ -148,6 +148,7 @@ if(CATKIN_ENABLE_TESTING)
     test/test_robustness.cpp
     test/test_learner.cpp
     test/test_dataset_readers.cpp
+    test/test_depth_filter.cpp
     test/test_main.cpp
   )
   target_link_libraries(test_core hfr_egomotion_core)

@@ -36,5 +36,10 @@ egomotion:
   process_noise_rotation: 0.0     # rad/s per √s; 0 = off
   threads: 1               # row-band threads of the estimator (0: all cores), 0..16
   basis_block_px: 8        # basis W constant over blocks of at most 8×8 px (0: bilinear), 0..64
+  depth_filter: false      # depth feedback: the translational basis follows the scene's filtered depth
+  depth_filter_process_noise: 0.1  # relative std added per frame to a node's inverse depth, [0, 10]
+  depth_filter_inflation: 9.0      # measurement variance factor (correlated pixels), > 0
+  depth_filter_prior: 2.0          # relative std of the starting basis's depth, > 0
+  depth_filter_floor: 0.3          # relative std of each node's depth the basis keeps, >= 0
   expected_min_rate: 100.0 # Hz, diagnostics
   expected_max_rate: 200.0

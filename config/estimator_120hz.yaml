@@ -48,3 +48,17 @@ accumulation: moments
 # centre (5 sums per pixel; as accurate on the demo's training sequence and 7-Scenes frames
 # 0-349, README). 0..64.
 basis_block_px: 8
+# Depth feedback: after each estimate the scene's inverse depth per node of the basis grid is
+# measured from the brightness residual at the schedule's finest level and fused over time (a
+# Kalman filter per node; the map moves with the estimated motion), and the next frame's
+# translational basis follows it; its mean scale stays the starting basis's. 0 or 1. At 30 Hz
+# it took the rotation median on 7-Scenes frames 0-349 from 0.180 to 0.121 deg (README).
+depth_filter: 0
+# Relative std added to a node's inverse depth per frame (>= 0, at most 10): how fast the map
+# forgets; the variance factor of a node's measurement for the correlation of neighbouring
+# pixels (> 0); the relative std of the starting basis's depth (> 0); the relative std of each
+# node's depth the basis keeps at least (>= 0), added to the basis uncertainty.
+depth_filter_process_noise: 0.1
+depth_filter_inflation: 9.0
+depth_filter_prior: 2.0
+depth_filter_floor: 0.3

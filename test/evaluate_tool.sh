@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # scripts/evaluate as a user runs it, on a sequence the package renders (30 Hz, 6 DOF) with one
-# frame repeated: the JSON must hold the four methods with the documented keys, count the
+# frame repeated: the JSON must hold the five methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
 # rotation. The plots must be written. The hfr_true_depth reference beats the constant-depth
-# basis where the scene has depth, goes on over an unreadable depth image, and is refused
-# without depth images. Then --train-frames: learned on other frames, and
-# refused when they overlap the evaluated ones; the saved basis given back with --basis gives the
+# basis (hfr_fixed_basis) where the scene has depth, goes on over an unreadable depth image, and
+# is refused without depth images. Then --train-frames: learned on other frames, and refused
+# when they overlap the evaluated ones; the saved basis given back with --basis gives the
 # same figures. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
 set -uo pipefail
@@ -27,7 +27,8 @@ j = json.load(open(sys.argv[1]))
 keys = ["frames", "rotation_error_deg_median", "rotation_error_deg_mean", "rotation_error_deg_rmse",
         "rotation_fail_fraction", "translation_direction_deg_median", "translation_rmse_mm",
         "ms_per_frame_median"]
-assert set(j["methods"]) == {"hfr_egomotion", "orb_essential", "klt_basis_ls", "zero_motion"}, j["methods"].keys()
+assert set(j["methods"]) == {"hfr_egomotion", "hfr_fixed_basis", "orb_essential", "klt_basis_ls", "zero_motion"}, \
+    j["methods"].keys()
 for name, m in j["methods"].items():
     missing = [k for k in keys if k not in m]
     assert not missing, (name, missing)
@@ -47,7 +48,7 @@ PY
     --width 256 --height 192 --seed 5 > /dev/null
   echo "not a png" > "$tmp/deep/depth/000007.png"  # one unreadable depth image: the last basis again
   "$root/scripts/evaluate" "$tmp/deep" --format render --json "$tmp/deep.json" \
-    --methods hfr_egomotion,hfr_true_depth,zero_motion 2> "$tmp/deep.txt"
+    --methods hfr_egomotion,hfr_fixed_basis,hfr_true_depth,zero_motion 2> "$tmp/deep.txt"
   grep -q "hfr_true_depth: 1 frames without a readable, valid depth image kept the previous basis" "$tmp/deep.txt"
   if "$root/scripts/evaluate" "$tmp/seq" --format render --json "$tmp/nodepth.json" \
       --methods hfr_true_depth 2> "$tmp/nodepth.txt"; then
@@ -57,12 +58,16 @@ PY
   /usr/bin/python3 - "$tmp/deep.json" <<'PY'
 import json, sys
 m = json.load(open(sys.argv[1]))["methods"]
-h, d = m["hfr_egomotion"], m["hfr_true_depth"]
-assert d["translation_rmse_mm"] < 0.6 * h["translation_rmse_mm"], (d, h)
-assert d["rotation_error_deg_median"] < h["rotation_error_deg_median"], (d, h)
+h, f, d = m["hfr_egomotion"], m["hfr_fixed_basis"], m["hfr_true_depth"]
+assert d["translation_rmse_mm"] < 0.6 * f["translation_rmse_mm"], (d, f)
+assert d["rotation_error_deg_median"] < f["rotation_error_deg_median"], (d, f)
 print("hfr_true_depth: rotation median %.3f deg, translation rmse %.2f mm (constant depth %.3f, %.2f)"
-      % (d["rotation_error_deg_median"], d["translation_rmse_mm"], h["rotation_error_deg_median"],
-         h["translation_rmse_mm"]))
+      % (d["rotation_error_deg_median"], d["translation_rmse_mm"], f["rotation_error_deg_median"],
+         f["translation_rmse_mm"]))
+# hfr_egomotion (the 30 Hz set's depth feedback) is reported, not compared: 23 pairs are the
+# time its map takes to form (test_depth_filter.cpp measures it on a longer sequence).
+print("depth feedback: rotation median %.3f deg, translation rmse %.2f mm"
+      % (h["rotation_error_deg_median"], h["translation_rmse_mm"]))
 PY
   # Learning the translational bases on other frames of the same drive first (a corridor: the
   # structure a learned basis captures stays the same along the drive).

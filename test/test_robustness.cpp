@@ -161,7 +161,12 @@ TEST(Robustness, ConfigurationKeysAreReadAndChecked)
   EXPECT_EQ(formatSchedule(slow.schedule), "2:3,1:3");
   EXPECT_EQ(slow.loss, RobustLoss::Cauchy);
   EXPECT_TRUE(slow.gain_compensation);
+  EXPECT_TRUE(slow.depth_filter);
+  EXPECT_FALSE(EstimatorConfig::forFrameRate(120.0).depth_filter);
   EXPECT_TRUE(slow.validate().empty());
+  c = EstimatorConfig();
+  c.depth_filter_floor = -0.1;
+  EXPECT_NE(c.validate().find("depth_filter"), std::string::npos);
 }
 
 TEST(Evaluation, PairScoresFollowTheirDefinitions)

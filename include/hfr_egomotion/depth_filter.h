@@ -69,6 +69,8 @@ public:
 
 private:
   void measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  /// h_, b_: per node, Σ w g²/J and −Σ w g r/J of the pixels nearest to it.
+  void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
   void move(const MotionEstimate& e);
   void holdMean();
   void prepareLevel(int w, int h);

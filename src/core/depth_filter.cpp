@@ -14,13 +14,13 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   : start_(start), config_(config)
 {
   const NodeDepthFilterConfig& c = config_;
+  const double sum = c.sigma_intensity + c.sigma_flow_px + c.loss_scale + c.measurement_inflation +
+                     c.process_rel_sigma + c.prior_rel_sigma + c.basis_rel_sigma_floor + c.min_gradient;
   if (c.level < 0 || c.level > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
       !(c.measurement_inflation > 0.0) || !(c.process_rel_sigma >= 0.0) || !(c.prior_rel_sigma > 0.0) ||
-      !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(c.min_gradient +c.sigma_intensity + c.sigma_flow_px + c.loss_scale +
-                                                              c.measurement_inflation + c.process_rel_sigma +
-                                                              c.prior_rel_sigma + c.basis_rel_sigma_floor))
-    throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; sigmas, scale and inflation "
-                                "positive and finite)");
+      !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
+    throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; sigma_intensity, loss_scale, "
+                                "measurement_inflation and prior_rel_sigma > 0; the others >= 0; all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
   if (trans_.empty())
@@ -87,7 +87,9 @@ void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, 
   const int l = config_.level;
   const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
                       l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
-                      prev.level(l).blurred.size() == cur.level(l).blurred.size();
+                      prev.level(l).blurred.size() == cur.level(l).blurred.size() &&
+                      prev.level(l).blurred.cols == (start_.imageWidth() >> l) &&
+                      prev.level(l).blurred.rows == (start_.imageHeight() >> l);
   if (usable)
   {
     measure(prev.level(l), cur.level(l), e);
@@ -121,12 +123,10 @@ void NodeDepthFilter::prepareLevel(int w, int h)
   axis(h, start_.gridRows(), start_.nodeY(1), row_taps_);
 }
 
-void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
 {
-  const int w = prev.blurred.cols, h = prev.blurred.rows;
+  const int w = prev.blurred.cols, h = prev.blurred.rows;  // the basis's size at this level (update)
   const double s = std::ldexp(1.0, config_.level);
-  if (w != (start_.imageWidth() >> config_.level) || h != (start_.imageHeight() >> config_.level))
-    return;  // frames of another size than the basis's: nothing to measure
   prepareLevel(w, h);
   const int cols = start_.gridCols(), rows = start_.gridRows();
   // Per node, in this level's pixels: the flow of the estimate with the current map (U) and the
@@ -150,6 +150,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     }
   h_.assign(f_.size(), 0.0);
   b_.assign(f_.size(), 0.0);
+
   row_uv_.resize(static_cast<size_t>(cols) * 4);
   const float su2 = static_cast<float>(std::pow(config_.sigma_flow_px / s, 2));
   const float si2 = static_cast<float>(config_.sigma_intensity * config_.sigma_intensity);
@@ -170,6 +171,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
       row_uv_[static_cast<size_t>(q)] = (1.f - b) * n0[q] + b * n1[q];
     double* hr = &h_[static_cast<size_t>(rt.nearest) * cols];
     double* br = &b_[static_cast<size_t>(rt.nearest) * cols];
+
     for (int c = border; c < w - border; ++c)
     {
       const float dx = gxr[c], dy = gyr[c];
@@ -191,10 +193,15 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
       br[ct.nearest] -= wj * g * res;
     }
   }
+}
+
+void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+{
+  accumulate(prev, cur, e);
   for (size_t n = 0; n < f_.size(); ++n)
   {
     if (!(h_[n] > 0.0) || !std::isfinite(b_[n]))
-      continue;
+      continue;  // no textured pixel, or no translation that moves this node's pixels
     const double z = f_[n] + b_[n] / h_[n];
     const double R = config_.measurement_inflation / h_[n];
     if ((z - f_[n]) * (z - f_[n]) > 9.0 * (var_[n] + R))

@@ -226,7 +226,8 @@ void MomentLayout::setNodes(const BasisFlowField& basis)
     {
       const int n = j * bcols + i;
       float* o = &block_w[static_cast<size_t>(n) * 2 * k];
-      basis.sample((block_cx[static_cast<size_t>(i)] + 0.5) * s - 0.5, (block_cy[static_cast<size_t>(j)] + 0.5) * s - 0.5, o);
+      const double x = (block_cx[static_cast<size_t>(i)] + 0.5) * s - 0.5;
+      basis.sample(x, (block_cy[static_cast<size_t>(j)] + 0.5) * s - 0.5, o);
       for (int q = 0; q < 2 * k; ++q)
         o[q] *= inv_s;
       for (int d = 0; d < k; ++d)

@@ -1,5 +1,7 @@
 #include "egomotion_ros.h"
 
+#include "hfr_egomotion/depth_filter.h"
+
 #include <chrono>
 #include <cmath>
 
@@ -54,6 +56,11 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param("process_noise_rotation", config_.process_noise_rotation, config_.process_noise_rotation);
   pnh_.param("threads", config_.threads, config_.threads);
   pnh_.param("basis_block_px", config_.basis_block_px, config_.basis_block_px);
+  pnh_.param("depth_filter", config_.depth_filter, config_.depth_filter);
+  pnh_.param("depth_filter_process_noise", config_.depth_filter_process_noise, config_.depth_filter_process_noise);
+  pnh_.param("depth_filter_inflation", config_.depth_filter_inflation, config_.depth_filter_inflation);
+  pnh_.param("depth_filter_prior", config_.depth_filter_prior, config_.depth_filter_prior);
+  pnh_.param("depth_filter_floor", config_.depth_filter_floor, config_.depth_filter_floor);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
   const std::string err = config_.validate();
@@ -101,12 +108,16 @@ void EgomotionRos::restart()
   prev_.reset();
   if (motion_prior_)
     motion_prior_->reset();
+  if (estimator_)
+    estimator_->resetDepth();  // the map was in the camera of a frame the next pair does not follow
   ++restarts_;
 }
 
 bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)
 {
   prev_.reset();
+  if (estimator_)
+    estimator_->resetDepth();
   pose_ = Eigen::Isometry3d::Identity();
   pose_cov_.setZero();
   path_.clear();
@@ -433,6 +444,8 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("restarts (first frame, time jump)", restarts_);
   stat.add("duplicate frames (skipped)", duplicates_);
   stat.add("processing time (ms)", last_ms_);
+  if (estimator_ && estimator_->depthFilter())
+    stat.add("depth feedback: share of grid nodes measured", estimator_->depthFilter()->measuredFraction());
   if (!latencies_ms_.empty())
   {
     std::vector<double> l = latencies_ms_;
