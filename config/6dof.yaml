@@ -14,6 +14,7 @@ egomotion:
   translation_model: constant_depth  # constant_depth or ground_plane (floor under base_link)
   assumed_depth: 2.0       # m, constant_depth scene, > 0
   max_range: 10.0          # m, ground_plane: rays above the horizon see this far, > 0
+  depth_spread: 0.0        # relative std of the analytic scene's inverse depth (basis uncertainty), >= 0
   grid_cols: 33            # basis grid nodes, 2..1024
   grid_rows: 33
   # camera_mount: [0.15, 0.0, 0.4, 0.0]  # forward, left, up (m), pitch down (deg); default: tf

@@ -30,6 +30,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param<std::string>("translation_model", translation_model_, "constant_depth");
   pnh_.param("assumed_depth", assumed_depth_, 2.0);
   pnh_.param("max_range", max_range_, 10.0);
+  pnh_.param("depth_spread", depth_spread_, 0.0);
   pnh_.param("grid_cols", grid_cols_, 33);
   pnh_.param("grid_rows", grid_rows_, 33);
   pnh_.param<std::string>("base_frame", base_frame_, "base_link");
@@ -68,6 +69,8 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
     throw std::invalid_argument("invalid estimator parameters: " + err);
   if (translation_model_ != "constant_depth" && translation_model_ != "ground_plane")
     throw std::invalid_argument("~translation_model must be constant_depth or ground_plane");
+  if (!(depth_spread_ >= 0.0) || !std::isfinite(depth_spread_))
+    throw std::invalid_argument("~depth_spread must be >= 0 and finite");
   if (!(assumed_depth_ > 0.0) || !(max_range_ > 0.0) || grid_cols_ < 2 || grid_rows_ < 2 || grid_cols_ > 1024 ||
       grid_rows_ > 1024 || path_max_poses_ < 0 || !(unestimated_variance_ > 0.0) || !(min_freq_ > 0.0) ||
       !(max_freq_ >= min_freq_))
@@ -213,6 +216,9 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
                                                             : constantInverseDepth(assumed_depth_);
       basis = BasisFlowField::analytic(cam, T_bc, dofs_, grid_cols_, grid_rows_, rho,
                                        "analytic, " + translation_model_ + " (ROS parameters)");
+      if (depth_spread_ > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
+        basis.translation_rel_var.assign(static_cast<size_t>(grid_cols_) * grid_rows_,
+                                         static_cast<float>(depth_spread_ * depth_spread_));
     }
     estimator_.reset(new EgomotionEstimator(basis.resampled(d), config_));
     motion_prior_.reset(new MotionPrior(estimator_->basis().dofs(), config_, estimator_->defaultPriorInformation()));

@@ -46,6 +46,7 @@ private:
   std::string basis_file_, base_frame_, odom_frame_, translation_model_;
   std::vector<Dof> dofs_;
   double assumed_depth_ = 2.0, max_range_ = 10.0, unestimated_variance_ = 1e6;
+  double depth_spread_ = 0.0;  ///< relative std of the analytic scene's inverse depth (0: none)
   int grid_cols_ = 33, grid_rows_ = 33, path_max_poses_ = 1000;
   bool publish_tf_ = true, debug_pointers_ = false, have_mount_ = false;
   Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();

@@ -261,7 +261,13 @@ int main(int argc, char** argv)
     core(f1024, pioneerDofs(), hz120, "core_1024_k3_1thread_ms_median", "core 1024x1024, K=3, 1 thread", 1);
     core(f1024, allDofs(), hz120, "core_1024_k6_allthreads_ms_median", "core 1024x1024, K=6, all threads", threads);
     core(f640, allDofs(), hz30, "core_640x480_evaluation_config_ms_median",
-         "core 640x480, K=6, evaluation's 30 Hz set (" + formatSchedule(hz30.schedule) + ", Cauchy, gain)", 1);
+         "core 640x480, K=6, evaluation's 30 Hz set (" + formatSchedule(hz30.schedule) +
+             ", Cauchy, gain, depth feedback)",
+         1);
+    EstimatorConfig hz30_fixed = hz30;
+    hz30_fixed.depth_filter = false;
+    core(f640, allDofs(), hz30_fixed, "core_640x480_evaluation_config_fixed_basis_ms_median",
+         "core 640x480, K=6, the same without depth feedback", 1);
     // Each instruction set the accumulation is built for and this CPU runs (simd.h); the
     // figures above use the default, the widest.
     const std::string default_target = simdTarget();
