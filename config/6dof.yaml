@@ -42,5 +42,6 @@ egomotion:
   depth_filter_inflation: 9.0      # measurement variance factor (correlated pixels), > 0
   depth_filter_prior: 2.0          # relative std of the starting basis's depth, > 0
   depth_filter_floor: 0.3          # relative std of each node's depth the basis keeps, >= 0
+  depth_filter_pixel_step: 1       # every n-th row and column of the level measured, 1..8
   expected_min_rate: 100.0 # Hz, diagnostics
   expected_max_rate: 200.0

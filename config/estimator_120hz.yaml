@@ -52,13 +52,19 @@ basis_block_px: 8
 # measured from the brightness residual at the schedule's finest level and fused over time (a
 # Kalman filter per node; the map moves with the estimated motion), and the next frame's
 # translational basis follows it; its mean scale stays the starting basis's. 0 or 1. At 30 Hz
-# it took the rotation median on 7-Scenes frames 0-349 from 0.180 to 0.121 deg (README).
+# it took the rotation median on 7-Scenes frames 0-349 from 0.180 to 0.121 deg (README). Off in
+# this set: on the demo's 120 Hz corridor with its learned basis it made the rotation / forward
+# rmse_rel 0.0457 / 0.0302 against 0.0384 / 0.0231.
 depth_filter: 0
 # Relative std added to a node's inverse depth per frame (>= 0, at most 10): how fast the map
 # forgets; the variance factor of a node's measurement for the correlation of neighbouring
 # pixels (> 0); the relative std of the starting basis's depth (> 0); the relative std of each
-# node's depth the basis keeps at least (>= 0), added to the basis uncertainty.
+# node's depth the basis keeps at least (>= 0), added to the basis uncertainty; every n-th row
+# and column of the level measured (1..8: 2 measures a quarter of the pixels, about a quarter of
+# the filter's time; on 7-Scenes frames 0-349 with inflation 3 it gave 0.123 deg / 21.3 deg /
+# 6.35 mm against 0.121 / 21.4 / 6.22 for 1 and 9, README).
 depth_filter_process_noise: 0.1
 depth_filter_inflation: 9.0
 depth_filter_prior: 2.0
 depth_filter_floor: 0.3
+depth_filter_pixel_step: 1

@@ -58,8 +58,12 @@ depth_filter: 1
 # Relative std added to a node's inverse depth per frame (>= 0, at most 10): how fast the map
 # forgets; the variance factor of a node's measurement for the correlation of neighbouring
 # pixels (> 0); the relative std of the starting basis's depth (> 0); the relative std of each
-# node's depth the basis keeps at least (>= 0), added to the basis uncertainty.
+# node's depth the basis keeps at least (>= 0), added to the basis uncertainty; every n-th row
+# and column of the level measured (1..8: 2 measures a quarter of the pixels, about a quarter of
+# the filter's time; on 7-Scenes frames 0-349 with inflation 3 it gave 0.123 deg / 21.3 deg /
+# 6.35 mm against 0.121 / 21.4 / 6.22 for 1 and 9, README).
 depth_filter_process_noise: 0.1
 depth_filter_inflation: 9.0
 depth_filter_prior: 2.0
 depth_filter_floor: 0.3
+depth_filter_pixel_step: 1

@@ -207,8 +207,18 @@ TEST(Estimator, BadParametersAreRefusedWithAReason)
     EXPECT_NE(std::string(e.what()).find("sigma_flw_px"), std::string::npos);
   }
   const std::string q = testing::TempDir() + "/good_params.yaml";
-  std::ofstream(q) << "%YAML:1.0\nsigma_intensity: 0.03\nschedule: \"2:2,1:2,0:1\"\n";
+  std::ofstream(q) << "%YAML:1.0\nsigma_intensity: 0.03\nschedule: \"2:2,1:2,0:1\"\ndepth_filter: 1\n"
+                       "depth_filter_process_noise: 0.2\ndepth_filter_inflation: 4.0\ndepth_filter_prior: 1.5\n"
+                       "depth_filter_floor: 0.1\ndepth_filter_pixel_step: 2\n";
   const EstimatorConfig ok = loadEstimatorConfig(q);
   EXPECT_DOUBLE_EQ(ok.sigma_intensity, 0.03);
   EXPECT_EQ(formatSchedule(ok.schedule), "2:2,1:2,0:1");
+  EXPECT_TRUE(ok.depth_filter);
+  EXPECT_DOUBLE_EQ(ok.depth_filter_process_noise, 0.2);
+  EXPECT_DOUBLE_EQ(ok.depth_filter_inflation, 4.0);
+  EXPECT_DOUBLE_EQ(ok.depth_filter_prior, 1.5);
+  EXPECT_DOUBLE_EQ(ok.depth_filter_floor, 0.1);
+  EXPECT_EQ(ok.depth_filter_pixel_step, 2);
+  std::ofstream(q) << "%YAML:1.0\ndepth_filter_pixel_step: 0\n";
+  EXPECT_THROW(loadEstimatorConfig(q), std::invalid_argument);
 }

@@ -34,6 +34,7 @@ struct NodeDepthFilterConfig
   double prior_rel_sigma = 2.0;         ///< relative std of the starting inverse depth
   double basis_rel_sigma_floor = 0.3;   ///< relative std the basis keeps at least per node
   double min_gradient = 2.0 / 255.0;    ///< |∇I| below which a pixel is skipped (no depth information)
+  int pixel_step = 1;                   ///< every pixel_step-th row and column of the level is measured
 };
 
 /// Per-node inverse-depth filter on the grid of a translational basis. Not thread-safe.
@@ -91,7 +92,9 @@ private:
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
   int level_w_ = 0, level_h_ = 0;
-  std::vector<Tap> col_taps_, row_taps_;
+  std::vector<Tap> row_taps_;
+  std::vector<int> col_node_, near_begin_;  ///< per column its cell; per node its first nearest column (+ end)
+  std::vector<float> col_frac_;
   std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): U and V flows
 };
 }  // namespace hfr_egomotion

@@ -90,6 +90,7 @@ struct EstimatorConfig
   double depth_filter_inflation = 9.0;      ///< measurement variance factor (correlated pixels)
   double depth_filter_prior = 2.0;          ///< relative std of the starting basis's inverse depth
   double depth_filter_floor = 0.3;          ///< relative std of each node's depth the basis keeps at least
+  int depth_filter_pixel_step = 1;          ///< every n-th row and column of the level is measured
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held

@@ -10,16 +10,21 @@
 
 namespace hfr_egomotion
 {
+namespace
+{
+constexpr int kBorder = 2;  ///< pixels left out at each border of the measured level
+}  // namespace
+
 NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
   : start_(start), config_(config)
 {
   const NodeDepthFilterConfig& c = config_;
   const double sum = c.sigma_intensity + c.sigma_flow_px + c.loss_scale + c.measurement_inflation +
                      c.process_rel_sigma + c.prior_rel_sigma + c.basis_rel_sigma_floor + c.min_gradient;
-  if (c.level < 0 || c.level > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
+  if (c.level < 0 || c.level > 8 || c.pixel_step < 1 || c.pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
       !(c.measurement_inflation > 0.0) || !(c.process_rel_sigma >= 0.0) || !(c.prior_rel_sigma > 0.0) ||
       !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
-    throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; sigma_intensity, loss_scale, "
+    throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
                                 "measurement_inflation and prior_rel_sigma > 0; the others >= 0; all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
@@ -119,8 +124,24 @@ void NodeDepthFilter::prepareLevel(int w, int h)
       t.nearest = static_cast<int>(std::lround(g));
     }
   };
-  axis(w, start_.gridCols(), start_.nodeX(1), col_taps_);
+  std::vector<Tap> col_taps;
+  axis(w, start_.gridCols(), start_.nodeX(1), col_taps);
   axis(h, start_.gridRows(), start_.nodeY(1), row_taps_);
+  col_node_.resize(static_cast<size_t>(w));
+  col_frac_.resize(static_cast<size_t>(w));
+  near_begin_.assign(static_cast<size_t>(start_.gridCols()) + 1, w - kBorder);
+  for (int c = w - 1; c >= 0; --c)
+  {
+    const Tap& t = col_taps[static_cast<size_t>(c)];
+    col_node_[static_cast<size_t>(c)] = t.node;
+    col_frac_[static_cast<size_t>(c)] = static_cast<float>(t.frac);
+    if (c >= kBorder && c < w - kBorder)
+      near_begin_[static_cast<size_t>(t.nearest)] = c;
+  }
+  // Nodes no column is nearest to start where the next one does (empty runs).
+  for (int i = start_.gridCols() - 1; i >= 0; --i)
+    near_begin_[static_cast<size_t>(i)] =
+        std::min(near_begin_[static_cast<size_t>(i)], near_begin_[static_cast<size_t>(i) + 1]);
 }
 
 void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
@@ -157,8 +178,9 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
   const float inv_c2 = static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale));
   const float gain = static_cast<float>(e.quality.gain), offset = static_cast<float>(e.quality.offset);
   const float min_g2 = static_cast<float>(config_.min_gradient * config_.min_gradient);
-  const int border = 2;
-  for (int r = border; r < h - border; ++r)
+  const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
+  const int step = config_.pixel_step;
+  for (int r = kBorder; r < h - kBorder; r += step)
   {
     const float* i1 = prev.blurred.ptr<float>(r);
     const float* gxr = prev.gx.ptr<float>(r);
@@ -169,28 +191,33 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
     const float* n1 = n0 + static_cast<size_t>(cols) * 4;
     for (int q = 0; q < cols * 4; ++q)
       row_uv_[static_cast<size_t>(q)] = (1.f - b) * n0[q] + b * n1[q];
-    double* hr = &h_[static_cast<size_t>(rt.nearest) * cols];
-    double* br = &b_[static_cast<size_t>(rt.nearest) * cols];
-
-    for (int c = border; c < w - border; ++c)
+    const size_t near_row = static_cast<size_t>(rt.nearest) * cols;
+    // Column runs that share their nearest node: the sums stay in registers along a run.
+    for (int i = 0; i < cols; ++i)
     {
-      const float dx = gxr[c], dy = gyr[c];
-      if (dx * dx + dy * dy < min_g2)
-        continue;  // no texture: no information on the depth, and most of a scene's pixels
-      const Tap& ct = col_taps_[static_cast<size_t>(c)];
-      const float a = static_cast<float>(ct.frac);
-      const float* p = &row_uv_[static_cast<size_t>(ct.node) * 4];
-      const float ux = p[0] + a * (p[4] - p[0]), uy = p[1] + a * (p[5] - p[1]);
-      const float vx = p[2] + a * (p[6] - p[2]), vy = p[3] + a * (p[7] - p[3]);
-      const float xw = c + ux, yw = r + uy;
-      if (!(xw >= 0.f && yw >= 0.f && xw <= w - 1 && yw <= h - 1))
-        continue;
-      const float g = dx * vx + dy * vy;
-      const float res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
-      const float inv_j = 1.f / (si2 + su2 * (dx * dx + dy * dy));
-      const float wj = inv_j / (1.f + res * res * inv_c2 * inv_j);
-      hr[ct.nearest] += wj * g * g;
-      br[ct.nearest] -= wj * g * res;
+      float hs = 0.f, bs = 0.f;
+      for (int c = near_begin_[static_cast<size_t>(i)]; c < near_begin_[static_cast<size_t>(i) + 1]; c += step)
+      {
+        const float dx = gxr[c], dy = gyr[c];
+        const float g2 = dx * dx + dy * dy;
+        if (g2 < min_g2)
+          continue;  // no texture: no information on the depth, and most of a scene's pixels
+        const float a = col_frac_[static_cast<size_t>(c)];
+        const float* p = &row_uv_[static_cast<size_t>(col_node_[static_cast<size_t>(c)]) * 4];
+        const float ux = p[0] + a * (p[4] - p[0]), uy = p[1] + a * (p[5] - p[1]);
+        const float vx = p[2] + a * (p[6] - p[2]), vy = p[3] + a * (p[7] - p[3]);
+        const float xw = c + ux, yw = r + uy;
+        if (!(xw >= 0.f && yw >= 0.f && xw <= xmax && yw <= ymax))
+          continue;
+        const float g = dx * vx + dy * vy;
+        const float res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
+        // Cauchy weight over J: (1/J) / (1 + res²/(c² J)) = 1 / (J + res²/c²).
+        const float wj = 1.f / (si2 + su2 * g2 + res * res * inv_c2);
+        hs += wj * g * g;
+        bs -= wj * g * res;
+      }
+      h_[near_row + static_cast<size_t>(i)] += hs;
+      b_[near_row + static_cast<size_t>(i)] += bs;
     }
   }
 }

@@ -60,6 +60,7 @@ NodeDepthFilterConfig depthFilterConfig(const EstimatorConfig& c)
   d.process_rel_sigma = c.depth_filter_process_noise;
   d.prior_rel_sigma = c.depth_filter_prior;
   d.basis_rel_sigma_floor = c.depth_filter_floor;
+  d.pixel_step = c.depth_filter_pixel_step;
   return d;
 }
 }  // namespace
@@ -109,9 +110,10 @@ std::string EstimatorConfig::validate() const
   }
   if (!(depth_filter_process_noise >= 0.0) || !(depth_filter_process_noise <= 10.0) ||
       !(depth_filter_inflation > 0.0) || !std::isfinite(depth_filter_inflation) || !(depth_filter_prior > 0.0) ||
-      !std::isfinite(depth_filter_prior) || !(depth_filter_floor >= 0.0) || !std::isfinite(depth_filter_floor))
+      !std::isfinite(depth_filter_prior) || !(depth_filter_floor >= 0.0) || !std::isfinite(depth_filter_floor) ||
+      depth_filter_pixel_step < 1 || depth_filter_pixel_step > 8)
     os << "depth_filter_process_noise must be in [0, 10], depth_filter_inflation and depth_filter_prior > 0, "
-          "depth_filter_floor >= 0; ";
+          "depth_filter_floor >= 0, depth_filter_pixel_step in [1, 8]; ";
   if (!(prior_sigma_translation > 0.0) || !(prior_sigma_rotation > 0.0))
     os << "prior sigmas must be > 0; ";
   if (border_px < 1)
@@ -899,6 +901,8 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       c.depth_filter_prior = static_cast<double>(n);
     else if (key == "depth_filter_floor")
       c.depth_filter_floor = static_cast<double>(n);
+    else if (key == "depth_filter_pixel_step")
+      c.depth_filter_pixel_step = static_cast<int>(n);
     else
       throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
   }

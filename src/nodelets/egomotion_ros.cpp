@@ -62,6 +62,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param("depth_filter_inflation", config_.depth_filter_inflation, config_.depth_filter_inflation);
   pnh_.param("depth_filter_prior", config_.depth_filter_prior, config_.depth_filter_prior);
   pnh_.param("depth_filter_floor", config_.depth_filter_floor, config_.depth_filter_floor);
+  pnh_.param("depth_filter_pixel_step", config_.depth_filter_pixel_step, config_.depth_filter_pixel_step);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
   const std::string err = config_.validate();
