@@ -43,10 +43,12 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --save-basis FILE  keep the learned basis (and its picture and report next to it)
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
   --schedule S       override the level schedule, e.g. 2:3,1:3
-  --methods LIST     comma-separated subset of hfr_egomotion,orb_essential,klt_basis_ls,zero_motion
-                     (default: all four), or hfr_true_depth: a reference that gives each pair a
-                     basis from its first frame's ground-truth depth image (the solver's floor
-                     when the basis knows the depth; the learned basis's defaults)
+  --methods LIST     comma-separated subset of hfr_egomotion,hfr_fixed_basis,orb_essential,
+                     klt_basis_ls,zero_motion (default: all five; hfr_fixed_basis is the
+                     estimator without its depth feedback), or hfr_true_depth: a reference
+                     that gives each pair a basis from its first frame's ground-truth depth
+                     image (the solver's floor when the basis knows the depth; the learned
+                     basis's defaults)
   --pairs-csv FILE   per-pair estimates, errors and integrated positions (for the plots)
   --grid CxR         basis grid nodes of the analytic basis (default 33x33)
 )";
