@@ -4,7 +4,8 @@ Pioneer bag replayed at half speed. Every image after the first yields exactly o
 one odometry message with the image's stamp; the twist agrees with ground truth within the
 core tests' tolerances; covariances are filled, finite and positive definite; frame ids follow
 REP 105; and the egomotion nodelet receives the very gradient message the gradient nodelet
-published (zero-copy, checked through the test-only debug_pointers topics)."""
+published (zero-copy, checked through the test-only debug_pointers topics). The 30 Hz parameter
+set (config/6dof_30hz.yaml, depth feedback on) runs the chain on a rendered 30 Hz bag."""
 import json
 import math
 import os
@@ -61,10 +62,10 @@ class Chain(unittest.TestCase):
         self.subs = [rospy.Subscriber(t, c, lambda m, k=k: self.got[k].append(m), queue_size=500)
                      for t, c, k in subs]
 
-    def launch_chain(self, extra, basis=None):
+    def launch_chain(self, extra, basis=None, config="pioneer.yaml"):
         p = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch",
-                              "config:=" + os.path.join(os.path.dirname(__file__), "..", "config", "pioneer.yaml"),
-                              "basis_file:=" + (basis or self.tmp + "/basis.json")] + extra,
+                              "config:=" + os.path.join(os.path.dirname(__file__), "..", "config", config),
+                              "basis_file:=" + (self.tmp + "/basis.json" if basis is None else basis)] + extra,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         # Bounded wait until the chain subscribes to the camera.
         deadline = time.time() + 60
@@ -83,13 +84,58 @@ class Chain(unittest.TestCase):
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGKILL)
 
-    def replay(self, rate=0.5):
-        subprocess.run(["rosbag", "play", "-q", "-r", str(rate), self.bag], check=True, timeout=240,
+    def replay(self, rate=0.5, bag=None, frames=FRAMES):
+        subprocess.run(["rosbag", "play", "-q", "-r", str(rate), bag or self.bag], check=True, timeout=240,
                        stdin=subprocess.DEVNULL)
         deadline = time.time() + 20
-        while time.time() < deadline and len(self.got["odom"]) < FRAMES - 1:
+        while time.time() < deadline and len(self.got["odom"]) < frames - 1:
             time.sleep(0.1)
         time.sleep(0.5)
+
+    def test_30hz_set_with_depth_feedback(self):
+        # config/6dof_30hz.yaml on a rendered 30 Hz hand-held bag, analytic constant-depth basis:
+        # one twist per image after the first, the depth feedback reporting in the diagnostics,
+        # and the angular velocity, once the map has formed (pairs 20-59), better than the
+        # fixed basis gives.
+        frames = 60
+        bag = self.tmp + "/room30.bag"
+        run(["rosrun", "hfr_egomotion", "render_sequence", "--out", self.tmp + "/room30", "--scene", "room",
+             "--trajectory", "6dof", "--fps", "30", "--frames", str(frames), "--width", SIZE, "--height", SIZE,
+             "--seed", "5", "--no-depth", "--bag", bag])
+        measured = []
+
+        def diagnostics(m):
+            for st in m.status:
+                for kv in st.values:
+                    if kv.key == "depth feedback: share of grid nodes measured":
+                        measured.append(float(kv.value))
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics, queue_size=50)
+        chain = self.launch_chain([], basis="", config="6dof_30hz.yaml")
+        try:
+            self.replay(rate=0.5, bag=bag, frames=frames)
+            deadline = time.time() + 5
+            while not measured and time.time() < deadline:
+                time.sleep(0.1)
+        finally:
+            self.stop(chain)
+            sub.unregister()
+        g = self.got
+        image_stamps = [m.header.stamp for m in g["image"]]
+        self.assertEqual(len(image_stamps), frames)
+        self.assertEqual([m.header.stamp for m in g["twist"]], image_stamps[1:])
+        self.assertTrue(measured, "no depth feedback in the diagnostics")
+        self.assertGreater(measured[-1], 0.0)
+        truth = {m.header.stamp: m.twist.twist.angular for m in g["gt"]}
+        est = {m.header.stamp: m.twist.angular for m in g["twist"]}
+        later = [s for s in image_stamps[20:] if s in truth]
+        e = np.array([[est[s].x - truth[s].x, est[s].y - truth[s].y, est[s].z - truth[s].z] for s in later])
+        t = np.array([[truth[s].x, truth[s].y, truth[s].z] for s in later])
+        rel = math.sqrt(np.mean(np.sum(e ** 2, 1)) / np.mean(np.sum(t ** 2, 1)))
+        print("[ measured ] 30 Hz set with depth feedback: angular velocity relative rmse %.4f, nodes measured %.2f"
+              % (rel, measured[-1]))
+        # Measured 0.102 (0.14 of the nodes below a third of their starting uncertainty at this
+        # 128x128 level); the same chain with depth_filter: false gave 0.129.
+        self.assertLess(rel, 0.12)
 
     def test_chain_on_a_rendered_bag(self):
         chain = self.launch_chain(["debug_pointers:=true"])
