@@ -59,6 +59,21 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
 {
   RenderConfig c = test::smallConfig(TrajectoryType::Pioneer, 61, 3);
   const auto frames = test::render(c, false);
+  // Allocations of a third frame's pyramid and estimate from 8-bit frames, after two frames
+  // have sized every buffer (-1 when an estimate is flagged).
+  auto steadyFrameAllocations = [&frames](EgomotionEstimator& est, const EstimatorConfig& config) -> long {
+    FramePyramid a, b;
+    buildSchedulePyramid(config, frames[0].image, a);
+    buildSchedulePyramid(config, frames[1].image, b);
+    if (!est.estimate(a, b).valid)
+      return -1;
+    allocations = 0;
+    counting = true;
+    buildSchedulePyramid(config, frames[2].image, a);
+    const MotionEstimate e = est.estimate(b, a);
+    counting = false;
+    return e.valid ? allocations.load() : -1;
+  };
   for (const std::vector<Dof>& dofs : { pioneerDofs(), allDofs() })
   {
     BasisFlowField basis =
@@ -87,38 +102,17 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
     // The same from 8-bit frames, the levels below the schedule's finest not computed (as the
     // gradient nodelet and the tools build them).
     const EstimatorConfig config;
-    FramePyramid a, b;
-    buildSchedulePyramid(config, frames[0].image, a);
-    buildSchedulePyramid(config, frames[1].image, b);
-    ASSERT_TRUE(est.estimate(a, b).valid);
-    allocations = 0;
-    counting = true;
-    buildSchedulePyramid(config, frames[2].image, a);
-    const MotionEstimate e8 = est.estimate(b, a);
-    counting = false;
-    EXPECT_TRUE(e8.valid);
-    EXPECT_EQ(allocations.load(), 0) << dofs.size() << " DOF, 8-bit frames from level " << config.finestLevel();
+    EXPECT_EQ(steadyFrameAllocations(est, config), 0)
+        << dofs.size() << " DOF, 8-bit frames from level " << config.finestLevel();
   }
   // The 30 Hz set: its depth feedback rewrites the basis after every frame, in place.
-  {
-    const EstimatorConfig slow = EstimatorConfig::forFrameRate(30.0);
-    ASSERT_TRUE(slow.depth_filter);
-    BasisFlowField basis =
-        BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(2.0), "test");
-    EgomotionEstimator est(basis, slow);
-    ASSERT_NE(est.depthFilter(), nullptr);
-    FramePyramid a, b;
-    buildSchedulePyramid(slow, frames[0].image, a);
-    buildSchedulePyramid(slow, frames[1].image, b);
-    ASSERT_TRUE(est.estimate(a, b).valid);
-    allocations = 0;
-    counting = true;
-    buildSchedulePyramid(slow, frames[2].image, a);
-    const MotionEstimate e = est.estimate(b, a);
-    counting = false;
-    EXPECT_TRUE(e.valid);
-    EXPECT_EQ(allocations.load(), 0) << "30 Hz set with depth feedback";
-  }
+  const EstimatorConfig slow = EstimatorConfig::forFrameRate(30.0);
+  ASSERT_TRUE(slow.depth_filter);
+  EgomotionEstimator est(
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(2.0), "test"),
+      slow);
+  ASSERT_NE(est.depthFilter(), nullptr);
+  EXPECT_EQ(steadyFrameAllocations(est, slow), 0) << "30 Hz set with depth feedback";
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;
   counting = true;

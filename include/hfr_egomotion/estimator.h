@@ -250,4 +250,16 @@ std::string formatSchedule(const std::vector<LevelIterations>& s);
 /// Reads an estimator parameter file (YAML, keys as in config/*.yaml); unknown keys and
 /// invalid values throw std::invalid_argument naming them.
 EstimatorConfig loadEstimatorConfig(const std::string& path);
+
+/// One numeric or boolean member of EstimatorConfig by its parameter name (in the YAML files
+/// and as a ROS parameter); exactly one of the pointers is set.
+struct ConfigField
+{
+  const char* name;
+  double EstimatorConfig::*real;
+  int EstimatorConfig::*integer;
+  bool EstimatorConfig::*flag;
+};
+/// Every EstimatorConfig parameter but schedule, loss and accumulation (strings).
+const std::vector<ConfigField>& estimatorConfigFields();
 }  // namespace hfr_egomotion

@@ -831,6 +831,39 @@ std::string formatSchedule(const std::vector<LevelIterations>& s)
   return o;
 }
 
+const std::vector<ConfigField>& estimatorConfigFields()
+{
+  using C = EstimatorConfig;
+  auto real = [](const char* name, double C::*m) { return ConfigField{ name, m, nullptr, nullptr }; };
+  auto integer = [](const char* name, int C::*m) { return ConfigField{ name, nullptr, m, nullptr }; };
+  auto flag = [](const char* name, bool C::*m) { return ConfigField{ name, nullptr, nullptr, m }; };
+  static const std::vector<ConfigField> fields = {
+    real("sigma_intensity", &C::sigma_intensity),
+    real("sigma_flow_px", &C::sigma_flow_px),
+    real("prior_sigma_translation", &C::prior_sigma_translation),
+    real("prior_sigma_rotation", &C::prior_sigma_rotation),
+    integer("border_px", &C::border_px),
+    real("min_textured_fraction", &C::min_textured_fraction),
+    real("texture_gradient", &C::texture_gradient),
+    real("max_condition", &C::max_condition),
+    real("loss_scale", &C::loss_scale),
+    flag("gain_compensation", &C::gain_compensation),
+    real("prior_sigma_gain", &C::prior_sigma_gain),
+    real("prior_sigma_offset", &C::prior_sigma_offset),
+    real("process_noise_translation", &C::process_noise_translation),
+    real("process_noise_rotation", &C::process_noise_rotation),
+    integer("threads", &C::threads),
+    integer("basis_block_px", &C::basis_block_px),
+    flag("depth_filter", &C::depth_filter),
+    real("depth_filter_process_noise", &C::depth_filter_process_noise),
+    real("depth_filter_inflation", &C::depth_filter_inflation),
+    real("depth_filter_prior", &C::depth_filter_prior),
+    real("depth_filter_floor", &C::depth_filter_floor),
+    integer("depth_filter_pixel_step", &C::depth_filter_pixel_step),
+  };
+  return fields;
+}
+
 EstimatorConfig loadEstimatorConfig(const std::string& path)
 {
   EstimatorConfig c;
@@ -848,28 +881,8 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
   for (const auto& n : root)
   {
     const std::string key = n.name();
-    if (key == "sigma_intensity")
-      c.sigma_intensity = static_cast<double>(n);
-    else if (key == "sigma_flow_px")
-      c.sigma_flow_px = static_cast<double>(n);
-    else if (key == "schedule")
+    if (key == "schedule")
       c.schedule = parseSchedule(static_cast<std::string>(n));
-    else if (key == "prior_sigma_translation")
-      c.prior_sigma_translation = static_cast<double>(n);
-    else if (key == "prior_sigma_rotation")
-      c.prior_sigma_rotation = static_cast<double>(n);
-    else if (key == "border_px")
-      c.border_px = static_cast<int>(n);
-    else if (key == "min_textured_fraction")
-      c.min_textured_fraction = static_cast<double>(n);
-    else if (key == "texture_gradient")
-      c.texture_gradient = static_cast<double>(n);
-    else if (key == "max_condition")
-      c.max_condition = static_cast<double>(n);
-    else if (key == "threads")
-      c.threads = static_cast<int>(n);
-    else if (key == "basis_block_px")
-      c.basis_block_px = static_cast<int>(n);
     else if (key == "accumulation")
     {
       const std::string v = static_cast<std::string>(n);
@@ -879,32 +892,19 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
     }
     else if (key == "loss")
       c.loss = parseRobustLoss(static_cast<std::string>(n));
-    else if (key == "loss_scale")
-      c.loss_scale = static_cast<double>(n);
-    else if (key == "gain_compensation")
-      c.gain_compensation = static_cast<int>(n) != 0;
-    else if (key == "prior_sigma_gain")
-      c.prior_sigma_gain = static_cast<double>(n);
-    else if (key == "prior_sigma_offset")
-      c.prior_sigma_offset = static_cast<double>(n);
-    else if (key == "process_noise_translation")
-      c.process_noise_translation = static_cast<double>(n);
-    else if (key == "process_noise_rotation")
-      c.process_noise_rotation = static_cast<double>(n);
-    else if (key == "depth_filter")
-      c.depth_filter = static_cast<int>(n) != 0;
-    else if (key == "depth_filter_process_noise")
-      c.depth_filter_process_noise = static_cast<double>(n);
-    else if (key == "depth_filter_inflation")
-      c.depth_filter_inflation = static_cast<double>(n);
-    else if (key == "depth_filter_prior")
-      c.depth_filter_prior = static_cast<double>(n);
-    else if (key == "depth_filter_floor")
-      c.depth_filter_floor = static_cast<double>(n);
-    else if (key == "depth_filter_pixel_step")
-      c.depth_filter_pixel_step = static_cast<int>(n);
     else
-      throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
+    {
+      const auto& fields = estimatorConfigFields();
+      const auto f = std::find_if(fields.begin(), fields.end(), [&key](const ConfigField& x) { return key == x.name; });
+      if (f == fields.end())
+        throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
+      if (f->real)
+        c.*(f->real) = static_cast<double>(n);
+      else if (f->integer)
+        c.*(f->integer) = static_cast<int>(n);
+      else
+        c.*(f->flag) = static_cast<int>(n) != 0;
+    }
   }
   const std::string err = c.validate();
   if (!err.empty())

@@ -41,28 +41,19 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   pnh_.param("debug_pointers", debug_pointers_, false);
   pnh_.param("expected_min_rate", min_freq_, 1.0);
   pnh_.param("expected_max_rate", max_freq_, 1000.0);
-  pnh_.param("sigma_intensity", config_.sigma_intensity, config_.sigma_intensity);
-  pnh_.param("sigma_flow_px", config_.sigma_flow_px, config_.sigma_flow_px);
+  for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
+  {
+    if (f.real)
+      pnh_.param(f.name, config_.*(f.real), config_.*(f.real));
+    else if (f.integer)
+      pnh_.param(f.name, config_.*(f.integer), config_.*(f.integer));
+    else
+      pnh_.param(f.name, config_.*(f.flag), config_.*(f.flag));
+  }
   pnh_.param<std::string>("schedule", schedule, formatSchedule(config_.schedule));
-  pnh_.param("prior_sigma_translation", config_.prior_sigma_translation, config_.prior_sigma_translation);
-  pnh_.param("prior_sigma_rotation", config_.prior_sigma_rotation, config_.prior_sigma_rotation);
-  pnh_.param("min_textured_fraction", config_.min_textured_fraction, config_.min_textured_fraction);
-  pnh_.param("max_condition", config_.max_condition, config_.max_condition);
   std::string loss;
   pnh_.param<std::string>("loss", loss, robustLossName(config_.loss));
   config_.loss = parseRobustLoss(loss);
-  pnh_.param("loss_scale", config_.loss_scale, config_.loss_scale);
-  pnh_.param("gain_compensation", config_.gain_compensation, config_.gain_compensation);
-  pnh_.param("process_noise_translation", config_.process_noise_translation, config_.process_noise_translation);
-  pnh_.param("process_noise_rotation", config_.process_noise_rotation, config_.process_noise_rotation);
-  pnh_.param("threads", config_.threads, config_.threads);
-  pnh_.param("basis_block_px", config_.basis_block_px, config_.basis_block_px);
-  pnh_.param("depth_filter", config_.depth_filter, config_.depth_filter);
-  pnh_.param("depth_filter_process_noise", config_.depth_filter_process_noise, config_.depth_filter_process_noise);
-  pnh_.param("depth_filter_inflation", config_.depth_filter_inflation, config_.depth_filter_inflation);
-  pnh_.param("depth_filter_prior", config_.depth_filter_prior, config_.depth_filter_prior);
-  pnh_.param("depth_filter_floor", config_.depth_filter_floor, config_.depth_filter_floor);
-  pnh_.param("depth_filter_pixel_step", config_.depth_filter_pixel_step, config_.depth_filter_pixel_step);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
   const std::string err = config_.validate();
