@@ -84,7 +84,8 @@ struct EstimatorConfig
   /// Depth feedback (NodeDepthFilter, depth_filter.h): after each estimate, the scene's inverse
   /// depth per node of the basis grid is measured from the brightness residual at the schedule's
   /// finest level and fused over time, and the translational flows of the next frame's basis
-  /// follow it (the mean scale stays the starting basis's). Only with translational DOF.
+  /// follow it (the mean scale stays the starting basis's). Only with translational DOF; pixels
+  /// with |∇I| below twice texture_gradient are not measured.
   bool depth_filter = false;
   double depth_filter_process_noise = 0.1;  ///< relative std added to a node's inverse depth per frame
   double depth_filter_inflation = 9.0;      ///< measurement variance factor (correlated pixels)
@@ -187,8 +188,8 @@ private:
     double dt2 = 0.0;
     double weight_sum = 0.0;
   };
-  /// Per-level basis data; `keep_geometry`: the layouts exist and only their values change.
-  void prepareBasis(bool keep_geometry);
+  /// Per-level basis data; layouts built before keep their geometry and take the new values.
+  void prepareBasis();
   void accumulate(int level, const PyramidLevel& prev, const PyramidLevel& cur, const VectorK& y, double gain,
                   double offset, bool robust, float* weights, Accumulation& acc) const;
 

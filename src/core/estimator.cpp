@@ -163,7 +163,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
     moments_->layout.resize(static_cast<size_t>(levels));
     moments_->band.resize(static_cast<size_t>(threads_));
   }
-  prepareBasis(false);
+  prepareBasis();
   if (config_.depth_filter && std::any_of(basis_.dofs().begin(), basis_.dofs().end(), isTranslation))
     depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
   const int k = basis_.numDofs();
@@ -179,7 +179,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   }
 }
 
-void EgomotionEstimator::prepareBasis(bool keep_geometry)
+void EgomotionEstimator::prepareBasis()
 {
   // Per-pixel bases (h·w·2K floats) only for the direct sum, and per-level data only for the
   // levels the schedule uses: the moment path reads the grid's nodes instead.
@@ -246,8 +246,7 @@ void EgomotionEstimator::prepareBasis(bool keep_geometry)
       detail::MomentLayout& L = moments_->layout[static_cast<size_t>(step.level)];
       if (L.w != 0)
       {
-        if (keep_geometry)
-          L.setNodes(basis_);
+        L.setNodes(basis_);
         continue;
       }
       L.build(basis_, step.level, config_.basis_block_px);
@@ -272,7 +271,7 @@ void EgomotionEstimator::setBasis(BasisFlowField basis)
   basis_ = std::move(basis);
   if (depth_)
     depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
-  prepareBasis(true);
+  prepareBasis();
 }
 
 void EgomotionEstimator::resetDepth()
@@ -281,7 +280,7 @@ void EgomotionEstimator::resetDepth()
     return;
   depth_->reset();
   depth_->writeBasis(basis_);
-  prepareBasis(true);
+  prepareBasis();
 }
 
 namespace
@@ -749,7 +748,7 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
     // the map less certain).
     depth_->update(prev, cur, out);
     depth_->writeBasis(basis_);
-    prepareBasis(true);
+    prepareBasis();
   }
   return out;
 }
