@@ -7,6 +7,7 @@
 /// (translation) and per radian (rotation) of per-frame motion, in full-resolution pixels.
 #pragma once
 
+#include <algorithm>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -159,6 +160,22 @@ private:
   double step_y_ = 1.0;
   std::vector<float> data_;
 };
+
+/// Where full-resolution coordinate `p` falls along a grid axis of `nodes` nodes spaced `step`
+/// pixels, clamped to the grid as BasisFlowField::sample does: `g` the grid coordinate, `cell`
+/// the first node of its cell (at most nodes − 2) and `frac` = g − cell.
+struct GridCoordinate
+{
+  double g;
+  int cell;
+  double frac;
+};
+inline GridCoordinate gridCoordinate(double p, double step, int nodes)
+{
+  const double g = std::clamp(p / step, 0.0, nodes - 1.0);
+  const int cell = std::min(static_cast<int>(g), nodes - 2);
+  return GridCoordinate{ g, cell, g - cell };
+}
 
 /// Inverse depth of a constant-depth scene.
 std::function<double(double, double)> constantInverseDepth(double depth_m);

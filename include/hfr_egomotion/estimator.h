@@ -145,10 +145,10 @@ public:
   EgomotionEstimator(EgomotionEstimator&&) noexcept;
   EgomotionEstimator& operator=(EgomotionEstimator&&) noexcept;
 
-  const BasisFlowField& basis() const { return basis_; }
-  const EstimatorConfig& config() const { return config_; }
   /// The basis of the next estimate: the one given, or with depth feedback the one that follows
   /// the filtered depth.
+  const BasisFlowField& basis() const { return basis_; }
+  const EstimatorConfig& config() const { return config_; }
   /// Replaces the basis by one of the same image size, grid and DOF, keeping the working
   /// memory (the depth feedback starts again from it); throws std::invalid_argument otherwise.
   void setBasis(BasisFlowField basis);

@@ -133,13 +133,10 @@ Eigen::Map<const Eigen::Matrix<float, 2, Eigen::Dynamic>> BasisFlowField::node(i
 
 BasisFlowField::Cell BasisFlowField::cell(double x, double y) const
 {
-  const double gx = std::clamp(x / step_x_, 0.0, cols_ - 1.0);
-  const double gy = std::clamp(y / step_y_, 0.0, rows_ - 1.0);
-  const int i0 = std::min(static_cast<int>(gx), cols_ - 2);
-  const int j0 = std::min(static_cast<int>(gy), rows_ - 2);
-  const float a = static_cast<float>(gx - i0);
-  const float b = static_cast<float>(gy - j0);
-  return Cell{ static_cast<size_t>(j0) * cols_ + i0, (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b };
+  const GridCoordinate cx = gridCoordinate(x, step_x_, cols_), cy = gridCoordinate(y, step_y_, rows_);
+  const float a = static_cast<float>(cx.frac);
+  const float b = static_cast<float>(cy.frac);
+  return Cell{ static_cast<size_t>(cy.cell) * cols_ + cx.cell, (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b };
 }
 
 void BasisFlowField::sample(double x, double y, float* out) const

@@ -117,11 +117,11 @@ void NodeDepthFilter::prepareLevel(int w, int h)
     taps.resize(static_cast<size_t>(n));
     for (int p = 0; p < n; ++p)
     {
-      const double g = std::min(std::max(((p + 0.5) * s - 0.5) / step, 0.0), nodes - 1.0);
+      const GridCoordinate q = gridCoordinate((p + 0.5) * s - 0.5, step, nodes);
       Tap& t = taps[static_cast<size_t>(p)];
-      t.node = std::min(static_cast<int>(g), nodes - 2);
-      t.frac = g - t.node;
-      t.nearest = static_cast<int>(std::lround(g));
+      t.node = q.cell;
+      t.frac = q.frac;
+      t.nearest = static_cast<int>(std::lround(q.g));
     }
   };
   std::vector<Tap> col_taps;

@@ -209,9 +209,9 @@ void EgomotionEstimator::prepareBasis()
       const double s = std::ldexp(1.0, l);
       const int cols = basis_.gridCols(), rows = basis_.gridRows();
       auto locate = [s](int p, double step, int n, int& cell, float& t) {
-        const double g = std::clamp(((p + 0.5) * s - 0.5) / step, 0.0, n - 1.0);
-        cell = std::min(static_cast<int>(g), n - 2);
-        t = static_cast<float>(g - cell);
+        const GridCoordinate q = gridCoordinate((p + 0.5) * s - 0.5, step, n);
+        cell = q.cell;
+        t = static_cast<float>(q.frac);
       };
       std::vector<int>& ci = relvar_col_cell_;
       std::vector<float>& ca = relvar_col_a_;

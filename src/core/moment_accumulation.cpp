@@ -127,9 +127,9 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
   const double sx = basis.nodeX(1), sy = basis.nodeY(1);
   // The same cell and in-cell coordinates as BasisFlowField::sample at the pixel centres.
   auto locate = [](double p, double step, int n, int& cell, float& t) {
-    const double g = std::clamp(p / step, 0.0, n - 1.0);
-    cell = std::min(static_cast<int>(g), n - 2);
-    t = static_cast<float>(g - cell);
+    const GridCoordinate q = gridCoordinate(p, step, n);
+    cell = q.cell;
+    t = static_cast<float>(q.frac);
   };
   col_cell.resize(static_cast<size_t>(w));
   col_a.assign(static_cast<size_t>(w + kMomentPad), 0.f);  // padded: read by whole vectors
