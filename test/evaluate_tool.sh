@@ -14,7 +14,6 @@ bin="$2"
 result="$3"
 tmp="$(mktemp -d)"
 log="$tmp/log.txt"
-status=1
 (
   set -e
   "$bin/render_sequence" --out "$tmp/seq" --scene room --trajectory 6dof --fps 30 --frames 24 \
@@ -96,7 +95,8 @@ for k in ("rotation_error_deg_median", "translation_rmse_mm", "translation_direc
     assert abs(r[k] - h[k]) <= 1e-6 * max(1.0, abs(h[k])), ("--basis differs from --train-frames", k, r[k], h[k])
 print("the same basis through --basis: translation rmse %.2f mm" % r["translation_rmse_mm"])
 PY
-) > "$log" 2>&1 && status=0
+) > "$log" 2>&1
+status=$?  # not `&& status=0`: a tested subshell ignores its set -e
 cat "$log"
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"

@@ -8,7 +8,6 @@ prefix="$1"
 result="$2"
 tmp="$(mktemp -d)"
 log="$tmp/log.txt"
-status=1
 (
   set -e
   set +u
@@ -43,7 +42,8 @@ status=1
   fi
   kill -INT $launch 2>/dev/null; wait $launch 2>/dev/null
   exit $ok
-) > "$log" 2>&1 && status=0
+) > "$log" 2>&1
+status=$?  # not `&& status=0`: a tested subshell ignores its set -e
 cat "$log"
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"

@@ -9,7 +9,6 @@ bin="$1"
 result="$2"
 tmp="$(mktemp -d)"
 log="$tmp/log.txt"
-status=1
 expect_failure() {  # expect_failure WHAT PATTERN OUT -- command...
   local what="$1" pattern="$2" out="$3"
   shift 4
@@ -51,7 +50,8 @@ expect_failure() {  # expect_failure WHAT PATTERN OUT -- command...
     --no-depth --seed 4 > /dev/null
   expect_failure "no motion on vx" "no motion on vx" "$tmp/c.json" -- \
     "$bin/learn_basis" "$tmp/rot" --out "$tmp/c.json" --dof vx,wz
-) > "$log" 2>&1 && status=0
+) > "$log" 2>&1
+status=$?  # not `&& status=0`: a tested subshell ignores its set -e
 cat "$log"
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"

@@ -67,12 +67,12 @@ class Chain(unittest.TestCase):
                               "config:=" + os.path.join(os.path.dirname(__file__), "..", "config", config),
                               "basis_file:=" + (self.tmp + "/basis.json" if basis is None else basis)] + extra,
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-        # Bounded wait until the chain subscribes to the camera.
+        # Bounded wait until the chain publishes and this test's subscribers are connected to it
+        # (a slow machine takes a while to start a manager); then a margin for the chain's own
+        # connections.
         deadline = time.time() + 60
-        while time.time() < deadline:
-            pubs = rospy.get_published_topics()
-            if any(t == "/egomotion/odom" for t, _ in pubs):
-                break
+        outputs = [s for s in self.subs if s.name.startswith("/egomotion/")]
+        while time.time() < deadline and not all(s.get_num_connections() > 0 for s in outputs):
             time.sleep(0.2)
         time.sleep(2.0)
         return p
@@ -85,8 +85,10 @@ class Chain(unittest.TestCase):
             os.killpg(p.pid, signal.SIGKILL)
 
     def replay(self, rate=0.5, bag=None, frames=FRAMES):
-        subprocess.run(["rosbag", "play", "-q", "-r", str(rate), bag or self.bag], check=True, timeout=240,
-                       stdin=subprocess.DEVNULL)
+        # Nothing is published before every topic has a subscriber and a second has passed for
+        # the others to connect: a frame lost to a late connection would fail the counts below.
+        subprocess.run(["rosbag", "play", "-q", "-r", str(rate), "--wait-for-subscribers", "-d", "1",
+                        bag or self.bag], check=True, timeout=240, stdin=subprocess.DEVNULL)
         deadline = time.time() + 20
         while time.time() < deadline and len(self.got["odom"]) < frames - 1:
             time.sleep(0.1)

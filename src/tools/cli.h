@@ -26,6 +26,10 @@ public:
     for (int i = 1; i < argc; ++i)
     {
       const std::string a = argv[i];
+      // NAME:=VALUE is ROS's remapping syntax: roslaunch appends __name:= and __log:= to a node's
+      // arguments (launch/learn_basis.launch runs learn_basis as a node). The tools take none.
+      if (a.find(":=") != std::string::npos)
+        continue;
       if (a == "-h" || a == "--help")
       {
         help_ = true;
