@@ -239,3 +239,34 @@ TEST(DepthFilter, SetBasisGivesWhatANewEstimatorWithThatBasisGives)
       BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 17, 17, constantInverseDepth(3.0), "grid");
   EXPECT_THROW(changed.setBasis(other), std::invalid_argument);
 }
+
+TEST(DepthFilter, ResetDepthReturnsToTheStartingBasis)
+{
+  // What the nodelet does on a time jump or ~reset: after frames that moved the map, the next
+  // pair is estimated exactly as by a new estimator with the starting basis.
+  const RenderConfig c = roomConfig(12);
+  const auto frames = test::render(c, false);
+  BasisFlowField basis =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "test");
+  basis.translation_rel_var.assign(33 * 33, 4.0f);
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0, true);
+  ASSERT_TRUE(ec.depth_filter);
+  std::vector<FramePyramid> p(frames.size());
+  for (size_t k = 0; k < frames.size(); ++k)
+    buildSchedulePyramid(ec, frames[k].image, p[k]);
+  EgomotionEstimator used(basis, ec);
+  for (size_t k = 1; k + 1 < frames.size(); ++k)
+    used.estimate(p[k - 1], p[k]);
+  const size_t last = frames.size() - 1;
+  EgomotionEstimator fresh(basis, ec);
+  const MotionEstimate before = used.estimate(p[last - 1], p[last]);
+  const MotionEstimate first = fresh.estimate(p[last - 1], p[last]);
+  ASSERT_FALSE(before.y == first.y) << "the map did not change the basis: nothing to reset";
+  EgomotionEstimator again(basis, ec);
+  for (size_t k = 1; k + 1 < frames.size(); ++k)
+    again.estimate(p[k - 1], p[k]);
+  again.resetDepth();
+  const MotionEstimate after = again.estimate(p[last - 1], p[last]);
+  EXPECT_TRUE(after.y == first.y);
+  EXPECT_TRUE(after.information == first.information);
+}

@@ -65,8 +65,10 @@ public:
   std::vector<double> inverseDepth() const;
   /// Share of the nodes whose factor is known to better than its starting uncertainty / √10.
   double measuredFraction() const;
-  /// Back to the starting basis (after a jump or a lost track).
+  /// Back to the starting basis's map (after a jump or a lost track).
   void reset();
+  /// The basis the map started from, as given.
+  const BasisFlowField& startingBasis() const { return start_; }
 
 private:
   void measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);

@@ -279,7 +279,9 @@ void EgomotionEstimator::resetDepth()
   if (!depth_)
     return;
   depth_->reset();
-  depth_->writeBasis(basis_);
+  // The basis as given, as after construction (not the filter's reset map, whose uncertainty
+  // is its prior's): the next pair is estimated as by a new estimator.
+  basis_ = depth_->startingBasis();
   prepareBasis();
 }
 
