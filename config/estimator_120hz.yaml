@@ -54,7 +54,8 @@ basis_block_px: 8
 # translational basis follows it; its mean scale stays the starting basis's. 0 or 1. At 30 Hz
 # it took the rotation median on 7-Scenes frames 0-349 from 0.180 to 0.121 deg (README). Off in
 # this set: on the demo's 120 Hz corridor with its learned basis it made the rotation / forward
-# rmse_rel 0.0457 / 0.0302 against 0.0384 / 0.0231.
+# rmse_rel 0.0457 / 0.0302 against 0.0384 / 0.0231; with schedule "1:3" as well, 0.0398 / 0.0225
+# there and better on two other corridors, at 1.5 instead of 0.3 ms per frame (doc/accuracy.md).
 depth_filter: 0
 # Relative std added to a node's inverse depth per frame (>= 0, at most 10): how fast the map
 # forgets; the variance factor of a node's measurement for the correlation of neighbouring
