@@ -49,6 +49,16 @@ double shapeError(const std::vector<double>& map, const RenderedFrame& f, int co
   return std::sqrt(e2 / n);
 }
 
+/// The estimator tests' start: a constant depth of 3 m (the room is at 2-4 m), uncertain by
+/// 200%, on a 33x33 grid.
+BasisFlowField farStart(const RenderConfig& c)
+{
+  BasisFlowField b =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "test");
+  b.translation_rel_var.assign(33 * 33, 4.0f);
+  return b;
+}
+
 MotionEstimate trueMotion(const RenderedFrame& f)
 {
   MotionEstimate e;
@@ -94,9 +104,7 @@ TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
 {
   const RenderConfig c = roomConfig(60);
   const auto frames = test::render(c, false);
-  BasisFlowField basis =
-      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "test");
-  basis.translation_rel_var.assign(33 * 33, 4.0f);
+  const BasisFlowField basis = farStart(c);
   EstimatorConfig on = EstimatorConfig::forFrameRate(30.0, true);
   ASSERT_TRUE(on.depth_filter);
   EstimatorConfig off = on;
@@ -246,9 +254,7 @@ TEST(DepthFilter, ResetDepthReturnsToTheStartingBasis)
   // pair is estimated exactly as by a new estimator with the starting basis.
   const RenderConfig c = roomConfig(12);
   const auto frames = test::render(c, false);
-  BasisFlowField basis =
-      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "test");
-  basis.translation_rel_var.assign(33 * 33, 4.0f);
+  const BasisFlowField basis = farStart(c);
   const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0, true);
   ASSERT_TRUE(ec.depth_filter);
   std::vector<FramePyramid> p(frames.size());
