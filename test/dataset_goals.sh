@@ -5,7 +5,9 @@
 #   analytic: hfr_egomotion's rotation median <= 0.20 deg, share above 1 deg <= 0.01, direction
 #             median <= 40 deg, rotation median and mean below orb_essential's, a time per frame;
 #   learned:  rotation median <= 0.15 deg, direction median <= 35 deg, translation RMSE at most
-#             0.75 of zero motion's, and both translation figures better than the analytic run's.
+#             0.75 of zero motion's, and both translation figures better than the analytic run's;
+#   and with the covariance model fitted on frames 0-349 (--calibrate-frames), a NEES per DOF
+#             within 0.5-2 on the held-out frames (the published covariance is consistent).
 # Needs the dataset folder (not part of the repository): $HFR_DATASETS, or ../shared/datasets
 # next to the repository. Without it the case is written as skipped, and says so.
 # Usage: dataset_goals.sh REPO_ROOT RESULT_XML
@@ -28,7 +30,9 @@ log="$tmp/log.txt"
     --methods hfr_egomotion,orb_essential,zero_motion --json "$tmp/analytic.json" 2> "$tmp/analytic.err"
   "$root/scripts/evaluate" "$data" --format 7scenes --frames 350:499 --train-frames 0:349 \
     --methods hfr_egomotion,zero_motion --json "$tmp/learned.json" 2> "$tmp/learned.err"
-  /usr/bin/python3 - "$tmp/analytic.json" "$tmp/learned.json" <<'PY'
+  "$root/scripts/evaluate" "$data" --format 7scenes --frames 350:499 --calibrate-frames 0:349 \
+    --methods hfr_egomotion --json "$tmp/calibrated.json" 2> "$tmp/calibrated.err"
+  /usr/bin/python3 - "$tmp/analytic.json" "$tmp/learned.json" "$tmp/calibrated.json" <<'PY'
 import json, sys
 aj = json.load(open(sys.argv[1]))
 a = aj["methods"]
@@ -56,6 +60,10 @@ assert hl["translation_direction_deg_median"] <= 35, hl
 assert ratio <= 0.75, ratio
 assert hl["translation_direction_deg_median"] < h["translation_direction_deg_median"], (hl, h)
 assert hl["translation_rmse_mm"] < h["translation_rmse_mm"], (hl, h)
+c = json.load(open(sys.argv[3]))["methods"]["hfr_egomotion"]
+print("covariance calibrated on 0-349: NEES per DOF %.2f on 350-499 (uncalibrated %.2f)"
+      % (c["nees_per_dof_mean"], h["nees_per_dof_mean"]))
+assert 0.5 < c["nees_per_dof_mean"] < 2.0, c["nees_per_dof_mean"]
 PY
 ) > "$log" 2>&1
 status=$?  # not `&& status=0`: a tested subshell ignores its set -e

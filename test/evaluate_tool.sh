@@ -6,7 +6,8 @@
 # basis (hfr_fixed_basis) where the scene has depth, goes on over an unreadable depth image, and
 # is refused without depth images. Then --train-frames: learned on other frames, and refused
 # when they overlap the evaluated ones; the saved basis given back with --basis gives the
-# same figures. Writes a JUnit result for catkin_test_results.
+# same figures; --calibrate-frames makes the covariance consistent there (NEES) and refuses an
+# overlap. The package's rows report their NEES. Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
 set -uo pipefail
 root="$1"
@@ -36,6 +37,9 @@ assert j["duplicate_frames"] == 1, j["duplicate_frames"]
 h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
 assert h["rotation_error_deg_median"] < 0.5 * z["rotation_error_deg_median"], (h, z)
 assert h["translation_rmse_mm"] is not None and z["translation_direction_deg_median"] is None
+for name in ("hfr_egomotion", "hfr_fixed_basis"):  # the package's rows: the covariance's consistency
+    m = j["methods"][name]
+    assert m["nees_per_dof_mean"] > 0 and len(m["nees_by_dof"]) == 6, (name, m.get("nees_per_dof_mean"))
 print("evaluate: rotation median %.3f deg (zero motion %.3f)" % (h["rotation_error_deg_median"],
       z["rotation_error_deg_median"]))
 PY
@@ -82,7 +86,16 @@ PY
     echo "overlapping training and evaluation frames were accepted"; exit 1
   fi
   grep -q "overlap" "$tmp/overlap.txt"
-  /usr/bin/python3 - "$tmp/learned.json" "$tmp/reloaded.json" <<'PY'
+  # The covariance model fitted on the training frames: consistent on the evaluated ones
+  # (measured NEES per DOF 0.64; the uncalibrated defaults gave 0.10 here). Overlap is refused.
+  "$root/scripts/evaluate" "$tmp/long" --format render --frames 40:59 --train-frames 0:39 --calibrate-frames 0:39 \
+    --dof pioneer --json "$tmp/calibrated.json" --methods hfr_egomotion,zero_motion
+  if "$root/scripts/evaluate" "$tmp/long" --format render --frames 30:59 --calibrate-frames 0:39 \
+      --json "$tmp/overlap.json" 2> "$tmp/overlap.txt"; then
+    echo "overlapping calibration and evaluation frames were accepted"; exit 1
+  fi
+  grep -q "overlap" "$tmp/overlap.txt"
+  /usr/bin/python3 - "$tmp/learned.json" "$tmp/reloaded.json" "$tmp/calibrated.json" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1]))
 h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
@@ -94,6 +107,12 @@ r = json.load(open(sys.argv[2]))["methods"]["hfr_egomotion"]
 for k in ("rotation_error_deg_median", "translation_rmse_mm", "translation_direction_deg_median"):
     assert abs(r[k] - h[k]) <= 1e-6 * max(1.0, abs(h[k])), ("--basis differs from --train-frames", k, r[k], h[k])
 print("the same basis through --basis: translation rmse %.2f mm" % r["translation_rmse_mm"])
+c = json.load(open(sys.argv[3]))
+n = c["methods"]["hfr_egomotion"]["nees_per_dof_mean"]
+assert c["covariance_model"].startswith("calibrated on frames 0-39"), c["covariance_model"]
+assert 0.25 < n < 4.0, n
+print("calibrated on frames 0-39: NEES per DOF %.2f on frames 40-59 (uncalibrated %.2f)"
+      % (n, h["nees_per_dof_mean"]))
 PY
 ) > "$log" 2>&1
 status=$?  # not `&& status=0`: a tested subshell ignores its set -e

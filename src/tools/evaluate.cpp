@@ -38,6 +38,9 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
                      the learned basis's defaults, as --train-frames does
   --train-frames A:B learn the translational bases on these frames (analytic rotation), then
                      evaluate with them; they must not overlap --frames
+  --calibrate-frames A:B  fit the covariance model of hfr_egomotion and hfr_fixed_basis to
+                     their errors on these frames first (they must not overlap --frames); without
+                     it the basis's model is used (the analytic one: uncalibrated defaults)
   --learner L        flow (default: dense optical flow, DIS), gradients (no optical flow) or
                      combined (the mean of the two learners' maps)
   --save-basis FILE  keep the learned basis (and its picture and report next to it)
@@ -69,11 +72,54 @@ struct Pair
   int prev, cur;
 };
 
+// Frames lo..hi in memory, and the pairs between distinct ones: a byte-identical repeat is
+// skipped, and the next pair spans the merged interval.
+struct Frames
+{
+  int lo = 0;
+  std::vector<cv::Mat> images;
+  std::vector<Pair> pairs;
+  int duplicates = 0;
+  const cv::Mat& image(int k) const { return images[static_cast<size_t>(k - lo)]; }
+};
+
+Frames readFrames(const FrameSource& seq, int lo, int hi, const std::string& what)
+{
+  Frames f;
+  f.lo = lo;
+  cli::Progress progress("reading " + what, hi - lo + 1);
+  int last = lo;
+  for (int k = lo; k <= hi; ++k)
+  {
+    f.images.push_back(seq.image(k));
+    const cv::Mat& im = f.images.back();
+    if (k > lo)
+    {
+      const cv::Mat& lm = f.image(last);
+      const bool same = im.size() == lm.size() && im.isContinuous() && lm.isContinuous() &&
+                        std::memcmp(im.data, lm.data, im.total() * im.elemSize()) == 0;
+      if (same)
+        ++f.duplicates;
+      else
+      {
+        f.pairs.push_back({ last, k });
+        last = k;
+      }
+    }
+    progress.update(k - lo + 1);
+  }
+  if (f.pairs.empty())
+    throw std::invalid_argument("no two distinct frames in the range " + std::to_string(lo) + ":" + std::to_string(hi));
+  return f;
+}
+
 struct MethodRun
 {
   std::vector<PairMotion> est;
   std::vector<double> ms;
-  std::vector<int> valid;  // the package's own validity flag (others: ok)
+  std::vector<int> valid;            // the package's own validity flag (others: ok)
+  std::vector<FrameResult> frames;   // the package's estimates with their covariances
+  std::vector<Dof> dofs;
 };
 }  // namespace
 
@@ -83,7 +129,8 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "format", "frames", "fps", "depth", "basis", "config", "schedule", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis", "dof" },
+                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis", "dof",
+                           "calibrate-frames" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
     {
@@ -184,37 +231,10 @@ int main(int argc, char** argv)
     if (args.has("schedule"))
       config.schedule = parseSchedule(args.str("schedule"));
 
-    // Frames in memory, and byte-identical repeats: they are skipped by every method, and
-    // the next pair spans the merged interval.
-    std::vector<cv::Mat> images;
-    std::vector<Pair> pairs;
-    int duplicates = 0;
-    {
-      cli::Progress progress("reading " + dir, b - a + 1);
-      int last = a;
-      for (int k = a; k <= b; ++k)
-      {
-        images.push_back(seq.image(k));
-        const cv::Mat& im = images.back();
-        if (k > a)
-        {
-          const cv::Mat& lm = images[static_cast<size_t>(last - a)];
-          const bool same = im.size() == lm.size() && im.isContinuous() && lm.isContinuous() &&
-                            std::memcmp(im.data, lm.data, im.total() * im.elemSize()) == 0;
-          if (same)
-            ++duplicates;
-          else
-          {
-            pairs.push_back({ last, k });
-            last = k;
-          }
-        }
-        progress.update(k - a + 1);
-      }
-    }
-    if (pairs.empty())
-      throw std::invalid_argument("no two distinct frames in the range");
-    auto img = [&](int k) -> const cv::Mat& { return images[static_cast<size_t>(k - a)]; };
+    const Frames frames = readFrames(seq, a, b, dir);
+    const std::vector<Pair>& pairs = frames.pairs;
+    const int duplicates = frames.duplicates;
+    auto img = [&](int k) -> const cv::Mat& { return frames.image(k); };
     auto cameraPose = [&](int k) { return info.frames[static_cast<size_t>(k)].T_odom_base * info.T_base_camera; };
     std::vector<Eigen::Isometry3d> truth;
     for (const Pair& p : pairs)
@@ -223,17 +243,18 @@ int main(int argc, char** argv)
     // The package's estimator over the pairs; `estimatorFor` gives the estimator of each pair
     // (`first` sets the motion prior's zero-motion part).
     auto runEstimator = [&](const EgomotionEstimator& first, const EstimatorConfig& cfg,
-                            const std::function<EgomotionEstimator&(const Pair&)>& estimatorFor, MethodRun& run,
-                            cli::Progress& progress) {
+                            const std::function<EgomotionEstimator&(const Pair&)>& estimatorFor, const Frames& on,
+                            MethodRun& run, cli::Progress& progress) {
       MotionPrior prior(first.basis().dofs(), cfg, first.defaultPriorInformation());
+      run.dofs = first.basis().dofs();
       FramePyramid prev, cur;
-      buildSchedulePyramid(cfg, img(pairs[0].prev), prev);
-      for (const Pair& p : pairs)
+      buildSchedulePyramid(cfg, on.image(on.pairs[0].prev), prev);
+      for (const Pair& p : on.pairs)
       {
         const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
         EgomotionEstimator& estimator = estimatorFor(p);  // outside the timing: the estimate alone
         const auto t0 = std::chrono::steady_clock::now();
-        buildSchedulePyramid(cfg, img(p.cur), cur);
+        buildSchedulePyramid(cfg, on.image(p.cur), cur);
         VectorK mean;
         MatrixK info_prior;
         const bool has_prior = prior.predict(dt, mean, info_prior);
@@ -251,26 +272,65 @@ int main(int argc, char** argv)
         run.est.push_back(pm);
         run.valid.push_back(e.valid ? 1 : 0);
         run.ms.push_back(ms(t0, t1));
+        FrameResult r;  // for the consistency of the published covariance (NEES)
+        r.dt = dt;
+        r.y = e.y;
+        r.information = e.information;
+        r.covariance = e.covariance;
+        r.truth = relativeMotion(info.frames[static_cast<size_t>(p.prev)].T_odom_base,
+                                 info.frames[static_cast<size_t>(p.cur)].T_odom_base);
+        r.valid = e.valid;
+        r.ms = run.ms.back();
+        run.frames.push_back(r);
         std::swap(prev, cur);
         progress.update(static_cast<int>(run.est.size()));
       }
     };
     std::map<std::string, MethodRun> runs;
+    // --calibrate-frames: each of the package's rows first runs, as configured, over those
+    // frames, and its covariance model is fitted to its errors there (as run_sequence
+    // --calibrate-into does), then evaluated with it.
+    std::unique_ptr<Frames> calibration;
+    std::string calibrated_on;
+    if (args.has("calibrate-frames"))
+    {
+      int ca = 0, cb = 0;
+      cli::frameRange(args, "calibrate-frames", seq.size(), ca, cb);
+      if (!(cb < a || ca > b))
+        throw std::invalid_argument("--calibrate-frames " + args.str("calibrate-frames") +
+                                    " overlap the evaluated frames " + std::to_string(a) + ":" + std::to_string(b));
+      calibration = std::make_unique<Frames>(readFrames(seq, ca, cb, dir + " (calibration)"));
+      calibrated_on = "calibrated on frames " + std::to_string(ca) + "-" + std::to_string(cb) + " of " + dir;
+    }
+    auto calibrated = [&](const EstimatorConfig& c, const std::string& m) {
+      BasisFlowField out = basis;
+      if (!calibration)
+        return out;
+      EgomotionEstimator estimator(basis, c);
+      MethodRun cal;
+      cli::Progress progress(m + " (calibration)", static_cast<int>(calibration->pairs.size()));
+      runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, *calibration, cal,
+                   progress);
+      out.covariance_model = calibrateCovariance(cal.frames, cal.dofs, calibrated_on);
+      return out;
+    };
     for (const std::string& m : methods)
     {
       MethodRun& run = runs[m];
-      cli::Progress progress(m, static_cast<int>(pairs.size()));
       if (m == "hfr_egomotion" || m == "hfr_fixed_basis")
       {
         // hfr_fixed_basis: the same without depth feedback, the basis as given all along.
         EstimatorConfig c = config;
         if (m == "hfr_fixed_basis")
           c.depth_filter = false;
-        EgomotionEstimator estimator(basis, c);
-        runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, run, progress);
+        EgomotionEstimator estimator(calibrated(c, m), c);
+        cli::Progress progress(m, static_cast<int>(pairs.size()));
+        runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, frames, run,
+                     progress);
       }
       else if (m == kTrueDepth)
       {
+        cli::Progress progress(m, static_cast<int>(pairs.size()));
         // A reference, not a method: each pair's basis holds the previous frame's ground-truth
         // depth (mean inverse depth per node, and its spread within the node). Against
         // hfr_egomotion it measures what the fixed basis costs.
@@ -300,13 +360,14 @@ int main(int argc, char** argv)
           e.reset(new EgomotionEstimator(b, tc));
           return *e;
         };
-        runEstimator(first, tc, forPair, run, progress);
+        runEstimator(first, tc, forPair, frames, run, progress);
         if (without_depth > 0)
           std::cerr << kTrueDepth << ": " << without_depth
                     << " frames without a readable, valid depth image kept the previous basis\n";
       }
       else if (m == "orb_essential" || m == "klt_basis_ls")
       {
+        cli::Progress progress(m, static_cast<int>(pairs.size()));
         OrbEssentialBaseline orb(info.camera);
         KltBasisBaseline klt(basis);
         for (const Pair& p : pairs)
@@ -334,6 +395,8 @@ int main(int argc, char** argv)
     }
 
     JsonObject jm;
+    std::ostringstream nees_lines;
+    nees_lines << std::fixed;
     std::cout << std::fixed << std::setprecision(3) << std::left << std::setw(15) << "method" << std::right
               << std::setw(9) << "rot med" << std::setw(9) << "rot mean" << std::setw(9) << "rot rmse" << std::setw(8)
               << ">1deg" << std::setw(9) << "dir med" << std::setw(10) << "t rmse mm" << std::setw(9) << "ms med"
@@ -349,6 +412,14 @@ int main(int argc, char** argv)
         for (int v : run.valid)
           flagged += v ? 0 : 1;
         j.set("flagged_frames", flagged);
+        // The published covariance against the errors: eᵀΣ⁻¹e / K per valid pair, and e_d²/Σ_dd
+        // per DOF, averaged (1 when the covariance is consistent).
+        const Summary sm = summarize(run.frames, run.dofs);
+        j.set("nees_per_dof_mean", sm.nees_per_dof_mean).set("nees_by_dof", sm.nees_by_dof);
+        nees_lines << m << ": NEES per DOF " << std::setprecision(2) << sm.nees_per_dof_mean << " (";
+        for (size_t d = 0; d < run.dofs.size(); ++d)
+          nees_lines << (d ? " " : "") << dofName(run.dofs[d]) << " " << sm.nees_by_dof[d];
+        nees_lines << "; 1 = consistent)\n";
       }
       jm.set(m, j);
       auto fig = [](double v, int w) {
@@ -365,7 +436,7 @@ int main(int argc, char** argv)
                 << fig(s.rotation_fail_fraction, 8) << fig(s.translation_direction_deg_median, 9)
                 << fig(s.translation_rmse_mm, 10) << fig(s.ms_per_frame_median, 9) << "\n";
     }
-    std::cout << "duplicate frames: " << duplicates << " of " << (b - a + 1) << "\n";
+    std::cout << nees_lines.str() << "duplicate frames: " << duplicates << " of " << (b - a + 1) << "\n";
 
     JsonObject root;
     root.set("methods", jm)
@@ -376,6 +447,7 @@ int main(int argc, char** argv)
         .set("pairs", static_cast<int>(pairs.size()))
         .set("basis_provenance", basis.provenance)
         .set("train_frames", args.str("train-frames", ""))
+        .set("covariance_model", calibration ? calibrated_on : basis.covariance_model.source)
         .set("schedule", formatSchedule(config.schedule))
         .set("loss", robustLossName(config.loss))
         .set("loss_scale", config.loss_scale)
