@@ -234,7 +234,6 @@ int main(int argc, char** argv)
     const Frames frames = readFrames(seq, a, b, dir);
     const std::vector<Pair>& pairs = frames.pairs;
     const int duplicates = frames.duplicates;
-    auto img = [&](int k) -> const cv::Mat& { return frames.image(k); };
     auto cameraPose = [&](int k) { return info.frames[static_cast<size_t>(k)].T_odom_base * info.T_base_camera; };
     std::vector<Eigen::Isometry3d> truth;
     for (const Pair& p : pairs)
@@ -373,8 +372,8 @@ int main(int argc, char** argv)
         for (const Pair& p : pairs)
         {
           const auto t0 = std::chrono::steady_clock::now();
-          run.est.push_back(m == "orb_essential" ? orb.estimate(img(p.prev), img(p.cur))
-                                                 : klt.estimate(img(p.prev), img(p.cur)));
+          run.est.push_back(m == "orb_essential" ? orb.estimate(frames.image(p.prev), frames.image(p.cur))
+                                                 : klt.estimate(frames.image(p.prev), frames.image(p.cur)));
           run.ms.push_back(ms(t0, std::chrono::steady_clock::now()));
           run.valid.push_back(run.est.back().ok ? 1 : 0);
           progress.update(static_cast<int>(run.est.size()));
