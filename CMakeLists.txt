@@ -112,8 +112,9 @@ target_link_libraries(sequence_to_bag hfr_egomotion_core ${catkin_LIBRARIES})
 add_executable(make_basis src/tools/make_basis.cpp)
 target_link_libraries(make_basis hfr_egomotion_core)
 
-add_executable(run_sequence src/tools/run_sequence.cpp)
-target_link_libraries(run_sequence hfr_egomotion_core)
+add_executable(run_sequence src/tools/run_sequence.cpp src/tools/learn_source.cpp)
+target_include_directories(run_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(run_sequence hfr_egomotion_core ${catkin_LIBRARIES})
 
 add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
 target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})

@@ -53,14 +53,7 @@ int main(int argc, char** argv)
       return args.help() ? 0 : 2;
     }
     const std::string rec = args.positional()[0];
-    LearnSourceOptions so;
-    so.format = args.str("format", "render");
-    so.fps = args.num("fps", 30.0);
-    so.image_topic = args.str("image-topic", so.image_topic);
-    so.info_topic = args.str("info-topic", so.info_topic);
-    so.odom_topic = args.str("odom-topic", so.odom_topic);
-    so.camera_mount = args.str("camera-mount", "");
-    const std::unique_ptr<FrameSource> source = openLearnSource(rec, so);
+    const std::unique_ptr<FrameSource> source = openLearnSource(rec, learnSourceOptions(args));
     const FrameSource& seq = *source;
     const SequenceInfo& info = seq.info();
 

@@ -1,5 +1,5 @@
-// run_sequence: runs the estimator frame by frame over a sequence folder, writes the
-// estimates and, where the sequence has ground truth, a summary (documented JSON keys).
+// run_sequence: runs the estimator frame by frame over a sequence folder or a rosbag, writes
+// the estimates and, where the recording has ground truth, a summary (documented JSON keys).
 #include <chrono>
 #include <fstream>
 #include <iomanip>
@@ -9,14 +9,21 @@
 #include "hfr_egomotion/estimator.h"
 #include "hfr_egomotion/evaluation.h"
 #include "hfr_egomotion/sequence_io.h"
+#include "learn_source.h"
 
 using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: run_sequence SEQUENCE_DIR --basis FILE [options]
-  --format F           render (default), 7scenes, tum, kitti or euroc
+const char* const kUsage = R"(usage: run_sequence RECORDING --basis FILE [options]
+  RECORDING            a sequence folder (--format) or a rosbag (FILE.bag) with images,
+                       camera_info and a pose source, as learn_basis reads it
+  --format F           render (default), 7scenes, tum, kitti or euroc (folders)
   --fps N              frame rate of formats without stamps (default 30)
+  --image-topic T      bag: sensor_msgs/Image topic (default /camera/image_raw)
+  --info-topic T       bag: sensor_msgs/CameraInfo topic (default /camera/camera_info)
+  --odom-topic T       bag: nav_msgs/Odometry ground truth (default /ground_truth/odom), or tf
+  --camera-mount F,L,U,PITCH_DEG   camera on base_link when the bag has no /tf_static
   --config FILE        estimator parameters (YAML, see config/); default: built-in 120 Hz set
   --schedule S         override the level schedule, e.g. 1:3,0:1
   --frames A:B         frame range (inclusive; default all)
@@ -31,7 +38,8 @@ int main(int argc, char** argv)
 {
   try
   {
-    const cli::Args args(argc, argv, { "format", "fps", "basis", "config", "schedule", "frames", "csv", "tum", "json", "calibrate-into" },
+    const cli::Args args(argc, argv, { "format", "fps", "basis", "config", "schedule", "frames", "csv", "tum", "json", "calibrate-into",
+                                           "image-topic", "info-topic", "odom-topic", "camera-mount" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("basis"))
     {
@@ -39,7 +47,7 @@ int main(int argc, char** argv)
       return args.help() ? 0 : 2;
     }
     const std::string dir = args.positional()[0];
-    const std::unique_ptr<FrameSource> source = openSequence(dir, args.str("format", "render"), args.num("fps", 30.0));
+    const std::unique_ptr<FrameSource> source = openLearnSource(dir, learnSourceOptions(args));
     const FrameSource& seq = *source;
     BasisFlowField basis = BasisFlowField::load(args.str("basis"));
     const PinholeCamera& sc = seq.info().camera;
