@@ -104,13 +104,15 @@ class Chain(unittest.TestCase):
         run(["rosrun", "hfr_egomotion", "render_sequence", "--out", self.tmp + "/room30", "--scene", "room",
              "--trajectory", "6dof", "--fps", "30", "--frames", str(frames), "--width", SIZE, "--height", SIZE,
              "--seed", "5", "--no-depth", "--bag", bag])
-        measured = []
+        measured, covariance_model = [], []
 
         def diagnostics(m):
             for st in m.status:
                 for kv in st.values:
                     if kv.key == "depth feedback: share of grid nodes measured":
                         measured.append(float(kv.value))
+                    if kv.key == "covariance model":
+                        covariance_model.append(kv.value)
         sub = rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics, queue_size=50)
         chain = self.launch_chain([], basis="", config="6dof_30hz.yaml")
         try:
@@ -127,6 +129,7 @@ class Chain(unittest.TestCase):
         self.assertEqual([m.header.stamp for m in g["twist"]], image_stamps[1:])
         self.assertTrue(measured, "no depth feedback in the diagnostics")
         self.assertGreater(measured[-1], 0.0)
+        self.assertEqual(covariance_model[-1], "default")  # the analytic basis: uncalibrated, and said so
         truth = {m.header.stamp: m.twist.twist.angular for m in g["gt"]}
         est = {m.header.stamp: m.twist.angular for m in g["twist"]}
         later = [s for s in image_stamps[20:] if s in truth]

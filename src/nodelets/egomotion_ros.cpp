@@ -217,6 +217,10 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
     basis_error_.clear();
     ROS_INFO_STREAM("hfr_egomotion egomotion: basis ready: " << estimator_->basis().provenance << ", "
                                                               << estimator_->basis().numDofs() << " DOF");
+    if (estimator_->basis().covariance_model.source == "default")
+      ROS_WARN("hfr_egomotion egomotion: the covariance model is the uncalibrated default: the published "
+               "covariances are not consistent on a real camera (README, \"The published covariance\"); "
+               "calibrate it with run_sequence RECORDING --basis FILE --calibrate-into FILE2");
     return true;
   }
   catch (const std::exception& e)
@@ -442,6 +446,8 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("restarts (first frame, time jump)", restarts_);
   stat.add("duplicate frames (skipped)", duplicates_);
   stat.add("processing time (ms)", last_ms_);
+  if (estimator_)
+    stat.add("covariance model", estimator_->basis().covariance_model.source);
   if (estimator_ && estimator_->depthFilter())
     stat.add("depth feedback: share of grid nodes measured", estimator_->depthFilter()->measuredFraction());
   if (!latencies_ms_.empty())
