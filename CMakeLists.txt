@@ -29,6 +29,9 @@ find_package(catkin REQUIRED COMPONENTS
   tf2_ros
 )
 find_package(Eigen3 REQUIRED)
+# Each layer links only the OpenCV modules it needs: the runtime (what the robot runs) core and
+# imgproc; reading sequences imgcodecs; learning dense flow (video: DIS; optflow: TV-L1); the
+# baselines features2d, calib3d and video.
 find_package(OpenCV REQUIRED COMPONENTS calib3d core features2d imgcodecs imgproc optflow video)
 find_package(OpenMP REQUIRED)
 
@@ -37,7 +40,9 @@ generate_messages(DEPENDENCIES std_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+  LIBRARIES
+    ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
+    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
   CATKIN_DEPENDS
     cv_bridge diagnostic_updater geometry_msgs image_transport message_runtime nav_msgs nodelet
     pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs tf2_msgs tf2_ros
@@ -47,86 +52,103 @@ catkin_package(
 include_directories(include)
 include_directories(SYSTEM ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 
-# ROS-free core library: Eigen and OpenCV only.
-add_library(hfr_egomotion_core
-  src/core/baselines.cpp
-  src/core/basis_flow.cpp
-  src/core/camera.cpp
-  src/core/dataset_readers.cpp
-  src/core/depth_filter.cpp
-  src/core/estimator.cpp
-  src/core/evaluation.cpp
-  src/core/geometry.cpp
-  src/core/gradients.cpp
-  src/core/learner.cpp
-  src/core/moment_accumulation.cpp
-  src/core/moment_kernel_generic.cpp
-  src/core/renderer.cpp
-  src/core/sequence_io.cpp
+# Layers (doc/design.md): one library per folder, dependencies one way:
+#   runtime <- data <- learning;  runtime <- evaluation;  runtime <- nodelets (ROS);  tools -> all.
+# runtime: what runs on the robot, ROS-free, Eigen and OpenCV core/imgproc only.
+add_library(${PROJECT_NAME}_runtime
+  src/runtime/basis_flow.cpp
+  src/runtime/camera.cpp
+  src/runtime/camera_input.cpp
+  src/runtime/depth_filter.cpp
+  src/runtime/estimator.cpp
+  src/runtime/geometry.cpp
+  src/runtime/gradients.cpp
+  src/runtime/moment_accumulation.cpp
+  src/runtime/moment_kernel_generic.cpp
+  src/runtime/pipeline.cpp
+  src/runtime/rectification.cpp
 )
-target_link_libraries(hfr_egomotion_core PUBLIC ${OpenCV_LIBS} PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(${PROJECT_NAME}_runtime PUBLIC opencv_core opencv_imgproc PRIVATE OpenMP::OpenMP_CXX)
 # The per-frame loops (filters, accumulation) vectorise at -O3 (measured: pyramid 1.5 -> 0.6 ms
 # per 512x512 frame); still no -march, so one binary runs on any x86-64 or ARM.
-set_source_files_properties(src/core/depth_filter.cpp src/core/gradients.cpp src/core/estimator.cpp src/core/moment_accumulation.cpp
-  src/core/moment_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/runtime/depth_filter.cpp src/runtime/gradients.cpp src/runtime/estimator.cpp
+  src/runtime/moment_accumulation.cpp src/runtime/moment_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 # On x86-64 the per-frame kernels (accumulation, pyramid filters) are also built for AVX2 and
 # AVX-512F, each in its own translation unit with its own flags, and chosen at run time from
-# what the CPU reports (include/hfr_egomotion/simd.h): one binary, the widest vectors the
-# robot's CPU has.
+# what the CPU reports (include/hfr_egomotion/runtime/simd.h): one binary, the widest vectors
+# the robot's CPU has.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  target_sources(hfr_egomotion_core PRIVATE src/core/moment_kernel_avx2.cpp src/core/moment_kernel_avx512.cpp)
-  set_source_files_properties(src/core/moment_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
-  set_source_files_properties(src/core/moment_kernel_avx512.cpp
+  target_sources(${PROJECT_NAME}_runtime PRIVATE src/runtime/moment_kernel_avx2.cpp src/runtime/moment_kernel_avx512.cpp)
+  set_source_files_properties(src/runtime/moment_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
+  set_source_files_properties(src/runtime/moment_kernel_avx512.cpp
     PROPERTIES COMPILE_OPTIONS "-O3;-mavx512f;-mavx2;-mfma;-mprefer-vector-width=512")
-  target_compile_definitions(hfr_egomotion_core PRIVATE HFR_EGOMOTION_X86_KERNELS)
+  target_compile_definitions(${PROJECT_NAME}_runtime PRIVATE HFR_EGOMOTION_X86_KERNELS)
 endif()
 
-# Nodelets: thin ROS glue around the core (src/nodelets), and the same classes as nodes.
+# data: sequence formats, dataset readers, the synthetic scene renderer.
+add_library(${PROJECT_NAME}_data src/data/dataset_readers.cpp src/data/renderer.cpp src/data/sequence_io.cpp)
+target_link_libraries(${PROJECT_NAME}_data PUBLIC ${PROJECT_NAME}_runtime opencv_imgcodecs PRIVATE OpenMP::OpenMP_CXX)
+
+# learning: basis flows from image sequences with known motion (dense flow: DIS, TV-L1).
+add_library(${PROJECT_NAME}_learning src/learning/learner.cpp)
+target_link_libraries(${PROJECT_NAME}_learning PUBLIC ${PROJECT_NAME}_data opencv_video opencv_optflow)
+
+# evaluation: scores against ground truth, the covariance calibration, the baselines.
+add_library(${PROJECT_NAME}_evaluation src/evaluation/baselines.cpp src/evaluation/evaluation.cpp)
+target_link_libraries(${PROJECT_NAME}_evaluation PUBLIC ${PROJECT_NAME}_runtime opencv_calib3d opencv_features2d
+  opencv_video)
+
+# ros: the chain's nodelets (thin glue around the runtime), and the replay-only nodelets in a
+# library of their own; the same classes as nodes.
 add_library(${PROJECT_NAME}_nodelets
-  src/nodelets/bag_camera_nodelet.cpp
-  src/nodelets/egomotion_nodelet.cpp
-  src/nodelets/egomotion_ros.cpp
-  src/nodelets/gradient_nodelet.cpp
-  src/nodelets/gradient_ros.cpp
-  src/nodelets/image_checks.cpp
+  src/ros/egomotion_nodelet.cpp
+  src/ros/egomotion_ros.cpp
+  src/ros/gradient_nodelet.cpp
+  src/ros/gradient_ros.cpp
+  src/ros/image_checks.cpp
 )
 target_include_directories(${PROJECT_NAME}_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_runtime ${catkin_LIBRARIES})
 add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp)
 
+add_library(${PROJECT_NAME}_replay_nodelets src/ros/bag_camera_nodelet.cpp)
+target_include_directories(${PROJECT_NAME}_replay_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_replay_nodelets ${catkin_LIBRARIES})
+
 foreach(node gradient_node egomotion_node)
-  add_executable(${node} src/nodes/${node}.cpp)
+  add_executable(${node} src/ros/nodes/${node}.cpp)
   target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(${node} ${catkin_LIBRARIES})
 endforeach()
 
-# Command-line tools.
+# tools: command-line programs over every layer.
 add_executable(render_sequence src/tools/bag_writer.cpp src/tools/render_sequence.cpp)
 target_include_directories(render_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(render_sequence hfr_egomotion_core ${catkin_LIBRARIES})
+target_link_libraries(render_sequence ${PROJECT_NAME}_data ${catkin_LIBRARIES})
 
 add_executable(sequence_to_bag src/tools/bag_writer.cpp src/tools/sequence_to_bag.cpp)
 target_include_directories(sequence_to_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(sequence_to_bag hfr_egomotion_core ${catkin_LIBRARIES})
+target_link_libraries(sequence_to_bag ${PROJECT_NAME}_data ${catkin_LIBRARIES})
 
 add_executable(make_basis src/tools/make_basis.cpp)
-target_link_libraries(make_basis hfr_egomotion_core)
+target_link_libraries(make_basis ${PROJECT_NAME}_data)
 
 add_executable(run_sequence src/tools/run_sequence.cpp src/tools/learn_source.cpp)
 target_include_directories(run_sequence SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(run_sequence hfr_egomotion_core ${catkin_LIBRARIES})
+target_link_libraries(run_sequence ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
 
 add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
 target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(learn_basis hfr_egomotion_core ${catkin_LIBRARIES})
+target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 
 add_executable(benchmark src/tools/benchmark.cpp)
-target_link_libraries(benchmark hfr_egomotion_core)
+target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
 add_executable(evaluate src/tools/evaluate.cpp)
-target_link_libraries(evaluate hfr_egomotion_core)
+target_link_libraries(evaluate ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
 
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_nodelets
+install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
+    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -139,31 +161,45 @@ install(DIRECTORY config launch rviz
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 if(CATKIN_ENABLE_TESTING)
-  catkin_add_gtest(test_core
-    test/test_geometry.cpp
-    test/test_gradients.cpp
-    test/test_basis_flow.cpp
-    test/test_renderer.cpp
-    test/test_estimator.cpp
-    test/test_sequence_io.cpp
-    test/test_robustness.cpp
-    test/test_learner.cpp
-    test/test_dataset_readers.cpp
-    test/test_depth_filter.cpp
+  # One gtest binary per layer (test/<layer>/); the runtime's tests render their scenes with the
+  # data layer and score them with the evaluation layer.
+  catkin_add_gtest(test_runtime
+    test/runtime/test_basis_flow.cpp
+    test/runtime/test_depth_filter.cpp
+    test/runtime/test_estimator.cpp
+    test/runtime/test_geometry.cpp
+    test/runtime/test_gradients.cpp
+    test/runtime/test_rectification.cpp
+    test/runtime/test_robustness.cpp
     test/test_main.cpp
   )
-  target_link_libraries(test_core hfr_egomotion_core)
+  target_link_libraries(test_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation opencv_calib3d)
 
-  catkin_add_gtest(test_allocation test/test_allocation.cpp test/test_main.cpp)
-  target_link_libraries(test_allocation ${PROJECT_NAME}_core)
+  # The allocation test replaces operator new for its whole process: a binary of its own.
+  catkin_add_gtest(test_runtime_allocation test/runtime/test_allocation.cpp test/test_main.cpp)
+  target_link_libraries(test_runtime_allocation ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
-  catkin_add_gtest(test_bag test/test_bag.cpp test/test_main.cpp src/tools/bag_writer.cpp)
-  target_include_directories(test_bag SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(test_bag hfr_egomotion_core ${catkin_LIBRARIES})
+  catkin_add_gtest(test_data
+    test/data/test_dataset_readers.cpp
+    test/data/test_renderer.cpp
+    test/data/test_sequence_io.cpp
+    test/test_main.cpp
+  )
+  target_link_libraries(test_data ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
-  catkin_add_gtest(test_image_checks test/test_image_checks.cpp test/test_main.cpp)
-  target_include_directories(test_image_checks SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(test_image_checks ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+  catkin_add_gtest(test_learning test/learning/test_learner.cpp test/test_main.cpp)
+  target_link_libraries(test_learning ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
+
+  catkin_add_gtest(test_evaluation test/evaluation/test_evaluation.cpp test/test_main.cpp)
+  target_link_libraries(test_evaluation ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+
+  catkin_add_gtest(test_ros test/ros/test_image_checks.cpp test/test_main.cpp)
+  target_include_directories(test_ros SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(test_ros ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+
+  catkin_add_gtest(test_tools test/tools/test_bag.cpp test/test_main.cpp src/tools/bag_writer.cpp)
+  target_include_directories(test_tools SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(test_tools ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
 
   find_package(roslaunch REQUIRED)
   roslaunch_add_file_check(launch/egomotion.launch)
@@ -171,7 +207,8 @@ if(CATKIN_ENABLE_TESTING)
   roslaunch_add_file_check(launch/learn_basis.launch bag:=drive.bag out:=basis.json)
   find_package(rostest REQUIRED)
   add_rostest(test/replay_ground_truth.test DEPENDENCIES render_sequence)
-  add_rostest(test/chain.test DEPENDENCIES render_sequence make_basis ${PROJECT_NAME}_nodelets)
+  add_rostest(test/chain.test DEPENDENCIES render_sequence make_basis ${PROJECT_NAME}_nodelets
+    ${PROJECT_NAME}_replay_nodelets)
   add_rostest(test/bad_input.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_input_30hz.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
 endif()

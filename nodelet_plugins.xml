@@ -1,3 +1,4 @@
+<class_libraries>
 <library path="lib/libhfr_egomotion_nodelets">
   <class name="hfr_egomotion/GradientNodelet" type="hfr_egomotion::GradientNodelet" base_class_type="nodelet::Nodelet">
     <description>Camera image (image_raw + camera_info) to spatio-temporal gradients over an image pyramid.</description>
@@ -5,7 +6,10 @@
   <class name="hfr_egomotion/EgomotionNodelet" type="hfr_egomotion::EgomotionNodelet" base_class_type="nodelet::Nodelet">
     <description>Spatio-temporal gradients to egomotion: twist, odometry, tf and path of base_link.</description>
   </class>
+</library>
+<library path="lib/libhfr_egomotion_replay_nodelets">
   <class name="hfr_egomotion/BagCameraNodelet" type="hfr_egomotion::BagCameraNodelet" base_class_type="nodelet::Nodelet">
     <description>A camera from a bag inside the manager: its image and camera_info at their recorded spacing, zero-copy to the chain (replays and the demo's CPU figure).</description>
   </class>
 </library>
+</class_libraries>

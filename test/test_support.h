@@ -7,11 +7,11 @@
 
 #include <gtest/gtest.h>
 
-#include "hfr_egomotion/basis_flow.h"
-#include "hfr_egomotion/estimator.h"
-#include "hfr_egomotion/evaluation.h"
-#include "hfr_egomotion/renderer.h"
-#include "hfr_egomotion/simd.h"
+#include "hfr_egomotion/runtime/basis_flow.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/evaluation/evaluation.h"
+#include "hfr_egomotion/data/renderer.h"
+#include "hfr_egomotion/runtime/simd.h"
 
 namespace hfr_egomotion
 {

@@ -1,5 +1,5 @@
 #include "bag_writer.h"
-#include "../nodelets/ros_common.h"
+#include "hfr_egomotion/ros/conversions.h"
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>

@@ -8,8 +8,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "hfr_egomotion/camera.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/runtime/camera.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 namespace hfr_egomotion
 {

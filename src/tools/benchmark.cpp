@@ -16,11 +16,11 @@
 #include <opencv2/core/utility.hpp>
 
 #include "cli.h"
-#include "hfr_egomotion/baselines.h"
-#include "hfr_egomotion/estimator.h"
-#include "hfr_egomotion/evaluation.h"
-#include "hfr_egomotion/renderer.h"
-#include "hfr_egomotion/simd.h"
+#include "hfr_egomotion/evaluation/baselines.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/evaluation/evaluation.h"
+#include "hfr_egomotion/data/renderer.h"
+#include "hfr_egomotion/runtime/simd.h"
 
 using namespace hfr_egomotion;
 

@@ -15,11 +15,12 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
-#include "hfr_egomotion/baselines.h"
-#include "hfr_egomotion/estimator.h"
-#include "hfr_egomotion/evaluation.h"
-#include "hfr_egomotion/learner.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/evaluation/baselines.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/pipeline.h"
+#include "hfr_egomotion/evaluation/evaluation.h"
+#include "hfr_egomotion/learning/learner.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 using namespace hfr_egomotion;
 
@@ -239,30 +240,39 @@ int main(int argc, char** argv)
     for (const Pair& p : pairs)
       truth.push_back(cameraPose(p.prev).inverse() * cameraPose(p.cur));
 
-    // The package's estimator over the pairs; `estimatorFor` gives the estimator of each pair
-    // (`first` sets the motion prior's zero-motion part).
-    auto runEstimator = [&](const EgomotionEstimator& first, const EstimatorConfig& cfg,
-                            const std::function<EgomotionEstimator&(const Pair&)>& estimatorFor, const Frames& on,
-                            MethodRun& run, cli::Progress& progress) {
-      MotionPrior prior(first.basis().dofs(), cfg, first.defaultPriorInformation());
-      run.dofs = first.basis().dofs();
-      FramePyramid prev, cur;
-      buildSchedulePyramid(cfg, on.image(on.pairs[0].prev), prev);
-      for (const Pair& p : on.pairs)
+    // The package's estimator over the frames, through the per-frame pipeline of the nodelet
+    // (motion prior, duplicate frames, time rules). `basisFor`, when set, gives the basis of each
+    // pair (null: keep the current one).
+    using BasisFor = std::function<const BasisFlowField*(const Pair&)>;
+    auto runEstimator = [&](const BasisFlowField& start, const EstimatorConfig& cfg, const BasisFor& basisFor,
+                            const Frames& on, MethodRun& run, cli::Progress& progress) {
+      EgomotionPipeline pipeline(cfg, PipelineConfig());
+      pipeline.setBasis(start);
+      run.dofs = start.dofs();
+      FramePyramid frame;
+      size_t next = 0;  // the pair the next estimate must be
+      const int hi = on.lo + static_cast<int>(on.images.size()) - 1;
+      for (int k = on.pairs[0].prev; k <= hi; ++k)
       {
-        const double dt = info.frames[static_cast<size_t>(p.cur)].stamp - info.frames[static_cast<size_t>(p.prev)].stamp;
-        EgomotionEstimator& estimator = estimatorFor(p);  // outside the timing: the estimate alone
+        const bool pair_end = next < on.pairs.size() && on.pairs[next].cur == k;
+        if (pair_end && basisFor)
+          if (const BasisFlowField* b = basisFor(on.pairs[next]))  // outside the timing: the estimate alone
+            pipeline.replaceBasis(*b);
         const auto t0 = std::chrono::steady_clock::now();
-        buildSchedulePyramid(cfg, on.image(p.cur), cur);
-        VectorK mean;
-        MatrixK info_prior;
-        const bool has_prior = prior.predict(dt, mean, info_prior);
-        const MotionEstimate e =
-            has_prior ? estimator.estimate(prev, cur, &mean, &info_prior) : estimator.estimate(prev, cur);
-        prior.update(e, dt);
+        buildSchedulePyramid(cfg, on.image(k), frame);
+        const PipelineResult out =
+            pipeline.process(info.frames[static_cast<size_t>(k)].stamp, frame);
         const auto t1 = std::chrono::steady_clock::now();
+        if (!pair_end && (out.outcome == FrameOutcome::Duplicate || k == on.pairs[0].prev))
+          continue;
+        if (!pair_end || out.outcome != FrameOutcome::Estimated)
+          throw std::invalid_argument(std::string("frame ") + std::to_string(k) + ": the per-frame pipeline says '" +
+                                      frameOutcomeName(out.outcome) +
+                                      "' (its time rules); evaluate frames whose stamps have no gaps or jumps");
+        const Pair& p = on.pairs[next++];
+        const MotionEstimate& e = out.estimate;
         PairMotion pm;
-        const Eigen::Isometry3d T = cameraMotion(e.y, first.basis().dofs(), info.T_base_camera);
+        const Eigen::Isometry3d T = cameraMotion(e.y, run.dofs, info.T_base_camera);
         pm.ok = true;  // a flagged frame still publishes its (prior) answer
         pm.R = T.linear();
         pm.t = T.translation();
@@ -272,7 +282,7 @@ int main(int argc, char** argv)
         run.valid.push_back(e.valid ? 1 : 0);
         run.ms.push_back(ms(t0, t1));
         FrameResult r;  // for the consistency of the published covariance (NEES)
-        r.dt = dt;
+        r.dt = out.dt;
         r.y = e.y;
         r.information = e.information;
         r.covariance = e.covariance;
@@ -281,7 +291,6 @@ int main(int argc, char** argv)
         r.valid = e.valid;
         r.ms = run.ms.back();
         run.frames.push_back(r);
-        std::swap(prev, cur);
         progress.update(static_cast<int>(run.est.size()));
       }
     };
@@ -305,11 +314,9 @@ int main(int argc, char** argv)
       BasisFlowField out = basis;
       if (!calibration)
         return out;
-      EgomotionEstimator estimator(basis, c);
       MethodRun cal;
       cli::Progress progress(m + " (calibration)", static_cast<int>(calibration->pairs.size()));
-      runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, *calibration, cal,
-                   progress);
+      runEstimator(basis, c, nullptr, *calibration, cal, progress);
       out.covariance_model = calibrateCovariance(cal.frames, cal.dofs, calibrated_on);
       return out;
     };
@@ -322,10 +329,8 @@ int main(int argc, char** argv)
         EstimatorConfig c = config;
         if (m == "hfr_fixed_basis")
           c.depth_filter = false;
-        EgomotionEstimator estimator(calibrated(c, m), c);
         cli::Progress progress(m, static_cast<int>(pairs.size()));
-        runEstimator(estimator, c, [&](const Pair&) -> EgomotionEstimator& { return estimator; }, frames, run,
-                     progress);
+        runEstimator(calibrated(c, m), c, nullptr, frames, run, progress);
       }
       else if (m == kTrueDepth)
       {
@@ -337,10 +342,9 @@ int main(int argc, char** argv)
         if (args.has("schedule"))
           tc.schedule = config.schedule;
         tc.depth_filter = false;  // the depth images are the depth
-        EgomotionEstimator first(basis, tc);
-        std::unique_ptr<EgomotionEstimator> e;
+        BasisFlowField pair_basis;
         int without_depth = 0;
-        auto forPair = [&](const Pair& p) -> EgomotionEstimator& {
+        auto forPair = [&](const Pair& p) -> const BasisFlowField* {
           InverseDepthGrid grid(grid_cols, grid_rows, info.camera.width, info.camera.height);
           std::function<double(double, double)> rho;
           try
@@ -351,15 +355,14 @@ int main(int argc, char** argv)
           catch (const std::exception&)
           {
             ++without_depth;  // no valid depth in this frame: the last basis (or the main one) again
-            return e ? *e : first;
+            return nullptr;
           }
-          BasisFlowField b = BasisFlowField::analytic(info.camera, info.T_base_camera, basis.dofs(), grid_cols,
-                                                      grid_rows, rho, "ground-truth depth of the pair's first frame");
-          b.translation_rel_var = grid.relativeVariance();
-          e.reset(new EgomotionEstimator(b, tc));
-          return *e;
+          pair_basis = BasisFlowField::analytic(info.camera, info.T_base_camera, basis.dofs(), grid_cols, grid_rows,
+                                                rho, "ground-truth depth of the pair's first frame");
+          pair_basis.translation_rel_var = grid.relativeVariance();
+          return &pair_basis;
         };
-        runEstimator(first, tc, forPair, frames, run, progress);
+        runEstimator(basis, tc, forPair, frames, run, progress);
         if (without_depth > 0)
           std::cerr << kTrueDepth << ": " << without_depth
                     << " frames without a readable, valid depth image kept the previous basis\n";

@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
-#include "hfr_egomotion/learner.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/learning/learner.h"
+#include "hfr_egomotion/data/sequence_io.h"
 #include "learn_source.h"
 
 using namespace hfr_egomotion;

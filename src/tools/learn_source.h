@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 namespace hfr_egomotion
 {

@@ -4,8 +4,8 @@
 #include <iostream>
 
 #include "cli.h"
-#include "hfr_egomotion/basis_flow.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/runtime/basis_flow.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 using namespace hfr_egomotion;
 

@@ -1,12 +1,12 @@
 // render_sequence: renders a synthetic sequence with exact ground truth into the sequence
-// folder format (include/hfr_egomotion/sequence_io.h) and optionally a rosbag.
+// folder format (include/hfr_egomotion/data/sequence_io.h) and optionally a rosbag.
 #include <iostream>
 #include <memory>
 
 #include "bag_writer.h"
 #include "cli.h"
-#include "hfr_egomotion/renderer.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/data/renderer.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 using namespace hfr_egomotion;
 

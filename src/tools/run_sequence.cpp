@@ -6,9 +6,10 @@
 #include <iostream>
 
 #include "cli.h"
-#include "hfr_egomotion/estimator.h"
-#include "hfr_egomotion/evaluation.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/pipeline.h"
+#include "hfr_egomotion/evaluation/evaluation.h"
+#include "hfr_egomotion/data/sequence_io.h"
 #include "learn_source.h"
 
 using namespace hfr_egomotion;
@@ -59,7 +60,9 @@ int main(int argc, char** argv)
     if (args.has("schedule"))
       config.schedule = parseSchedule(args.str("schedule"));
     const std::vector<Dof> dofs = basis.dofs();
-    EgomotionEstimator estimator(basis, config);
+    // The per-frame policy of the nodelet: motion prior, duplicate frames, the time rules.
+    EgomotionPipeline pipeline(config, PipelineConfig());
+    pipeline.setBasis(basis);
     int a = 0, b = 0;
     cli::frameRange(args, "frames", seq.size(), a, b);
 
@@ -78,35 +81,45 @@ int main(int argc, char** argv)
       tum.open(args.str("tum"));
     tum << std::setprecision(12);
 
-    FramePyramid prev, cur;
-    buildSchedulePyramid(config, seq.image(a), prev);
-    Eigen::Isometry3d pose = seq.info().frames[static_cast<size_t>(a)].T_odom_base;
-    if (tum)
-      tum << seq.info().frames[static_cast<size_t>(a)].stamp << " " << pose.translation().transpose() << " "
-          << Eigen::Quaterniond(pose.linear()).coeffs().transpose() << "\n";
     std::vector<FrameResult> results;
+    FramePyramid frame;
+    int prev = a;  // the last frame the pipeline kept
     cli::Progress progress("estimating " + dir, b - a);
-    for (int k = a + 1; k <= b; ++k)
+    for (int k = a; k <= b; ++k)
     {
       const cv::Mat img = seq.image(k);
-      const auto t0 = std::chrono::steady_clock::now();
-      buildSchedulePyramid(config, img, cur);
-      const MotionEstimate est = estimator.estimate(prev, cur);
-      const auto t1 = std::chrono::steady_clock::now();
       const SequenceFrame& f = seq.info().frames[static_cast<size_t>(k)];
+      const auto t0 = std::chrono::steady_clock::now();
+      buildSchedulePyramid(config, img, frame);
+      const PipelineResult out = pipeline.process(f.stamp, frame);
+      const auto t1 = std::chrono::steady_clock::now();
+      if (k == a)
+      {
+        pipeline.setPose(f.T_odom_base);  // the trajectory starts at the recording's pose
+        if (tum)
+          tum << f.stamp << " " << f.T_odom_base.translation().transpose() << " "
+              << Eigen::Quaterniond(f.T_odom_base.linear()).coeffs().transpose() << "\n";
+      }
+      if (out.outcome != FrameOutcome::Estimated)
+      {
+        if (out.outcome != FrameOutcome::Duplicate && out.outcome != FrameOutcome::Merged)
+          prev = k;  // a (re)start: the next pair begins here
+        progress.update(k - a);
+        continue;
+      }
+      const MotionEstimate& est = out.estimate;
       FrameResult r;
-      r.dt = f.stamp - seq.info().frames[static_cast<size_t>(k - 1)].stamp;
+      r.dt = out.dt;
       r.y = est.y;
       r.information = est.information;
       r.covariance = est.covariance;
-      r.truth = f.motion;
+      // The true motion over the pair (a skipped frame widens it).
+      r.truth = prev == k - 1 ? f.motion
+                              : relativeMotion(seq.info().frames[static_cast<size_t>(prev)].T_odom_base, f.T_odom_base);
       r.valid = est.valid;
       r.ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
       results.push_back(r);
-      Vector6d y6 = Vector6d::Zero();
-      for (size_t d = 0; d < dofs.size(); ++d)
-        y6[static_cast<int>(dofs[d])] = est.y[static_cast<int>(d)];
-      pose = pose * expSE3(y6);
+      prev = k;
       if (csv)
       {
         csv << k << "," << f.stamp << "," << (est.valid ? 1 : 0);
@@ -118,11 +131,18 @@ int main(int argc, char** argv)
             << "," << r.ms << "\n";
       }
       if (tum)
+      {
+        const Eigen::Isometry3d& pose = pipeline.pose();
         tum << f.stamp << " " << pose.translation().transpose() << " "
             << Eigen::Quaterniond(pose.linear()).coeffs().transpose() << "\n";
-      std::swap(prev, cur);
+      }
       progress.update(k - a);
     }
+    const PipelineCounts& n = pipeline.counts();
+    if (n.duplicates + n.merged + n.restarts_gap + n.restarts_backwards > 0)
+      std::cerr << "run_sequence: " << n.duplicates << " duplicate frames and " << n.merged
+                << " merged intervals skipped; " << n.restarts_gap << " restarts on a gap, " << n.restarts_backwards
+                << " on time going back\n";
 
     if (args.has("calibrate-into"))
     {

@@ -6,7 +6,7 @@
 
 #include "bag_writer.h"
 #include "cli.h"
-#include "hfr_egomotion/sequence_io.h"
+#include "hfr_egomotion/data/sequence_io.h"
 
 using namespace hfr_egomotion;
 

@@ -1,0 +1,102 @@
+/// @file depth_filter.h
+/// @brief The scene's inverse depth per node of the basis grid, measured from the brightness
+/// residual of each estimated motion and fused over time by a Kalman filter (Matthies, Kanade
+/// and Szeliski), and the translational basis that follows it.
+///
+/// The filter holds, per node n, a factor f_n on the translational flows of a starting basis
+/// (analytic constant-depth or learned): the node's inverse depth relative to the one that basis
+/// assumes. Given a frame pair's estimated motion y, a pixel's flow is u = W^ω y_ω + f·W^v y_v,
+/// linear in f. Linearised around the current map, each pixel's brightness residual r after
+/// warping gives r + (Dx·W^v y_v) Δf ≈ 0; the pixels nearest to a node give one measurement of
+/// f_n with variance inflation / Σ (Dx·W^v y_v)²/J, gated and fused. The map is then moved into
+/// the new frame with the estimated motion (each node's point re-projected) and its variance
+/// inflated. The mean of f is held at 1: the images fix the scene's shape but not its scale,
+/// which stays the starting basis's.
+#pragma once
+
+#include <vector>
+
+#include "hfr_egomotion/runtime/basis_flow.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/gradients.h"
+
+namespace hfr_egomotion
+{
+/// Parameters of NodeDepthFilter.
+struct NodeDepthFilterConfig
+{
+  int level = 1;                        ///< pyramid level of the measurements
+  double sigma_intensity = 0.02;        ///< σ_I of the residual, intensity in [0, 1]
+  double sigma_flow_px = 1.0;           ///< flow uncertainty, full-resolution pixels
+  double loss_scale = 2.385;            ///< Cauchy scale on the normalised residual
+  double measurement_inflation = 9.0;   ///< correlation of neighbouring pixels' residuals
+  double process_rel_sigma = 0.05;      ///< per frame, relative to the node's inverse depth
+  double prior_rel_sigma = 2.0;         ///< relative std of the starting inverse depth
+  double basis_rel_sigma_floor = 0.3;   ///< relative std the basis keeps at least per node
+  double min_gradient = 2.0 / 255.0;    ///< |∇I| below which a pixel is skipped (no depth information)
+  int pixel_step = 1;                   ///< every pixel_step-th row and column of the level is measured
+};
+
+/// Per-node inverse-depth filter on the grid of a translational basis. Not thread-safe.
+class NodeDepthFilter
+{
+public:
+  /// `start`: the basis the map starts from and whose scale it keeps (its camera, mount, DOF,
+  /// grid, rotational flows and mean translational flows). Throws std::invalid_argument on
+  /// invalid parameters or a basis without translational DOF.
+  NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config);
+
+  /// Measures the map with the motion `e` from `prev` to `cur` (pyramids of the two frames,
+  /// both holding config.level, with gradients in `prev`), then moves it into `cur`'s frame. A
+  /// flagged estimate (e.valid false) or pyramids without that level only inflate the variance.
+  void update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e);
+
+  /// The starting basis with each node's translational flows scaled by its factor, and the
+  /// relative variance of that factor per node (plus the configured floor).
+  BasisFlowField basis() const;
+  /// The same into `out`, reusing its storage when it already has this grid and DOF (the
+  /// estimator's own basis: nothing is allocated per frame).
+  void writeBasis(BasisFlowField& out) const;
+
+  /// Per node (row-major): the factor on the starting basis's translational flows, its
+  /// variance, and the inverse depth it stands for (1/m, factor × the start's).
+  const std::vector<double>& factor() const { return f_; }
+  const std::vector<double>& variance() const { return var_; }
+  std::vector<double> inverseDepth() const;
+  /// Share of the nodes whose factor is known to better than its starting uncertainty / √10.
+  double measuredFraction() const;
+  /// Back to the starting basis's map (after a jump or a lost track).
+  void reset();
+  /// The basis the map started from, as given.
+  const BasisFlowField& startingBasis() const { return start_; }
+
+private:
+  void measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  /// h_, b_: per node, Σ w g²/J and −Σ w g r/J of the pixels nearest to it.
+  void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  void move(const MotionEstimate& e);
+  void holdMean();
+  void prepareLevel(int w, int h);
+
+  /// Where a pixel row or column of the measured level falls on the grid.
+  struct Tap
+  {
+    int node = 0;        ///< first node of its cell
+    double frac = 0.0;   ///< position in the cell
+    int nearest = 0;     ///< the nearest node
+  };
+
+  BasisFlowField start_;
+  NodeDepthFilterConfig config_;
+  std::vector<int> rot_, trans_;     ///< DOF indices
+  std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
+  std::vector<double> f_, var_;
+  std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
+  std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
+  int level_w_ = 0, level_h_ = 0;
+  std::vector<Tap> row_taps_;
+  std::vector<int> col_node_, near_begin_;  ///< per column its cell; per node its first nearest column (+ end)
+  std::vector<float> col_frac_;
+  std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): U and V flows
+};
+}  // namespace hfr_egomotion

@@ -1,0 +1,423 @@
+#include "egomotion_ros.h"
+
+#include "hfr_egomotion/runtime/depth_filter.h"
+
+#include <chrono>
+#include <cmath>
+
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <geometry_msgs/TwistWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <std_msgs/String.h>
+
+namespace hfr_egomotion
+{
+namespace
+{
+bool sameIntrinsics(double a, double b)
+{
+  return std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(a));
+}
+}  // namespace
+
+EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
+{
+  std::string dofs, schedule;
+  pnh_.param<std::string>("basis_file", basis_file_, "");
+  pnh_.param<std::string>("dofs", dofs, "6dof");
+  pnh_.param<std::string>("translation_model", translation_model_, "constant_depth");
+  pnh_.param("assumed_depth", assumed_depth_, 2.0);
+  pnh_.param("max_range", max_range_, 10.0);
+  pnh_.param("depth_spread", depth_spread_, 0.0);
+  pnh_.param("grid_cols", grid_cols_, 33);
+  pnh_.param("grid_rows", grid_rows_, 33);
+  pnh_.param<std::string>("base_frame", base_frame_, "base_link");
+  pnh_.param<std::string>("odom_frame", odom_frame_, "odom");
+  pnh_.param("publish_tf", publish_tf_, true);
+  pnh_.param("path_max_poses", path_max_poses_, 1000);
+  pnh_.param("unestimated_variance", pipeline_config_.unestimated_variance, pipeline_config_.unestimated_variance);
+  pnh_.param("expected_rate", pipeline_config_.expected_rate, pipeline_config_.expected_rate);
+  pnh_.param("merge_factor", pipeline_config_.merge_factor, pipeline_config_.merge_factor);
+  pnh_.param("restart_factor", pipeline_config_.restart_factor, pipeline_config_.restart_factor);
+  pnh_.param("debug_pointers", debug_pointers_, false);
+  pnh_.param("expected_min_rate", min_freq_, 1.0);
+  pnh_.param("expected_max_rate", max_freq_, 1000.0);
+  for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
+  {
+    if (f.real)
+      pnh_.param(f.name, config_.*(f.real), config_.*(f.real));
+    else if (f.integer)
+      pnh_.param(f.name, config_.*(f.integer), config_.*(f.integer));
+    else
+      pnh_.param(f.name, config_.*(f.flag), config_.*(f.flag));
+  }
+  pnh_.param<std::string>("schedule", schedule, formatSchedule(config_.schedule));
+  std::string loss;
+  pnh_.param<std::string>("loss", loss, robustLossName(config_.loss));
+  config_.loss = parseRobustLoss(loss);
+  dofs_ = parseDofs(dofs);
+  config_.schedule = parseSchedule(schedule);
+  const std::string err = config_.validate();
+  if (!err.empty())
+    throw std::invalid_argument("invalid estimator parameters: " + err);
+  const std::string perr = pipeline_config_.validate();
+  if (!perr.empty())
+    throw std::invalid_argument("invalid time-rule parameters: " + perr);
+  if (translation_model_ != "constant_depth" && translation_model_ != "ground_plane")
+    throw std::invalid_argument("~translation_model must be constant_depth or ground_plane");
+  if (!(depth_spread_ >= 0.0) || !std::isfinite(depth_spread_))
+    throw std::invalid_argument("~depth_spread must be >= 0 and finite");
+  if (!(assumed_depth_ > 0.0) || !(max_range_ > 0.0) || grid_cols_ < 2 || grid_rows_ < 2 || grid_cols_ > 1024 ||
+      grid_rows_ > 1024 || path_max_poses_ < 0 || !(min_freq_ > 0.0) || !(max_freq_ >= min_freq_))
+    throw std::invalid_argument("~assumed_depth, ~max_range > 0; ~grid_cols, ~grid_rows in 2..1024; "
+                                "~path_max_poses >= 0; 0 < ~expected_min_rate <= max");
+  pipeline_.reset(new EgomotionPipeline(config_, pipeline_config_));  // validates both
+  std::vector<double> mount;
+  if (pnh_.getParam("camera_mount", mount))
+  {
+    if (mount.size() != 4)
+      throw std::invalid_argument("~camera_mount must be [forward, left, up, pitch_down_deg]");
+    mount_ = cameraMount(mount[0], mount[1], mount[2], mount[3] * M_PI / 180.0);
+    have_mount_ = true;
+  }
+  else
+  {
+    tf_buffer_.reset(new tf2_ros::Buffer);
+    tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh_));
+  }
+
+  diag_.setHardwareID("none");
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+  diag_.add("egomotion", this, &EgomotionRos::diagnose);
+
+  twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("egomotion/twist", 10);
+  twist_cov_pub_ = nh_.advertise<geometry_msgs::TwistWithCovarianceStamped>("egomotion/twist_with_covariance", 10);
+  odom_pub_ = nh_.advertise<nav_msgs::Odometry>("egomotion/odom", 10);
+  path_pub_ = nh_.advertise<nav_msgs::Path>("egomotion/path", 1);
+  if (debug_pointers_)
+    debug_pub_ = nh_.advertise<std_msgs::String>("debug/egomotion_pointers", 100);
+  reset_srv_ = pnh_.advertiseService("reset", &EgomotionRos::onReset, this);
+  sub_ = nh_.subscribe("gradients", 20, &EgomotionRos::onGradients, this);
+  // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
+  diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+}
+
+bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)
+{
+  pipeline_->reset();  // previous frame, motion prior, depth feedback and odometry
+  path_.clear();
+  latencies_ms_.clear();
+  latency_next_ = 0;
+  ROS_INFO("hfr_egomotion egomotion: reset: the estimator restarts, the integration at the identity");
+  return true;
+}
+
+bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T)
+{
+  if (have_mount_)
+  {
+    T = mount_;
+    return true;
+  }
+  try
+  {
+    const geometry_msgs::TransformStamped t =
+        tf_buffer_->lookupTransform(base_frame_, msg.header.frame_id, msg.header.stamp);
+    const auto& r = t.transform.rotation;
+    T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+    T.translation() = Eigen::Vector3d(t.transform.translation.x, t.transform.translation.y, t.transform.translation.z);
+    // The mounting is looked up once per estimator: the listener would otherwise wake for every
+    // /tf message (this nodelet's own odom -> base_link at camera rate, and the robot's). Static
+    // transforms stay in the buffer; a later lookup that fails listens again.
+    tf_listener_.reset();
+    return true;
+  }
+  catch (const tf2::TransformException& e)
+  {
+    if (!tf_listener_)
+      tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh_));
+    drops_.drop("no base-to-camera transform", e.what());
+    return false;
+  }
+}
+
+bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
+{
+  const int d = static_cast<int>(msg.downsample);
+  if (const EgomotionEstimator* estimator = pipeline_->estimator())
+  {
+    const PinholeCamera& c = estimator->basis().camera();
+    if (c.width == static_cast<int>(msg.levels[0].width) && c.height == static_cast<int>(msg.levels[0].height) &&
+        sameIntrinsics(c.fx, msg.levels[0].fx) && sameIntrinsics(c.cx, msg.levels[0].cx))
+      return true;
+    ROS_WARN("hfr_egomotion egomotion: the camera changed; rebuilding the basis");
+  }
+  // A basis file refused for this camera stays refused: do not read it again every frame.
+  const std::string camera_key = std::to_string(msg.source_width) + "x" + std::to_string(msg.source_height) + " " +
+                                 std::to_string(msg.source_intrinsics[0]) + " " + std::to_string(msg.source_intrinsics[1]) +
+                                 " " + std::to_string(msg.source_intrinsics[2]) + " " +
+                                 std::to_string(msg.source_intrinsics[3]) + " /" + std::to_string(d);
+  if (!basis_error_.empty() && refused_for_ == camera_key)
+  {
+    drops_.drop("no basis", basis_error_);
+    return false;
+  }
+  PinholeCamera cam;
+  cam.width = static_cast<int>(msg.source_width);
+  cam.height = static_cast<int>(msg.source_height);
+  cam.fx = msg.source_intrinsics[0];
+  cam.fy = msg.source_intrinsics[1];
+  cam.cx = msg.source_intrinsics[2];
+  cam.cy = msg.source_intrinsics[3];
+  try
+  {
+    BasisFlowField basis;
+    if (!basis_file_.empty())
+    {
+      basis = BasisFlowField::load(basis_file_);
+      const PinholeCamera& b = basis.camera();
+      if (b.width != cam.width || b.height != cam.height)
+        throw std::invalid_argument("basis file '" + basis_file_ + "' is for " + std::to_string(b.width) + "x" +
+                                    std::to_string(b.height) + " images, camera_info says " +
+                                    std::to_string(cam.width) + "x" + std::to_string(cam.height));
+      if (!sameIntrinsics(b.fx, cam.fx) || !sameIntrinsics(b.fy, cam.fy) || !sameIntrinsics(b.cx, cam.cx) ||
+          !sameIntrinsics(b.cy, cam.cy))
+        throw std::invalid_argument("basis file '" + basis_file_ + "' has intrinsics fx " + std::to_string(b.fx) +
+                                    " fy " + std::to_string(b.fy) + " cx " + std::to_string(b.cx) + " cy " +
+                                    std::to_string(b.cy) + ", camera_info has " + std::to_string(cam.fx) + " " +
+                                    std::to_string(cam.fy) + " " + std::to_string(cam.cx) + " " + std::to_string(cam.cy));
+    }
+    else
+    {
+      Eigen::Isometry3d T_bc;
+      if (!baseToCamera(msg, T_bc))
+        return false;
+      const auto rho = translation_model_ == "ground_plane" ? groundPlaneInverseDepth(cam, T_bc, max_range_)
+                                                            : constantInverseDepth(assumed_depth_);
+      basis = BasisFlowField::analytic(cam, T_bc, dofs_, grid_cols_, grid_rows_, rho,
+                                       "analytic, " + translation_model_ + " (ROS parameters)");
+      if (depth_spread_ > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
+        basis.translation_rel_var.assign(static_cast<size_t>(grid_cols_) * grid_rows_,
+                                         static_cast<float>(depth_spread_ * depth_spread_));
+    }
+    pipeline_->setBasis(basis.resampled(d));
+    const BasisFlowField& ready = pipeline_->estimator()->basis();
+    basis_error_.clear();
+    ROS_INFO_STREAM("hfr_egomotion egomotion: basis ready: " << ready.provenance << ", " << ready.numDofs() << " DOF");
+    if (ready.covariance_model.source == "default")
+      ROS_WARN("hfr_egomotion egomotion: the covariance model is the uncalibrated default: the published "
+               "covariances are not consistent on a real camera (README, \"The published covariance\"); "
+               "calibrate it with run_sequence RECORDING --basis FILE --calibrate-into FILE2");
+    return true;
+  }
+  catch (const std::exception& e)
+  {
+    basis_error_ = e.what();
+    refused_for_ = basis_file_.empty() ? "" : camera_key;  // analytic bases may succeed later
+    drops_.drop("no basis", e.what());
+    return false;
+  }
+}
+
+void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
+{
+  rates_->in.tick();
+  if (debug_pointers_)
+  {
+    std_msgs::String s;
+    s.data = std::to_string(msg->header.stamp.toNSec()) + " " + std::to_string(reinterpret_cast<uintptr_t>(msg.get()));
+    debug_pub_.publish(s);
+  }
+  try
+  {
+    if (msg->levels.empty() || msg->downsample < 1 || static_cast<int>(msg->levels.size()) < config_.pyramidLevels())
+    {
+      drops_.drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
+                                " levels, the schedule needs " + std::to_string(config_.pyramidLevels()));
+      diag_.update();
+      return;
+    }
+    for (const auto& L : msg->levels)
+    {
+      const size_t n = static_cast<size_t>(L.width) * L.height;
+      // n values each; none on a level the gradient nodelet does not compute (below its
+      // first_gradient_level); or, from earlier versions, the blurred image without gradients.
+      const bool grads = L.gx.size() == n && L.gy.size() == n, no_grads = L.gx.empty() && L.gy.empty();
+      if (!(L.blurred.empty() && no_grads) && !(L.blurred.size() == n && (grads || no_grads)))
+      {
+        drops_.drop("invalid input", "gradient level buffers do not match their size");
+        diag_.update();
+        return;
+      }
+    }
+    if (!ensureEstimator(*msg))
+    {
+      diag_.update();
+      return;
+    }
+    // Read-only views of the shared message; the estimator never writes to them.
+    view_.setViews(static_cast<int>(msg->levels.size()), [&msg](int l, PyramidLevel& out) {
+      const GradientLevel& L = msg->levels[static_cast<size_t>(l)];
+      const int h = static_cast<int>(L.height), w = static_cast<int>(L.width);
+      const bool have = !L.blurred.empty(), grads = have && L.gx.size() == L.blurred.size();
+      out.blurred = have ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.blurred.data())) : cv::Mat();
+      out.gx = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gx.data())) : cv::Mat();
+      out.gy = grads ? cv::Mat(h, w, CV_32F, const_cast<float*>(L.gy.data())) : cv::Mat();
+    });
+    // The gradient nodelet may skip the gradients of fine levels (~first_gradient_level).
+    const int missing = pipeline_->estimator()->levelWithoutGradients(view_);
+    if (missing >= 0)
+    {
+      drops_.drop("invalid input", "the gradient messages have no gradients at pyramid level " +
+                                       std::to_string(missing) + ", which the estimator's schedule uses: set "
+                                       "gradients/first_gradient_level to at most " + std::to_string(missing));
+      diag_.update();
+      return;
+    }
+    // Stamps in seconds from the first message's: a double keeps nanoseconds over days, where
+    // seconds since 1970 would round intervals to a fraction of a microsecond.
+    if (!have_origin_)
+      stamp_origin_ = msg->header.stamp;
+    have_origin_ = true;
+    const double stamp = (msg->header.stamp - stamp_origin_).toSec();
+    // The pipeline keeps the message alive while it is the previous frame (zero-copy).
+    const PipelineResult r =
+        pipeline_->process(stamp, view_, std::shared_ptr<const void>(msg.get(), [msg](const void*) {}));
+    switch (r.outcome)
+    {
+      case FrameOutcome::Estimated:
+        last_ms_ = r.ms;
+        publish(*msg, r);
+        break;
+      case FrameOutcome::Duplicate:
+        drops_.drop("duplicate frame", "frame identical to the previous one; skipped");
+        break;
+      case FrameOutcome::Merged:
+        drops_.drop("merged interval", "frame " + std::to_string(r.dt) + " s after the previous one, under "
+                                       "~merge_factor of the nominal period; merged with the next");
+        break;
+      case FrameOutcome::RestartGap:
+        drops_.warn("a gap of more than ~restart_factor frame periods: the estimator restarts on this frame");
+        break;
+      case FrameOutcome::RestartBackwards:
+        path_.clear();
+        drops_.warn("time went back (a bag loop or a /clock reset): the estimator and the odometry restart");
+        break;
+      case FrameOutcome::Started:
+      case FrameOutcome::NotReady:
+        break;
+    }
+  }
+  catch (const std::exception& e)
+  {
+    drops_.drop("internal error", e.what());
+  }
+  diag_.update();
+}
+
+void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineResult& r)
+{
+  const Vector6d& v = r.velocity;
+  const Matrix6d& vel_cov = r.velocity_covariance;
+  const Eigen::Isometry3d& pose = pipeline_->pose();
+  const Matrix6d& pose_cov = pipeline_->poseCovariance();
+
+  geometry_msgs::TwistStamped::Ptr twist(new geometry_msgs::TwistStamped);
+  twist->header.stamp = msg.header.stamp;
+  twist->header.frame_id = base_frame_;
+  twist->twist.linear.x = v[0];
+  twist->twist.linear.y = v[1];
+  twist->twist.linear.z = v[2];
+  twist->twist.angular.x = v[3];
+  twist->twist.angular.y = v[4];
+  twist->twist.angular.z = v[5];
+  geometry_msgs::TwistWithCovarianceStamped::Ptr twc(new geometry_msgs::TwistWithCovarianceStamped);
+  twc->header = twist->header;
+  twc->twist.twist = twist->twist;
+  nav_msgs::Odometry::Ptr odom(new nav_msgs::Odometry);
+  odom->header.stamp = msg.header.stamp;
+  odom->header.frame_id = odom_frame_;
+  odom->child_frame_id = base_frame_;
+  odom->pose.pose = toPose(pose);
+  odom->twist.twist = twist->twist;
+  for (int r = 0; r < 6; ++r)
+  {
+    for (int c = 0; c < 6; ++c)
+    {
+      twc->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
+      odom->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
+      // A small floor keeps the pose covariance positive definite at the start.
+      odom->pose.covariance[static_cast<size_t>(6 * r + c)] = pose_cov(r, c) + (r == c ? 1e-9 : 0.0);
+    }
+  }
+  twist_pub_.publish(twist);
+  twist_cov_pub_.publish(twc);
+  odom_pub_.publish(odom);
+  const double latency = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
+  last_latency_ms_ = latency;
+  if (latencies_ms_.size() < kLatencyWindow)
+    latencies_ms_.push_back(latency);
+  else
+    latencies_ms_[latency_next_] = latency;
+  latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+  rates_->out.tick();
+
+  if (publish_tf_)
+  {
+    geometry_msgs::TransformStamped t;
+    t.header = odom->header;
+    t.child_frame_id = base_frame_;
+    t.transform = toTransform(pose);
+    tf_pub_.sendTransform(t);
+  }
+  if (path_max_poses_ > 0)
+  {
+    geometry_msgs::PoseStamped p;
+    p.header = odom->header;
+    p.pose = odom->pose.pose;
+    path_.push_back(p);
+    while (static_cast<int>(path_.size()) > path_max_poses_)
+      path_.pop_front();
+    if (path_pub_.getNumSubscribers() > 0)  // lazy: the path is for rviz
+    {
+      nav_msgs::Path::Ptr path(new nav_msgs::Path);
+      path->header = odom->header;
+      path->poses.assign(path_.begin(), path_.end());
+      path_pub_.publish(path);
+    }
+  }
+}
+
+void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+{
+  drops_.report(stat);
+  if (!basis_error_.empty())
+    stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "no basis: " + basis_error_);
+  const PipelineCounts& n = pipeline_->counts();
+  stat.add("estimates", n.estimated);
+  stat.add("flagged (texture-less or ill-conditioned)", n.flagged);
+  stat.add("duplicate frames (skipped)", n.duplicates);
+  stat.add("merged intervals (under merge_factor)", n.merged);
+  stat.add("restarts: gap over restart_factor", n.restarts_gap);
+  stat.add("restarts: time went back", n.restarts_backwards);
+  stat.add("resets (~reset)", n.resets);
+  stat.add("nominal frame period (s)", pipeline_->nominalPeriod());
+  stat.add("processing time (ms)", last_ms_);
+  if (const EgomotionEstimator* e = pipeline_->estimator())
+  {
+    stat.add("covariance model", e->basis().covariance_model.source);
+    if (e->depthFilter())
+      stat.add("depth feedback: share of grid nodes measured", e->depthFilter()->measuredFraction());
+  }
+  if (!latencies_ms_.empty())
+  {
+    std::vector<double> l = latencies_ms_;
+    std::nth_element(l.begin(), l.begin() + static_cast<long>(l.size() / 2), l.end());
+    stat.add("latency from image arrival, median of last 4096 (ms)", l[l.size() / 2]);
+    stat.add("latency from image arrival, last (ms)", last_latency_ms_);
+  }
+}
+}  // namespace hfr_egomotion

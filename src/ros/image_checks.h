@@ -1,0 +1,15 @@
+// The runtime's camera input validation (camera_input.h) for sensor_msgs.
+#pragma once
+
+#include <string>
+
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "hfr_egomotion/runtime/camera_input.h"
+
+namespace hfr_egomotion
+{
+/// Returns an empty string when the pair is usable, else why not (for a throttled warning).
+std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::CameraInfo& info, PixelEncoding& enc);
+}  // namespace hfr_egomotion

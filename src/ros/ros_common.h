@@ -1,0 +1,91 @@
+// Small pieces shared by the package's nodelets: the steady clock and the
+// per-instance accounting of dropped frames for warnings and diagnostics.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <string>
+
+#include <Eigen/Geometry>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
+#include <ros/console.h>
+
+#include "hfr_egomotion/ros/conversions.h"
+
+namespace hfr_egomotion
+{
+/// Steady clock (CLOCK_MONOTONIC) in nanoseconds: comparable across processes on one machine.
+inline uint64_t steadyNs()
+{
+  return static_cast<uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+/// Input and output rate statuses of a stage, expected within [min, max] Hz.
+struct RateDiagnostics
+{
+  RateDiagnostics(double min_hz, double max_hz, diagnostic_updater::Updater& updater)
+    : min(min_hz)
+    , max(max_hz)
+    , in(diagnostic_updater::FrequencyStatusParam(&min, &max), "input rate")
+    , out(diagnostic_updater::FrequencyStatusParam(&min, &max), "output rate")
+  {
+    updater.add(in);
+    updater.add(out);
+  }
+  double min, max;  // read through pointers by the statuses: declared first, never moved
+  diagnostic_updater::FrequencyStatus in, out;
+};
+
+/// Frames dropped, by reason, with a warning throttled per instance (ROS_WARN_THROTTLE's
+/// throttle is shared by every instance in a process, so two nodelets would mute each other).
+class DropCounter
+{
+public:
+  explicit DropCounter(std::string who) : who_(std::move(who)) {}
+
+  void drop(const std::string& reason, const std::string& detail)
+  {
+    ++dropped_[reason];
+    warn("dropped a frame: " + reason + ": " + detail);
+  }
+
+  /// A warning at most every 5 s from this instance.
+  void warn(const std::string& message)
+  {
+    const uint64_t now = steadyNs();
+    if (last_warning_ns_ == 0 || now - last_warning_ns_ >= 5000000000ULL)
+    {
+      last_warning_ns_ = now;
+      ROS_WARN_STREAM("hfr_egomotion " << who_ << ": " << message);
+    }
+  }
+
+  uint64_t total() const
+  {
+    uint64_t n = 0;
+    for (const auto& d : dropped_)
+      n += d.second;
+    return n;
+  }
+
+  /// WARN summary when frames were dropped, OK otherwise, and one value per reason.
+  void report(diagnostic_updater::DiagnosticStatusWrapper& stat) const
+  {
+    const uint64_t n = total();
+    if (n > 0)
+      stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu frames dropped", static_cast<unsigned long>(n));
+    else
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+    for (const auto& d : dropped_)
+      stat.add("dropped: " + d.first, d.second);
+  }
+
+private:
+  std::string who_;
+  std::map<std::string, uint64_t> dropped_;
+  uint64_t last_warning_ns_ = 0;
+};
+}  // namespace hfr_egomotion

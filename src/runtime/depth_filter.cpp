@@ -1,0 +1,344 @@
+#include "hfr_egomotion/runtime/depth_filter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "hfr_egomotion/runtime/camera.h"
+#include "hfr_egomotion/runtime/geometry.h"
+
+namespace hfr_egomotion
+{
+namespace
+{
+constexpr int kBorder = 2;  ///< pixels left out at each border of the measured level
+}  // namespace
+
+NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
+  : start_(start), config_(config)
+{
+  const NodeDepthFilterConfig& c = config_;
+  const double sum = c.sigma_intensity + c.sigma_flow_px + c.loss_scale + c.measurement_inflation +
+                     c.process_rel_sigma + c.prior_rel_sigma + c.basis_rel_sigma_floor + c.min_gradient;
+  if (c.level < 0 || c.level > 8 || c.pixel_step < 1 || c.pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
+      !(c.measurement_inflation > 0.0) || !(c.process_rel_sigma >= 0.0) || !(c.prior_rel_sigma > 0.0) ||
+      !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
+    throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
+                                "measurement_inflation and prior_rel_sigma > 0; the others >= 0; all finite)");
+  for (int d = 0; d < start_.numDofs(); ++d)
+    (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
+  if (trans_.empty())
+    throw std::invalid_argument("the depth filter needs a basis with translational DOF");
+
+  // The inverse depth each node's translational flows stand for: their projection on the flows
+  // of the same motion at unit inverse depth (exact for an analytic basis).
+  const Eigen::Matrix<double, 6, 6> ad = adjoint(start_.baseToCamera().inverse());
+  const int cols = start_.gridCols(), rows = start_.gridRows();
+  rho_start_.assign(static_cast<size_t>(cols) * rows, 0.0);
+  std::vector<double> positive;
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const Eigen::Matrix<double, 2, 6> A = flowJacobian(start_.camera(), start_.nodeX(i), start_.nodeY(j), 1.0) * ad;
+      const auto W = start_.node(i, j);
+      double num = 0.0, den = 0.0;
+      for (int d : trans_)
+      {
+        const Eigen::Vector2d a = A.col(static_cast<int>(start_.dofs()[static_cast<size_t>(d)]));
+        num += a.dot(W.col(d).cast<double>());
+        den += a.squaredNorm();
+      }
+      const double rho = den > 0.0 ? num / den : 0.0;
+      rho_start_[static_cast<size_t>(j) * cols + i] = rho;
+      if (rho > 0.0 && std::isfinite(rho))
+        positive.push_back(rho);
+    }
+  if (positive.empty())
+    throw std::invalid_argument("the basis's translational flows imply no positive inverse depth");
+  std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
+  const double median = positive[positive.size() / 2];
+  for (double& r : rho_start_)
+    r = (r > 0.0 && std::isfinite(r)) ? std::min(std::max(r, median / 20.0), median * 20.0) : median;
+  reset();
+}
+
+void NodeDepthFilter::reset()
+{
+  f_.assign(rho_start_.size(), 1.0);
+  var_.assign(rho_start_.size(), config_.prior_rel_sigma * config_.prior_rel_sigma);
+}
+
+double NodeDepthFilter::measuredFraction() const
+{
+  const double known = 0.1 * config_.prior_rel_sigma * config_.prior_rel_sigma;
+  size_t n = 0;
+  for (size_t i = 0; i < f_.size(); ++i)
+    n += var_[i] < known * f_[i] * f_[i] ? 1 : 0;
+  return static_cast<double>(n) / static_cast<double>(f_.size());
+}
+
+std::vector<double> NodeDepthFilter::inverseDepth() const
+{
+  std::vector<double> r(f_.size());
+  for (size_t n = 0; n < f_.size(); ++n)
+    r[n] = f_[n] * rho_start_[n];
+  return r;
+}
+
+void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
+{
+  const double q2 = config_.process_rel_sigma * config_.process_rel_sigma;
+  const int l = config_.level;
+  const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
+                      l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
+                      prev.level(l).blurred.size() == cur.level(l).blurred.size() &&
+                      prev.level(l).blurred.cols == (start_.imageWidth() >> l) &&
+                      prev.level(l).blurred.rows == (start_.imageHeight() >> l);
+  if (usable)
+  {
+    measure(prev.level(l), cur.level(l), e);
+    move(e);
+  }
+  for (size_t n = 0; n < f_.size(); ++n)
+    var_[n] += q2 * f_[n] * f_[n];
+  if (usable)
+    holdMean();
+}
+
+void NodeDepthFilter::prepareLevel(int w, int h)
+{
+  if (w == level_w_ && h == level_h_)
+    return;
+  level_w_ = w;
+  level_h_ = h;
+  const double s = std::ldexp(1.0, config_.level);
+  auto axis = [s](int n, int nodes, double step, std::vector<Tap>& taps) {
+    taps.resize(static_cast<size_t>(n));
+    for (int p = 0; p < n; ++p)
+    {
+      const GridCoordinate q = gridCoordinate((p + 0.5) * s - 0.5, step, nodes);
+      Tap& t = taps[static_cast<size_t>(p)];
+      t.node = q.cell;
+      t.frac = q.frac;
+      t.nearest = static_cast<int>(std::lround(q.g));
+    }
+  };
+  std::vector<Tap> col_taps;
+  axis(w, start_.gridCols(), start_.nodeX(1), col_taps);
+  axis(h, start_.gridRows(), start_.nodeY(1), row_taps_);
+  col_node_.resize(static_cast<size_t>(w));
+  col_frac_.resize(static_cast<size_t>(w));
+  near_begin_.assign(static_cast<size_t>(start_.gridCols()) + 1, w - kBorder);
+  for (int c = w - 1; c >= 0; --c)
+  {
+    const Tap& t = col_taps[static_cast<size_t>(c)];
+    col_node_[static_cast<size_t>(c)] = t.node;
+    col_frac_[static_cast<size_t>(c)] = static_cast<float>(t.frac);
+    if (c >= kBorder && c < w - kBorder)
+      near_begin_[static_cast<size_t>(t.nearest)] = c;
+  }
+  // Nodes no column is nearest to start where the next one does (empty runs).
+  for (int i = start_.gridCols() - 1; i >= 0; --i)
+    near_begin_[static_cast<size_t>(i)] =
+        std::min(near_begin_[static_cast<size_t>(i)], near_begin_[static_cast<size_t>(i) + 1]);
+}
+
+void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+{
+  const int w = prev.blurred.cols, h = prev.blurred.rows;  // the basis's size at this level (update)
+  const double s = std::ldexp(1.0, config_.level);
+  prepareLevel(w, h);
+  const int cols = start_.gridCols(), rows = start_.gridRows();
+  // Per node, in this level's pixels: the flow of the estimate with the current map (U) and the
+  // flow of its translation alone (V); between nodes both are bilinear, as the estimator's W.
+  node_uv_.resize(static_cast<size_t>(cols) * rows * 4);
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const size_t n = static_cast<size_t>(j) * cols + i;
+      const auto W = start_.node(i, j);
+      Eigen::Vector2d uw = Eigen::Vector2d::Zero(), uv = Eigen::Vector2d::Zero();
+      for (int d : rot_)
+        uw += W.col(d).cast<double>() * e.y[d];
+      for (int d : trans_)
+        uv += W.col(d).cast<double>() * e.y[d];
+      float* o = &node_uv_[n * 4];
+      o[0] = static_cast<float>((uw.x() + f_[n] * uv.x()) / s);
+      o[1] = static_cast<float>((uw.y() + f_[n] * uv.y()) / s);
+      o[2] = static_cast<float>(uv.x() / s);
+      o[3] = static_cast<float>(uv.y() / s);
+    }
+  h_.assign(f_.size(), 0.0);
+  b_.assign(f_.size(), 0.0);
+
+  row_uv_.resize(static_cast<size_t>(cols) * 4);
+  const float su2 = static_cast<float>(std::pow(config_.sigma_flow_px / s, 2));
+  const float si2 = static_cast<float>(config_.sigma_intensity * config_.sigma_intensity);
+  const float inv_c2 = static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale));
+  const float gain = static_cast<float>(e.quality.gain), offset = static_cast<float>(e.quality.offset);
+  const float min_g2 = static_cast<float>(config_.min_gradient * config_.min_gradient);
+  const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
+  const int step = config_.pixel_step;
+  for (int r = kBorder; r < h - kBorder; r += step)
+  {
+    const float* i1 = prev.blurred.ptr<float>(r);
+    const float* gxr = prev.gx.ptr<float>(r);
+    const float* gyr = prev.gy.ptr<float>(r);
+    const Tap& rt = row_taps_[static_cast<size_t>(r)];
+    const float b = static_cast<float>(rt.frac);
+    const float* n0 = &node_uv_[static_cast<size_t>(rt.node) * cols * 4];
+    const float* n1 = n0 + static_cast<size_t>(cols) * 4;
+    for (int q = 0; q < cols * 4; ++q)
+      row_uv_[static_cast<size_t>(q)] = (1.f - b) * n0[q] + b * n1[q];
+    const size_t near_row = static_cast<size_t>(rt.nearest) * cols;
+    // Column runs that share their nearest node: the sums stay in registers along a run.
+    for (int i = 0; i < cols; ++i)
+    {
+      float hs = 0.f, bs = 0.f;
+      for (int c = near_begin_[static_cast<size_t>(i)]; c < near_begin_[static_cast<size_t>(i) + 1]; c += step)
+      {
+        const float dx = gxr[c], dy = gyr[c];
+        const float g2 = dx * dx + dy * dy;
+        if (g2 < min_g2)
+          continue;  // no texture: no information on the depth, and most of a scene's pixels
+        const float a = col_frac_[static_cast<size_t>(c)];
+        const float* p = &row_uv_[static_cast<size_t>(col_node_[static_cast<size_t>(c)]) * 4];
+        const float ux = p[0] + a * (p[4] - p[0]), uy = p[1] + a * (p[5] - p[1]);
+        const float vx = p[2] + a * (p[6] - p[2]), vy = p[3] + a * (p[7] - p[3]);
+        const float xw = c + ux, yw = r + uy;
+        if (!(xw >= 0.f && yw >= 0.f && xw <= xmax && yw <= ymax))
+          continue;
+        const float g = dx * vx + dy * vy;
+        const float res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
+        // Cauchy weight over J: (1/J) / (1 + res²/(c² J)) = 1 / (J + res²/c²).
+        const float wj = 1.f / (si2 + su2 * g2 + res * res * inv_c2);
+        hs += wj * g * g;
+        bs -= wj * g * res;
+      }
+      h_[near_row + static_cast<size_t>(i)] += hs;
+      b_[near_row + static_cast<size_t>(i)] += bs;
+    }
+  }
+}
+
+void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+{
+  accumulate(prev, cur, e);
+  for (size_t n = 0; n < f_.size(); ++n)
+  {
+    if (!(h_[n] > 0.0) || !std::isfinite(b_[n]))
+      continue;  // no textured pixel, or no translation that moves this node's pixels
+    const double z = f_[n] + b_[n] / h_[n];
+    const double R = config_.measurement_inflation / h_[n];
+    if ((z - f_[n]) * (z - f_[n]) > 9.0 * (var_[n] + R))
+      continue;  // gate: one pair's measurement far outside the map's uncertainty
+    const double k = var_[n] / (var_[n] + R);
+    f_[n] = std::min(std::max(f_[n] + k * (z - f_[n]), 0.02), 20.0);
+    var_[n] *= 1.0 - k;
+  }
+}
+
+void NodeDepthFilter::move(const MotionEstimate& e)
+{
+  // Each node's point, seen from the new camera, splatted bilinearly onto the grid.
+  const Eigen::Isometry3d T = cameraMotion(e.y, start_.dofs(), start_.baseToCamera()).inverse();
+  const PinholeCamera& cam = start_.camera();
+  const int cols = start_.gridCols(), rows = start_.gridRows();
+  wsum_.assign(f_.size(), 0.0);
+  fsum_.assign(f_.size(), 0.0);
+  vsum_.assign(f_.size(), 0.0);
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const size_t n = static_cast<size_t>(j) * cols + i;
+      const double z = 1.0 / (f_[n] * rho_start_[n]);
+      const Eigen::Vector3d X((start_.nodeX(i) - cam.cx) / cam.fx * z, (start_.nodeY(j) - cam.cy) / cam.fy * z, z);
+      const Eigen::Vector3d Xc = T * X;
+      if (!(Xc.z() > 1e-6))
+        continue;
+      const double gx = (cam.fx * Xc.x() / Xc.z() + cam.cx) / start_.nodeX(1);
+      const double gy = (cam.fy * Xc.y() / Xc.z() + cam.cy) / start_.nodeY(1);
+      if (!(gx > -1.0 && gy > -1.0 && gx < cols && gy < rows))
+        continue;
+      const double rel = var_[n] / (f_[n] * f_[n]);
+      const int i0 = static_cast<int>(std::floor(gx)), j0 = static_cast<int>(std::floor(gy));
+      const double a = gx - i0, b = gy - j0;
+      const double wts[4] = { (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b };
+      for (int k = 0; k < 4; ++k)
+      {
+        const int ii = i0 + (k & 1), jj = j0 + (k >> 1);
+        if (ii < 0 || jj < 0 || ii >= cols || jj >= rows || !(wts[k] > 0.0))
+          continue;
+        const size_t m = static_cast<size_t>(jj) * cols + ii;
+        const double fm = 1.0 / (Xc.z() * rho_start_[m]);
+        wsum_[m] += wts[k];
+        fsum_[m] += wts[k] * fm;
+        vsum_[m] += wts[k] * rel * fm * fm;
+      }
+    }
+  // Nodes that no point reaches (the part of the scene coming into view) start again.
+  for (size_t m = 0; m < f_.size(); ++m)
+  {
+    if (wsum_[m] > 0.25)
+    {
+      f_[m] = std::min(std::max(fsum_[m] / wsum_[m], 0.02), 20.0);
+      var_[m] = vsum_[m] / wsum_[m];
+    }
+    else
+    {
+      f_[m] = 1.0;
+      var_[m] = config_.prior_rel_sigma * config_.prior_rel_sigma;
+    }
+  }
+}
+
+void NodeDepthFilter::holdMean()
+{
+  double sum = 0.0;
+  for (double f : f_)
+    sum += f;
+  const double g = static_cast<double>(f_.size()) / sum;
+  if (!(g > 0.0) || !std::isfinite(g))
+  {
+    reset();
+    return;
+  }
+  for (size_t n = 0; n < f_.size(); ++n)
+  {
+    f_[n] *= g;
+    var_[n] *= g * g;
+  }
+}
+
+BasisFlowField NodeDepthFilter::basis() const
+{
+  BasisFlowField b;
+  writeBasis(b);
+  return b;
+}
+
+void NodeDepthFilter::writeBasis(BasisFlowField& b) const
+{
+  const bool same = b.gridCols() == start_.gridCols() && b.gridRows() == start_.gridRows() &&
+                    b.numDofs() == start_.numDofs() && b.data().size() == start_.data().size();
+  if (!same)
+  {
+    b = start_;
+    b.provenance = start_.provenance + ", translational flows scaled by the inverse depth filtered from the images";
+  }
+  const int cols = start_.gridCols();
+  const double floor2 = config_.basis_rel_sigma_floor * config_.basis_rel_sigma_floor;
+  b.translation_rel_var.resize(f_.size());
+  for (int j = 0; j < start_.gridRows(); ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const size_t n = static_cast<size_t>(j) * cols + i;
+      auto W = b.node(i, j);
+      const auto W0 = start_.node(i, j);
+      W = W0;
+      for (int d : trans_)
+        W.col(d) *= static_cast<float>(f_[n]);
+      b.translation_rel_var[n] = static_cast<float>(var_[n] / (f_[n] * f_[n]) + floor2);
+    }
+}
+}  // namespace hfr_egomotion

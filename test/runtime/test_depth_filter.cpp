@@ -1,0 +1,278 @@
+// The depth feedback: NodeDepthFilter's map against the rendered scene's depth, the estimator
+// with and without it, and its handling of bad input.
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "hfr_egomotion/runtime/depth_filter.h"
+#include "../test_support.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+/// A 30 Hz hand-held-like sequence in the room (boxes, walls at 2–4 m: a depth that varies).
+RenderConfig roomConfig(int frames)
+{
+  RenderConfig c = test::smallConfig(TrajectoryType::SixDof, 5, frames);
+  c.scene = SceneType::Room;
+  c.fps = 30.0;
+  return c;
+}
+
+/// Per node, the scene's inverse depth in `f` (InverseDepthGrid) divided by its mean over the
+/// nodes, and the same for `map`: the RMS of their difference (0 for the right shape).
+double shapeError(const std::vector<double>& map, const RenderedFrame& f, int cols, int rows, const RenderConfig& c)
+{
+  InverseDepthGrid grid(cols, rows, c.width, c.height);
+  grid.add(f.depth);
+  const auto truth = grid.field();
+  const double step_x = (c.width - 1.0) / (cols - 1), step_y = (c.height - 1.0) / (rows - 1);
+  double mt = 0.0, mm = 0.0;
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      mt += truth(i * step_x, j * step_y);
+      mm += map[static_cast<size_t>(j) * cols + i];
+    }
+  const double n = static_cast<double>(cols) * rows;
+  mt /= n;
+  mm /= n;
+  double e2 = 0.0;
+  for (int j = 0; j < rows; ++j)
+    for (int i = 0; i < cols; ++i)
+    {
+      const double d = map[static_cast<size_t>(j) * cols + i] / mm - truth(i * step_x, j * step_y) / mt;
+      e2 += d * d;
+    }
+  return std::sqrt(e2 / n);
+}
+
+/// The estimator tests' start: a constant depth of 3 m (the room is at 2-4 m), uncertain by
+/// 200%, on a 33x33 grid.
+BasisFlowField farStart(const RenderConfig& c)
+{
+  BasisFlowField b =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "test");
+  b.translation_rel_var.assign(33 * 33, 4.0f);
+  return b;
+}
+
+MotionEstimate trueMotion(const RenderedFrame& f)
+{
+  MotionEstimate e;
+  e.y = f.motion;
+  e.valid = true;
+  return e;
+}
+}  // namespace
+
+TEST(DepthFilter, MapLearnsTheShapeOfTheScenesDepthFromTheTrueMotion)
+{
+  const RenderConfig c = roomConfig(40);
+  const auto frames = test::render(c, true);
+  const BasisFlowField start =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 17, 17, constantInverseDepth(3.0), "test");
+  NodeDepthFilter filter(start, NodeDepthFilterConfig());
+  EXPECT_EQ(filter.measuredFraction(), 0.0);
+  EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, frames[0].image, prev);
+  const double before = shapeError(filter.inverseDepth(), frames[0], 17, 17, c);
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    buildSchedulePyramid(ec, frames[k].image, cur);
+    filter.update(prev, cur, trueMotion(frames[k]));
+    std::swap(prev, cur);
+  }
+  // The map is in the last frame's camera after its move.
+  const double after = shapeError(filter.inverseDepth(), frames.back(), 17, 17, c);
+  std::cerr << "relative RMS error of the map's shape: constant " << before << ", filtered " << after
+            << ", measured " << filter.measuredFraction() << "\n";
+  EXPECT_GT(before, 0.15);  // the room's depth is not constant
+  EXPECT_LT(after, 0.4 * before);
+  EXPECT_GT(filter.measuredFraction(), 0.5);
+  // The mean factor stays 1: the scale is the starting basis's.
+  double mean = 0.0;
+  for (double f : filter.factor())
+    mean += f;
+  EXPECT_NEAR(mean / static_cast<double>(filter.factor().size()), 1.0, 1e-9);
+}
+
+TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
+{
+  const RenderConfig c = roomConfig(60);
+  const auto frames = test::render(c, false);
+  const BasisFlowField basis = farStart(c);
+  EstimatorConfig on = EstimatorConfig::forFrameRate(30.0, true);
+  ASSERT_TRUE(on.depth_filter);
+  EstimatorConfig off = on;
+  off.depth_filter = false;
+  // RMS errors per frame of the rotation and of the translation's direction (its scale is the
+  // starting basis's, 3 m, with or without the filter, and the room's mean depth is another),
+  // over the first 20 pairs (the map starting) and over the rest.
+  struct Errors
+  {
+    double rot[2] = { 0, 0 }, dir[2] = { 0, 0 };
+  };
+  auto errors = [&](const EstimatorConfig& config) {
+    EgomotionEstimator est(basis, config);
+    FramePyramid prev, cur;
+    buildSchedulePyramid(config, frames[0].image, prev);
+    Errors out;
+    int n[2] = { 0, 0 };
+    for (size_t k = 1; k < frames.size(); ++k)
+    {
+      buildSchedulePyramid(config, frames[k].image, cur);
+      const MotionEstimate e = est.estimate(prev, cur);
+      std::swap(prev, cur);
+      const int phase = k < 20 ? 0 : 1;
+      const Vector6d y(e.y), truth = frames[k].motion;
+      out.rot[phase] += (y.tail<3>() - truth.tail<3>()).squaredNorm();
+      const double cosine = y.head<3>().normalized().dot(truth.head<3>().normalized());
+      out.dir[phase] += std::pow(std::acos(std::min(1.0, std::max(-1.0, cosine))), 2);
+      ++n[phase];
+    }
+    for (int p = 0; p < 2; ++p)
+    {
+      out.rot[p] = std::sqrt(out.rot[p] / n[p]) * 180.0 / M_PI;
+      out.dir[p] = std::sqrt(out.dir[p] / n[p]) * 180.0 / M_PI;
+    }
+    return out;
+  };
+  const Errors a = errors(on), b = errors(off);
+  for (int p = 0; p < 2; ++p)
+    std::cerr << (p ? "pairs 20-59" : "pairs 1-19") << ", RMS error of rotation / translation direction: fixed basis "
+              << b.rot[p] << " / " << b.dir[p] << " deg, depth feedback " << a.rot[p] << " / " << a.dir[p] << " deg\n";
+  // Once the map has formed: measured 0.055 / 13.2 against 0.150 / 23.3 deg.
+  EXPECT_LT(a.rot[1], 0.6 * b.rot[1]);
+  EXPECT_LT(a.dir[1], 0.8 * b.dir[1]);
+  // While it forms, rotation is a little worse (pairs 2-6 reach 0.28-0.37 deg as the first
+  // measurements settle; measured 0.196 against 0.174 deg) and the direction already better.
+  EXPECT_LT(a.rot[0], 1.3 * b.rot[0]);
+  EXPECT_LT(a.dir[0], b.dir[0]);
+}
+
+TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
+{
+  const RenderConfig c = roomConfig(3);
+  const auto frames = test::render(c, false);
+  const BasisFlowField start =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 9, 9, constantInverseDepth(2.0), "test");
+  NodeDepthFilterConfig fc;
+  NodeDepthFilter filter(start, fc);
+  EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  FramePyramid a, b;
+  buildSchedulePyramid(ec, frames[0].image, a);
+  buildSchedulePyramid(ec, frames[1].image, b);
+  filter.update(a, b, trueMotion(frames[1]));
+  const std::vector<double> f = filter.factor(), v = filter.variance();
+
+  MotionEstimate flagged = trueMotion(frames[2]);
+  flagged.valid = false;
+  filter.update(b, a, flagged);
+  MotionEstimate nan = trueMotion(frames[2]);
+  nan.y[0] = std::nan("");
+  filter.update(b, a, nan);
+  FramePyramid small;  // frames of another size than the basis's
+  cv::Mat half;
+  cv::resize(frames[2].image, half, cv::Size(128, 128));
+  buildSchedulePyramid(ec, half, small);
+  filter.update(small, small, trueMotion(frames[2]));
+  FramePyramid shallow;  // without the measured level
+  shallow.build(frames[2].image, 1);
+  filter.update(shallow, shallow, trueMotion(frames[2]));
+  for (size_t n = 0; n < f.size(); ++n)
+  {
+    EXPECT_DOUBLE_EQ(filter.factor()[n], f[n]);
+    EXPECT_GT(filter.variance()[n], v[n]);
+    EXPECT_TRUE(std::isfinite(filter.variance()[n]));
+  }
+  filter.reset();
+  for (double x : filter.factor())
+    EXPECT_EQ(x, 1.0);
+  EXPECT_TRUE(filter.basis().data() == start.data());  // the starting basis again
+
+  for (auto bad : { &NodeDepthFilterConfig::sigma_intensity, &NodeDepthFilterConfig::measurement_inflation,
+                    &NodeDepthFilterConfig::prior_rel_sigma, &NodeDepthFilterConfig::loss_scale })
+  {
+    NodeDepthFilterConfig w = fc;
+    w.*bad = 0.0;
+    EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
+    w.*bad = std::nan("");
+    EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
+  }
+  NodeDepthFilterConfig w = fc;
+  w.process_rel_sigma = -1.0;
+  EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
+  const BasisFlowField rotation = BasisFlowField::analytic(c.camera(), c.baseToCamera(), parseDofs("wx,wy,wz"), 9, 9,
+                                                           constantInverseDepth(2.0), "t");
+  EXPECT_THROW(NodeDepthFilter(rotation, fc), std::invalid_argument);
+
+  // The estimator: without translational DOF there is nothing to follow, and it runs without.
+  EgomotionEstimator est(rotation, ec);
+  EXPECT_EQ(est.depthFilter(), nullptr);
+  EXPECT_TRUE(est.estimate(a, b).valid);
+  EstimatorConfig bad = ec;
+  bad.depth_filter_inflation = 0.0;
+  EXPECT_FALSE(bad.validate().empty());
+  bad = ec;
+  bad.depth_filter_process_noise = std::nan("");
+  EXPECT_FALSE(bad.validate().empty());
+}
+
+TEST(DepthFilter, SetBasisGivesWhatANewEstimatorWithThatBasisGives)
+{
+  const RenderConfig c = roomConfig(3);
+  const auto frames = test::render(c, false);
+  const BasisFlowField near =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(1.0), "near");
+  BasisFlowField far =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 33, 33, constantInverseDepth(3.0), "far");
+  far.translation_rel_var.assign(33 * 33, 0.25f);
+  EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  ec.depth_filter = false;
+  FramePyramid a, b;
+  buildSchedulePyramid(ec, frames[0].image, a);
+  buildSchedulePyramid(ec, frames[1].image, b);
+  EgomotionEstimator changed(near, ec);
+  changed.estimate(a, b);
+  changed.setBasis(far);
+  EgomotionEstimator fresh(far, ec);
+  const MotionEstimate x = changed.estimate(a, b), y = fresh.estimate(a, b);
+  EXPECT_TRUE(x.y == y.y);
+  EXPECT_TRUE(x.information == y.information);
+  const BasisFlowField other =
+      BasisFlowField::analytic(c.camera(), c.baseToCamera(), allDofs(), 17, 17, constantInverseDepth(3.0), "grid");
+  EXPECT_THROW(changed.setBasis(other), std::invalid_argument);
+}
+
+TEST(DepthFilter, ResetDepthReturnsToTheStartingBasis)
+{
+  // What the nodelet does on a time jump or ~reset: after frames that moved the map, the next
+  // pair is estimated exactly as by a new estimator with the starting basis.
+  const RenderConfig c = roomConfig(12);
+  const auto frames = test::render(c, false);
+  const BasisFlowField basis = farStart(c);
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0, true);
+  ASSERT_TRUE(ec.depth_filter);
+  std::vector<FramePyramid> p(frames.size());
+  for (size_t k = 0; k < frames.size(); ++k)
+    buildSchedulePyramid(ec, frames[k].image, p[k]);
+  EgomotionEstimator used(basis, ec);
+  for (size_t k = 1; k + 1 < frames.size(); ++k)
+    used.estimate(p[k - 1], p[k]);
+  const size_t last = frames.size() - 1;
+  EgomotionEstimator fresh(basis, ec);
+  const MotionEstimate before = used.estimate(p[last - 1], p[last]);
+  const MotionEstimate first = fresh.estimate(p[last - 1], p[last]);
+  ASSERT_FALSE(before.y == first.y) << "the map did not change the basis: nothing to reset";
+  EgomotionEstimator again(basis, ec);
+  for (size_t k = 1; k + 1 < frames.size(); ++k)
+    again.estimate(p[k - 1], p[k]);
+  again.resetDepth();
+  const MotionEstimate after = again.estimate(p[last - 1], p[last]);
+  EXPECT_TRUE(after.y == first.y);
+  EXPECT_TRUE(after.information == first.information);
+}
