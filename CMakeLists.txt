@@ -169,6 +169,7 @@ if(CATKIN_ENABLE_TESTING)
     test/runtime/test_estimator.cpp
     test/runtime/test_geometry.cpp
     test/runtime/test_gradients.cpp
+    test/runtime/test_pipeline.cpp
     test/runtime/test_rectification.cpp
     test/runtime/test_robustness.cpp
     test/test_main.cpp

@@ -3,9 +3,12 @@
   <name>hfr_egomotion</name>
   <version>0.1.0</version>
   <description>
-    Egomotion at camera rate (120 Hz and up) directly from spatio-temporal image gradients with
-    learned basis flows, and dense depth from that motion. ROS-free core library, nodelets,
-    a synthetic scene renderer and evaluation tools.
+    Egomotion of a robot's camera at camera rate (120 Hz and up), estimated directly from
+    spatio-temporal image gradients with learned or analytic basis flows: the twist of
+    base_link with a covariance (a model calibrated on a recording), odometry and tf. A ROS-free
+    runtime library (Eigen, OpenCV core and imgproc), the GradientNodelet and EgomotionNodelet
+    chain (and a bag-camera nodelet for replays), tools to learn and calibrate a basis from a
+    recording, a synthetic scene renderer, and evaluation and benchmark tools.
   </description>
   <maintainer email="maintainers@hfr-egomotion.invalid">hfr_egomotion maintainers</maintainer>
   <license>BSD-3-Clause</license>

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """rostest: bad camera input is dropped with a diagnostics status, nothing crashes, nothing
 already estimated is lost, and the next good frame is processed. Also: a stamp that goes back
-in time restarts the estimator instead of producing a velocity, and ~reset restarts the pose."""
+in time restarts the estimator instead of producing a velocity, and ~reset restarts the pose;
+an interval far under the frame period is merged with the next, and a gap of many periods
+restarts the estimator (the time rules of the per-frame pipeline)."""
 import time
 import unittest
 
@@ -123,14 +125,14 @@ class BadInput(unittest.TestCase):
             grad = [v for k, v in self.diag.items() if k.endswith("gradients")]
             ego = [v for k, v in self.diag.items() if k.endswith("egomotion")]
             if (grad and int(grad[0][1].get("dropped: invalid input", "0")) >= 4 and ego and
-                    int(ego[0][1].get("restarts (first frame, time jump)", "0")) >= 1):
+                    int(ego[0][1].get("restarts: time went back", "0")) >= 1):
                 break
             time.sleep(0.2)
         level, values = [v for k, v in self.diag.items() if k.endswith("gradients")][0]
         self.assertEqual(int(values["dropped: invalid input"]), 4)
         self.assertEqual(level, 1)  # WARN
         ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
-        self.assertGreaterEqual(int(ego["restarts (first frame, time jump)"]), 1)
+        self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
 
     def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
         # A camera that repeats a frame: the copy carries a new stamp but the old image. The
@@ -169,6 +171,48 @@ class BadInput(unittest.TestCase):
             time.sleep(0.2)
         ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
         self.assertEqual(int(ego["duplicate frames (skipped)"]), 1)
+
+    def test_time_rules_merge_a_tiny_interval_and_restart_after_a_gap(self):
+        t = 500.0
+        self.send(t)
+        time.sleep(0.3)  # the chain starts again on this frame (a jump from the other tests)
+        n0 = len(self.odom)
+        for _ in range(4):
+            t += 0.01
+            self.send(t)
+        self.wait_odom(n0 + 4)
+        self.assertEqual(len(self.odom), n0 + 4)
+        # A frame 1 us after the previous one: merged with the next, not a twist over 1 us.
+        self.send(t + 1e-6)
+        time.sleep(0.3)
+        self.assertEqual(len(self.odom), n0 + 4)
+        t += 0.01
+        self.send(t)
+        self.wait_odom(n0 + 5)
+        self.assertEqual(len(self.odom), n0 + 5)
+        # 0.5 px per frame at f = 100 px: a few m/s at most, never thousands.
+        v = self.odom[-1].twist.twist
+        self.assertLess(abs(v.linear.x) + abs(v.linear.y) + abs(v.linear.z), 10.0)
+        # 10 s without frames: a restart, not one frame's motion divided by 10 s.
+        t += 10.0
+        self.send(t)
+        time.sleep(0.3)
+        self.assertEqual(len(self.odom), n0 + 5)
+        t += 0.01
+        self.send(t)
+        self.wait_odom(n0 + 6)
+        self.assertEqual(len(self.odom), n0 + 6)
+        deadline = time.time() + 5
+        ego = {}
+        while time.time() < deadline:
+            found = [v for k, v in self.diag.items() if k.endswith("egomotion")]
+            ego = found[0][1] if found else {}
+            if (int(ego.get("merged intervals (under merge_factor)", "0")) >= 1 and
+                    int(ego.get("restarts: gap over restart_factor", "0")) >= 1):
+                break
+            time.sleep(0.2)
+        self.assertGreaterEqual(int(ego["merged intervals (under merge_factor)"]), 1)
+        self.assertGreaterEqual(int(ego["restarts: gap over restart_factor"]), 1)
 
 
 if __name__ == "__main__":

@@ -24,38 +24,51 @@ bool sameIntrinsics(double a, double b)
 
 EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
 {
-  std::string dofs, schedule;
-  pnh_.param<std::string>("basis_file", basis_file_, "");
-  pnh_.param<std::string>("dofs", dofs, "6dof");
-  pnh_.param<std::string>("translation_model", translation_model_, "constant_depth");
-  pnh_.param("assumed_depth", assumed_depth_, 2.0);
-  pnh_.param("max_range", max_range_, 10.0);
-  pnh_.param("depth_spread", depth_spread_, 0.0);
-  pnh_.param("grid_cols", grid_cols_, 33);
-  pnh_.param("grid_rows", grid_rows_, 33);
-  pnh_.param<std::string>("base_frame", base_frame_, "base_link");
-  pnh_.param<std::string>("odom_frame", odom_frame_, "odom");
-  pnh_.param("publish_tf", publish_tf_, true);
-  pnh_.param("path_max_poses", path_max_poses_, 1000);
-  pnh_.param("unestimated_variance", pipeline_config_.unestimated_variance, pipeline_config_.unestimated_variance);
-  pnh_.param("expected_rate", pipeline_config_.expected_rate, pipeline_config_.expected_rate);
-  pnh_.param("merge_factor", pipeline_config_.merge_factor, pipeline_config_.merge_factor);
-  pnh_.param("restart_factor", pipeline_config_.restart_factor, pipeline_config_.restart_factor);
-  pnh_.param("debug_pointers", debug_pointers_, false);
-  pnh_.param("expected_min_rate", min_freq_, 1.0);
-  pnh_.param("expected_max_rate", max_freq_, 1000.0);
+  std::string dofs = "6dof", schedule;
+  translation_model_ = "constant_depth";
+  base_frame_ = "base_link";
+  odom_frame_ = "odom";
+  readParam(pnh_, "basis_file", basis_file_);
+  readParam(pnh_, "dofs", dofs);
+  readParam(pnh_, "translation_model", translation_model_);
+  readParam(pnh_, "assumed_depth", assumed_depth_);
+  readParam(pnh_, "max_range", max_range_);
+  readParam(pnh_, "depth_spread", depth_spread_);
+  readParam(pnh_, "grid_cols", grid_cols_);
+  readParam(pnh_, "grid_rows", grid_rows_);
+  readParam(pnh_, "base_frame", base_frame_);
+  readParam(pnh_, "odom_frame", odom_frame_);
+  readParam(pnh_, "publish_tf", publish_tf_);
+  readParam(pnh_, "path_max_poses", path_max_poses_);
+  readParam(pnh_, "unestimated_variance", pipeline_config_.unestimated_variance);
+  readParam(pnh_, "expected_rate", pipeline_config_.expected_rate);
+  readParam(pnh_, "merge_factor", pipeline_config_.merge_factor);
+  readParam(pnh_, "restart_factor", pipeline_config_.restart_factor);
+  readParam(pnh_, "debug_pointers", debug_pointers_);
+  readParam(pnh_, "expected_min_rate", min_freq_);
+  readParam(pnh_, "expected_max_rate", max_freq_);
   for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
   {
+    bool set = false;
     if (f.real)
-      pnh_.param(f.name, config_.*(f.real), config_.*(f.real));
+      set = readParam(pnh_, f.name, config_.*(f.real));
     else if (f.integer)
-      pnh_.param(f.name, config_.*(f.integer), config_.*(f.integer));
+      set = readParam(pnh_, f.name, config_.*(f.integer));
     else
-      pnh_.param(f.name, config_.*(f.flag), config_.*(f.flag));
+      set = readParam(pnh_, f.name, config_.*(f.flag));
+    const double v = f.real ? config_.*(f.real) : f.integer ? config_.*(f.integer) : (config_.*(f.flag) ? 1.0 : 0.0);
+    const std::string bad = set ? checkConfigField(f, v) : "";
+    if (!bad.empty())
+      throw std::invalid_argument("~" + bad);
   }
-  pnh_.param<std::string>("schedule", schedule, formatSchedule(config_.schedule));
-  std::string loss;
-  pnh_.param<std::string>("loss", loss, robustLossName(config_.loss));
+  schedule = formatSchedule(config_.schedule);
+  readParam(pnh_, "schedule", schedule);
+  std::string loss = robustLossName(config_.loss), accumulation = config_.moment_accumulation ? "moments" : "direct";
+  readParam(pnh_, "loss", loss);
+  readParam(pnh_, "accumulation", accumulation);
+  if (accumulation != "moments" && accumulation != "direct")
+    throw std::invalid_argument("~accumulation must be moments or direct");
+  config_.moment_accumulation = accumulation == "moments";
   config_.loss = parseRobustLoss(loss);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);

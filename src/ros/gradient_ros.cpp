@@ -16,13 +16,14 @@ namespace hfr_egomotion
 {
 GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh)
 {
-  pnh_.param("downsample", downsample_, 1);
-  pnh_.param("pyramid_levels", levels_, 2);
-  pnh_.param("first_gradient_level", first_gradient_level_, 0);
-  pnh_.param("debug_pointers", debug_pointers_, false);
-  pnh_.param("rectify", rectify_, false);
-  pnh_.param("expected_min_rate", min_freq_, 1.0);
-  pnh_.param("expected_max_rate", max_freq_, 1000.0);
+  // Wrongly typed values are refused by name (readParam), never replaced by the defaults.
+  readParam(pnh_, "downsample", downsample_);
+  readParam(pnh_, "pyramid_levels", levels_);
+  readParam(pnh_, "first_gradient_level", first_gradient_level_);
+  readParam(pnh_, "debug_pointers", debug_pointers_);
+  readParam(pnh_, "rectify", rectify_);
+  readParam(pnh_, "expected_min_rate", min_freq_);
+  readParam(pnh_, "expected_max_rate", max_freq_);
   if (downsample_ < 1 || downsample_ > 8)
     throw std::invalid_argument("~downsample must be 1..8, got " + std::to_string(downsample_));
   if (levels_ < 1 || levels_ > 6)

@@ -11,6 +11,9 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <ros/console.h>
+#include <ros/node_handle.h>
+#include <stdexcept>
+#include <xmlrpcpp/XmlRpcValue.h>
 
 #include "hfr_egomotion/ros/conversions.h"
 
@@ -21,6 +24,51 @@ inline uint64_t steadyNs()
 {
   return static_cast<uint64_t>(
       std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count());
+}
+
+/// Typed parameter reading: reads ~name into `out` when it is set and returns whether it was.
+/// A value of another type (a string where a number is expected, a real for an integer, a
+/// number for a boolean) throws std::invalid_argument naming the parameter: it is never
+/// replaced by the default silently. An integer is accepted for a real.
+template <typename T>
+bool readParam(const ros::NodeHandle& pnh, const std::string& name, T& out)
+{
+  XmlRpc::XmlRpcValue v;
+  if (!pnh.getParam(name, v))
+    return false;
+  const auto t = v.getType();
+  auto refuse = [&](const char* want) {
+    throw std::invalid_argument("~" + name + " must be " + want + ", got '" + v.toXml() + "'");
+  };
+  if constexpr (std::is_same<T, double>::value)
+  {
+    if (t == XmlRpc::XmlRpcValue::TypeDouble)
+      out = static_cast<double>(v);
+    else if (t == XmlRpc::XmlRpcValue::TypeInt)
+      out = static_cast<int>(v);
+    else
+      refuse("a number");
+  }
+  else if constexpr (std::is_same<T, int>::value)
+  {
+    if (t != XmlRpc::XmlRpcValue::TypeInt)
+      refuse("an integer");
+    out = static_cast<int>(v);
+  }
+  else if constexpr (std::is_same<T, bool>::value)
+  {
+    if (t != XmlRpc::XmlRpcValue::TypeBoolean)
+      refuse("true or false");
+    out = static_cast<bool>(v);
+  }
+  else
+  {
+    static_assert(std::is_same<T, std::string>::value, "readParam reads double, int, bool or std::string");
+    if (t != XmlRpc::XmlRpcValue::TypeString)
+      refuse("a string");
+    out = static_cast<std::string>(v);
+  }
+  return true;
 }
 
 /// Input and output rate statuses of a stage, expected within [min, max] Hz.

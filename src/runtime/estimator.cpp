@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -95,6 +96,13 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translati
 std::string EstimatorConfig::validate() const
 {
   std::ostringstream os;
+  for (const ConfigField& f : estimatorConfigFields())  // each parameter against its range, by name
+  {
+    const double v = f.real ? this->*(f.real) : f.integer ? this->*(f.integer) : (this->*(f.flag) ? 1.0 : 0.0);
+    const std::string bad = checkConfigField(f, v);
+    if (!bad.empty())
+      os << bad << "; ";
+  }
   if (!(sigma_intensity > 0.0) || !std::isfinite(sigma_intensity))
     os << "sigma_intensity must be > 0; ";
   if (!(sigma_flow_px >= 0.0) || !std::isfinite(sigma_flow_px))
@@ -835,34 +843,90 @@ std::string formatSchedule(const std::vector<LevelIterations>& s)
 const std::vector<ConfigField>& estimatorConfigFields()
 {
   using C = EstimatorConfig;
-  auto real = [](const char* name, double C::*m) { return ConfigField{ name, m, nullptr, nullptr }; };
-  auto integer = [](const char* name, int C::*m) { return ConfigField{ name, nullptr, m, nullptr }; };
-  auto flag = [](const char* name, bool C::*m) { return ConfigField{ name, nullptr, nullptr, m }; };
+  const double inf = std::numeric_limits<double>::infinity();
+  auto real = [](const char* name, double C::*m, const char* unit, double lo, double hi, bool lo_open, bool hi_open,
+                 const char* what, bool safe) {
+    return ConfigField{ name, m, nullptr, nullptr, unit, lo, hi, lo_open, hi_open, what, safe };
+  };
+  auto integer = [](const char* name, int C::*m, const char* unit, double lo, double hi, const char* what) {
+    return ConfigField{ name, nullptr, m, nullptr, unit, lo, hi, false, false, what, false };
+  };
+  auto flag = [](const char* name, bool C::*m, const char* what) {
+    return ConfigField{ name, nullptr, nullptr, m, "", 0.0, 1.0, false, false, what, false };
+  };
   static const std::vector<ConfigField> fields = {
-    real("sigma_intensity", &C::sigma_intensity),
-    real("sigma_flow_px", &C::sigma_flow_px),
-    real("prior_sigma_translation", &C::prior_sigma_translation),
-    real("prior_sigma_rotation", &C::prior_sigma_rotation),
-    integer("border_px", &C::border_px),
-    real("min_textured_fraction", &C::min_textured_fraction),
-    real("texture_gradient", &C::texture_gradient),
-    real("max_condition", &C::max_condition),
-    real("loss_scale", &C::loss_scale),
-    flag("gain_compensation", &C::gain_compensation),
-    real("prior_sigma_gain", &C::prior_sigma_gain),
-    real("prior_sigma_offset", &C::prior_sigma_offset),
-    real("process_noise_translation", &C::process_noise_translation),
-    real("process_noise_rotation", &C::process_noise_rotation),
-    integer("threads", &C::threads),
-    integer("basis_block_px", &C::basis_block_px),
-    flag("depth_filter", &C::depth_filter),
-    real("depth_filter_process_noise", &C::depth_filter_process_noise),
-    real("depth_filter_inflation", &C::depth_filter_inflation),
-    real("depth_filter_prior", &C::depth_filter_prior),
-    real("depth_filter_floor", &C::depth_filter_floor),
-    integer("depth_filter_pixel_step", &C::depth_filter_pixel_step),
+    real("sigma_intensity", &C::sigma_intensity, "intensity in [0, 1]", 0.0, inf, true, true,
+         "std of the temporal gradient's noise (sigma_I); the floor of every pixel's weight", true),
+    real("sigma_flow_px", &C::sigma_flow_px, "px (full resolution)", 0.0, inf, false, true,
+         "flow uncertainty of the basis (sqrt of Sigma_u), isotropic", true),
+    real("prior_sigma_translation", &C::prior_sigma_translation, "m per frame", 0.0, inf, true, true,
+         "std of the zero-motion prior on per-frame translation", true),
+    real("prior_sigma_rotation", &C::prior_sigma_rotation, "rad per frame", 0.0, inf, true, true,
+         "std of the zero-motion prior on per-frame rotation", true),
+    integer("border_px", &C::border_px, "px per level", 1, 1e6, "pixels ignored at each border of every level"),
+    real("min_textured_fraction", &C::min_textured_fraction, "", 0.0, 1.0, false, false,
+         "share of textured pixels below which a frame is flagged", true),
+    real("texture_gradient", &C::texture_gradient, "intensity per px", 0.0, inf, false, true,
+         "|grad I| counted as textured", true),
+    real("max_condition", &C::max_condition, "", 1.0, inf, true, true,
+         "condition number of the scaled Hessian above which a frame is flagged", true),
+    real("loss_scale", &C::loss_scale, "residual std", 0.0, inf, true, true,
+         "scale c of the robust loss, in units of the residual's modelled std", true),
+    flag("gain_compensation", &C::gain_compensation,
+         "estimate a global gain and offset per frame pair (auto-exposure) with the motion"),
+    real("prior_sigma_gain", &C::prior_sigma_gain, "", 0.0, inf, true, true, "prior std of the gain minus 1", true),
+    real("prior_sigma_offset", &C::prior_sigma_offset, "intensity in [0, 1]", 0.0, inf, true, true,
+         "prior std of the offset", true),
+    real("process_noise_translation", &C::process_noise_translation, "m/s per sqrt(s)", 0.0, inf, false, true,
+         "constant-velocity prior: random-walk std of the velocity (0: off)", true),
+    real("process_noise_rotation", &C::process_noise_rotation, "rad/s per sqrt(s)", 0.0, inf, false, true,
+         "constant-velocity prior: random-walk std of the rotation rate (0: off)", true),
+    integer("threads", &C::threads, "", 0, 16, "row-band threads of each accumulation pass (0: all cores)"),
+    integer("basis_block_px", &C::basis_block_px, "px", 0, 64,
+            "basis constant over blocks of at most this many pixels square (0: bilinear per pixel)"),
+    flag("depth_filter", &C::depth_filter,
+         "depth feedback: the translational basis follows the scene's filtered inverse depth"),
+    real("depth_filter_process_noise", &C::depth_filter_process_noise, "relative std per frame", 0.0, 10.0, false,
+         false, "added to a node's inverse depth every frame", true),
+    real("depth_filter_inflation", &C::depth_filter_inflation, "", 0.0, inf, true, true,
+         "measurement variance factor of the depth feedback (correlated pixels)", true),
+    real("depth_filter_prior", &C::depth_filter_prior, "relative std", 0.0, inf, true, true,
+         "uncertainty of the starting basis's inverse depth", false),
+    real("depth_filter_floor", &C::depth_filter_floor, "relative std", 0.0, inf, false, true,
+         "uncertainty of each node's depth that the basis keeps at least", true),
+    integer("depth_filter_pixel_step", &C::depth_filter_pixel_step, "px", 1, 8,
+            "every n-th row and column of the level is measured by the depth feedback"),
   };
   return fields;
+}
+
+std::string configFieldRange(const ConfigField& f)
+{
+  std::ostringstream os;
+  auto num = [&os](double v) {
+    if (std::isinf(v))
+      os << (v < 0 ? "-inf" : "inf");
+    else
+      os << v;
+  };
+  os << (f.min_open ? "(" : "[");
+  num(f.min);
+  os << ", ";
+  num(f.max);
+  os << (f.max_open ? ")" : "]");
+  return os.str();
+}
+
+std::string checkConfigField(const ConfigField& f, double v)
+{
+  const bool whole = std::isfinite(v) && v == std::floor(v);
+  const bool in = std::isfinite(v) && (f.min_open ? v > f.min : v >= f.min) && (f.max_open ? v < f.max : v <= f.max);
+  std::ostringstream os;
+  if ((f.integer || f.flag) && !whole)
+    os << f.name << " must be " << (f.flag ? "true or false (1 or 0)" : "an integer") << ", got " << v;
+  else if (!in)
+    os << f.name << " = " << v << " is outside " << configFieldRange(f);
+  return os.str();
 }
 
 EstimatorConfig loadEstimatorConfig(const std::string& path)
@@ -882,6 +946,8 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
   for (const auto& n : root)
   {
     const std::string key = n.name();
+    if ((key == "schedule" || key == "accumulation" || key == "loss") && !n.isString())
+      throw std::invalid_argument(key + " in " + path + " must be a string");
     if (key == "schedule")
       c.schedule = parseSchedule(static_cast<std::string>(n));
     else if (key == "accumulation")
@@ -899,12 +965,20 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
       const auto f = std::find_if(fields.begin(), fields.end(), [&key](const ConfigField& x) { return key == x.name; });
       if (f == fields.end())
         throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
+      // A value of the wrong type is refused by name, never read as a default.
+      if (!(n.isInt() || (f->real && n.isReal())))
+        throw std::invalid_argument(key + " in " + path + " must be " +
+                                    (f->real ? "a number" : f->integer ? "an integer" : "0 or 1"));
+      const double v = n.isInt() ? static_cast<double>(static_cast<int>(n)) : static_cast<double>(n);
+      const std::string bad = checkConfigField(*f, v);
+      if (!bad.empty())
+        throw std::invalid_argument(bad + " in " + path);
       if (f->real)
-        c.*(f->real) = static_cast<double>(n);
+        c.*(f->real) = v;
       else if (f->integer)
-        c.*(f->integer) = static_cast<int>(n);
+        c.*(f->integer) = static_cast<int>(v);
       else
-        c.*(f->flag) = static_cast<int>(n) != 0;
+        c.*(f->flag) = v != 0.0;
     }
   }
   const std::string err = c.validate();

@@ -103,7 +103,7 @@ void BagWriter::write(const SequenceFrame& f, const cv::Mat& image, const cv::Ma
   odom.header.frame_id = "odom";
   odom.child_frame_id = "base_link";
   odom.pose.pose = toPose(f.T_odom_base);
-  // Mean velocity over the frame interval ending here, in base_link (DESIGN.md).
+  // Mean velocity over the frame interval ending here, in base_link (doc/design.md).
   const Vector6d v = dt > 0.0 ? Vector6d(f.motion / dt) : Vector6d::Zero();
   odom.twist.twist.linear.x = v[0];
   odom.twist.twist.linear.y = v[1];

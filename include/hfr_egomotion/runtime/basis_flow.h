@@ -45,7 +45,7 @@ std::string dofName(Dof d);
 Dof dofFromName(const std::string& name);
 /// True for the translational DOF.
 bool isTranslation(Dof d);
-/// The Pioneer set of DESIGN.md (forward velocity, pitch, yaw) and all six.
+/// The Pioneer set of doc/design.md (forward velocity, pitch, yaw) and all six.
 std::vector<Dof> pioneerDofs();
 std::vector<Dof> allDofs();
 /// Parses "pioneer", "6dof" or a comma list such as "vx,wy,wz".
@@ -63,7 +63,7 @@ public:
   using std::runtime_error::runtime_error;
 };
 
-/// Consistency model for the published covariance (DESIGN.md): the estimate's covariance is
+/// Consistency model for the published covariance (doc/design.md): the estimate's covariance is
 ///   Σ = S^{1/2} (H + Λ0)⁻¹ S^{1/2} + diag_i( Σ_j motion_coeff(i, j) · y_j² + floor(i) ),
 /// S = diag(hessian_scale). hessian_scale accounts for the correlation of neighbouring pixels'
 /// residuals; motion_coeff models basis error, which grows with the motion it multiplies.

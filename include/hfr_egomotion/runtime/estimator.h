@@ -2,7 +2,7 @@
 /// @brief Direct egomotion from spatio-temporal gradients and basis flows (MAP, one K×K solve
 /// per iteration, iterative warping over a pyramid schedule).
 ///
-/// Model (DESIGN.md): Dt_i | y ~ N(−Dx_i W_i y, J_i), J_i = Σu,i |Dx_i|² + σ_I² (Σu,i isotropic:
+/// Model (doc/design.md): Dt_i | y ~ N(−Dx_i W_i y, J_i), J_i = Σu,i |Dx_i|² + σ_I² (Σu,i isotropic:
 /// the configured flow variance plus the basis's own uncertainty, rel_var_i·|u_translation,i|²);
 /// with prior N(y0, Λ0⁻¹) the estimate solves (Σ g_iᵀ g_i / J_i + Λ0) y = −Σ g_iᵀ Dt_i / J_i + Λ0 y0,
 /// g_i = Dx_i W_i. Iterative warping: the current frame is resampled (bilinear, floating point)
@@ -253,14 +253,26 @@ std::string formatSchedule(const std::vector<LevelIterations>& s);
 EstimatorConfig loadEstimatorConfig(const std::string& path);
 
 /// One numeric or boolean member of EstimatorConfig by its parameter name (in the YAML files
-/// and as a ROS parameter); exactly one of the pointers is set.
+/// and as a ROS parameter), with its unit, range and meaning: the one table that the YAML
+/// reader, the nodelet's parameter reading and the documentation follow. Exactly one of the
+/// member pointers is set.
 struct ConfigField
 {
   const char* name;
   double EstimatorConfig::*real;
   int EstimatorConfig::*integer;
   bool EstimatorConfig::*flag;
+  const char* unit;         ///< "" for none
+  double min, max;          ///< range (±inf: unbounded); bounds included unless *_open
+  bool min_open, max_open;
+  const char* description;
+  bool runtime_safe;        ///< safe to change while running (noises, priors, the loss)
 };
 /// Every EstimatorConfig parameter but schedule, loss and accumulation (strings).
 const std::vector<ConfigField>& estimatorConfigFields();
+/// Empty when `value` is in the field's range (an integer for integer fields, 0 or 1 for
+/// flags), else a message naming the parameter, the value and the range.
+std::string checkConfigField(const ConfigField& f, double value);
+/// The range as text, e.g. "(0, inf)" or "[1, 8]".
+std::string configFieldRange(const ConfigField& f);
 }  // namespace hfr_egomotion

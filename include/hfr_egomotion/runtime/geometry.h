@@ -2,7 +2,7 @@
 /// @brief Rigid-body helpers: SE(3) exponential and logarithm, adjoint, twist conventions.
 ///
 /// A twist is a 6-vector (v_x, v_y, v_z, ω_x, ω_y, ω_z): translation first, then rotation, as in
-/// geometry_msgs/Twist. The per-frame motion of DESIGN.md is the body twist
+/// geometry_msgs/Twist. The per-frame motion of doc/design.md is the body twist
 /// `log(T_{k-1}⁻¹ T_k)` (metres and radians per frame); velocity is that divided by Δt.
 #pragma once
 
@@ -33,7 +33,7 @@ Vector6d logSE3(const Eigen::Isometry3d& T);
 /// Ad_T (v, ω) = (R v + p × R ω, R ω).
 Matrix6d adjoint(const Eigen::Isometry3d& T);
 
-/// Per-frame ground-truth motion of DESIGN.md: log(T_prev⁻¹ T_cur), the body twist over the
+/// Per-frame ground-truth motion of doc/design.md: log(T_prev⁻¹ T_cur), the body twist over the
 /// frame interval.
 Vector6d relativeMotion(const Eigen::Isometry3d& T_prev, const Eigen::Isometry3d& T_cur);
 
