@@ -14,6 +14,7 @@ add_compile_options(-Wall -Wextra)
 find_package(catkin REQUIRED COMPONENTS
   cv_bridge
   diagnostic_updater
+  dynamic_reconfigure
   geometry_msgs
   image_transport
   message_generation
@@ -37,6 +38,8 @@ find_package(OpenMP REQUIRED)
 
 add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)
 generate_messages(DEPENDENCIES std_msgs)
+# The egomotion nodelet's parameters that are safe to change while running.
+generate_dynamic_reconfigure_options(cfg/Egomotion.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -44,7 +47,7 @@ catkin_package(
     ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
     ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
   CATKIN_DEPENDS
-    cv_bridge diagnostic_updater geometry_msgs image_transport message_runtime nav_msgs nodelet
+    cv_bridge diagnostic_updater dynamic_reconfigure geometry_msgs image_transport message_runtime nav_msgs nodelet
     pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs tf2_msgs tf2_ros
   DEPENDS EIGEN3 OpenCV
 )
@@ -65,6 +68,7 @@ add_library(${PROJECT_NAME}_runtime
   src/runtime/gradients.cpp
   src/runtime/moment_accumulation.cpp
   src/runtime/moment_kernel_generic.cpp
+  src/runtime/parameters.cpp
   src/runtime/pipeline.cpp
   src/runtime/rectification.cpp
 )
@@ -106,10 +110,11 @@ add_library(${PROJECT_NAME}_nodelets
   src/ros/gradient_nodelet.cpp
   src/ros/gradient_ros.cpp
   src/ros/image_checks.cpp
+  src/ros/parameters.cpp
 )
 target_include_directories(${PROJECT_NAME}_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_runtime ${catkin_LIBRARIES})
-add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp)
+add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
 add_library(${PROJECT_NAME}_replay_nodelets src/ros/bag_camera_nodelet.cpp)
 target_include_directories(${PROJECT_NAME}_replay_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
@@ -144,6 +149,10 @@ target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 add_executable(benchmark src/tools/benchmark.cpp)
 target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
+add_executable(parameter_table src/tools/parameter_table.cpp)
+target_include_directories(parameter_table SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(parameter_table ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
+
 add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
 
@@ -152,7 +161,8 @@ install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_lea
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS benchmark egomotion_node evaluate gradient_node learn_basis make_basis render_sequence run_sequence sequence_to_bag
+install(TARGETS benchmark egomotion_node evaluate gradient_node learn_basis make_basis parameter_table render_sequence
+    run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/
@@ -169,12 +179,14 @@ if(CATKIN_ENABLE_TESTING)
     test/runtime/test_estimator.cpp
     test/runtime/test_geometry.cpp
     test/runtime/test_gradients.cpp
+    test/runtime/test_parameters.cpp
     test/runtime/test_pipeline.cpp
     test/runtime/test_rectification.cpp
     test/runtime/test_robustness.cpp
     test/test_main.cpp
   )
   target_link_libraries(test_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation opencv_calib3d)
+  target_compile_definitions(test_runtime PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
   # The allocation test replaces operator new for its whole process: a binary of its own.
   catkin_add_gtest(test_runtime_allocation test/runtime/test_allocation.cpp test/test_main.cpp)
@@ -194,7 +206,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_evaluation test/evaluation/test_evaluation.cpp test/test_main.cpp)
   target_link_libraries(test_evaluation ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
-  catkin_add_gtest(test_ros test/ros/test_image_checks.cpp test/test_main.cpp)
+  catkin_add_gtest(test_ros test/ros/test_image_checks.cpp test/ros/test_reconfigure.cpp test/test_main.cpp)
+  add_dependencies(test_ros ${PROJECT_NAME}_gencfg)
   target_include_directories(test_ros SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(test_ros ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
 
@@ -212,4 +225,5 @@ if(CATKIN_ENABLE_TESTING)
     ${PROJECT_NAME}_replay_nodelets)
   add_rostest(test/bad_input.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_input_30hz.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/bad_params.test DEPENDENCIES egomotion_node ${PROJECT_NAME}_nodelets)
 endif()

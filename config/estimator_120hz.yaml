@@ -23,7 +23,7 @@ min_textured_fraction: 0.01
 # |∇I| counted as textured, intensity per pixel (1/255: one grey level per pixel); > 0.
 texture_gradient: 0.00392156862745098
 # Condition number of the Jacobi-scaled Hessian above which a frame is flagged; > 1.
-max_condition: 1.0e7
+max_condition: 1.0e+7
 # Robust loss on the residual in units of its modelled std: l2, cauchy or tukey, and its
 # scale (> 0). Weights apply from a frame's second pass on.
 loss: l2

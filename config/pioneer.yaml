@@ -22,14 +22,14 @@ egomotion:
   odom_frame: odom
   publish_tf: true         # broadcast odom -> base_link
   path_max_poses: 2000     # poses kept in egomotion/path, >= 0 (0: no path)
-  unestimated_variance: 1.0e6  # (m/s)², (rad/s)² of the DOF not estimated (published as 0)
+  unestimated_variance: 1.0e+6  # (m/s)², (rad/s)² of the DOF not estimated (published as 0)
   sigma_intensity: 0.02    # σ_I, Dt noise std, intensity in [0, 1]; (0, 1)
   sigma_flow_px: 1.0       # √Σu, basis flow uncertainty, full-resolution px; [0, 10]
   schedule: "1:2"      # coarse-to-fine LEVEL:ITERATIONS (level 0 = full resolution)
   prior_sigma_translation: 0.1  # m per frame, > 0
   prior_sigma_rotation: 0.1     # rad per frame, > 0
   min_textured_fraction: 0.01   # below: frame flagged, [0, 1]
-  max_condition: 1.0e7          # scaled-Hessian condition above which: flagged, > 1
+  max_condition: 1.0e+7          # scaled-Hessian condition above which: flagged, > 1
   loss: l2                 # robust loss on the brightness residual: l2, cauchy or tukey
   loss_scale: 2.385        # its scale, in residual standard deviations, > 0
   gain_compensation: false # estimate a global gain and offset per frame pair (auto-exposure)

@@ -29,6 +29,7 @@ HFR_PACKAGES=(
   libcv-bridge-dev libimage-transport-dev  # camera images in and out
   libtf2-ros-dev                           # base-to-camera transform, odom -> base_link
   libdiagnostic-updater-dev                # diagnostics of every nodelet
+  libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure  # reconfigure while running
   python3-std-srvs python3-diagnostic-msgs # Python test nodes
   libeigen3-dev                        # linear algebra in the core
   libopencv-dev libopencv-contrib-dev  # images, blur, I/O, optical flow (DIS; TV-L1 from contrib)

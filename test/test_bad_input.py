@@ -11,6 +11,8 @@ import numpy as np
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticArray
+from dynamic_reconfigure.msg import Config, DoubleParameter, StrParameter
+from dynamic_reconfigure.srv import Reconfigure
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 from std_srvs.srv import Empty
@@ -133,6 +135,53 @@ class BadInput(unittest.TestCase):
         self.assertEqual(level, 1)  # WARN
         ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
         self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
+
+    def test_reconfigure_applies_good_values_and_refuses_bad_ones(self):
+        rospy.wait_for_service("/egomotion/set_parameters", timeout=10)
+        set_parameters = rospy.ServiceProxy("/egomotion/set_parameters", Reconfigure)
+
+        def request(name=None, value=None):
+            c = Config()  # empty: a query
+            if isinstance(value, str):
+                c.strs.append(StrParameter(name, value))
+            elif name is not None:
+                c.doubles.append(DoubleParameter(name, value))
+            r = set_parameters(c).config  # what is in force after the request
+            return dict([(p.name, p.value) for p in r.doubles] + [(p.name, p.value) for p in r.strs])
+
+        t = 200.0
+        self.send(t)
+        time.sleep(0.3)
+        n0 = len(self.odom)
+        initial = request()
+        before = request("sigma_intensity", 0.03)
+        self.assertAlmostEqual(before["sigma_intensity"], 0.03)
+        # Out of range or unknown to the loss: refused by name, not clamped; nothing changes.
+        self.assertAlmostEqual(request("loss_scale", -1.0)["loss_scale"], before["loss_scale"])
+        self.assertAlmostEqual(request("min_textured_fraction", 1.5)["min_textured_fraction"],
+                               before["min_textured_fraction"])
+        self.assertEqual(request("loss", "huber")["loss"], before["loss"])
+        self.assertEqual(request("loss", "tukey")["loss"], "tukey")
+        self.assertAlmostEqual(rospy.get_param("/egomotion/sigma_intensity"), 0.03)
+        # The chain goes on: the frame before the reconfiguration is still the previous one.
+        for _ in range(3):
+            t += 0.01
+            self.send(t)
+        self.wait_odom(n0 + 3)
+        self.assertEqual(len(self.odom), n0 + 3)
+        for m in self.odom[n0:]:
+            self.assertTrue(np.all(np.isfinite(m.twist.covariance)))
+        request("sigma_intensity", initial["sigma_intensity"])
+        request("loss", initial["loss"])
+        deadline = time.time() + 5
+        ego = {}
+        while time.time() < deadline:
+            found = [v for k, v in self.diag.items() if k.endswith("egomotion")]
+            ego = found[0][1] if found else {}
+            if int(ego.get("reconfigure requests refused", "0")) >= 3:
+                break
+            time.sleep(0.2)
+        self.assertGreaterEqual(int(ego["reconfigure requests refused"]), 3)
 
     def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
         # A camera that repeats a frame: the copy carries a new stamp but the old image. The

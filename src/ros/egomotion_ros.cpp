@@ -1,4 +1,5 @@
 #include "egomotion_ros.h"
+#include "parameters.h"
 
 #include "hfr_egomotion/runtime/depth_filter.h"
 
@@ -28,25 +29,32 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   translation_model_ = "constant_depth";
   base_frame_ = "base_link";
   odom_frame_ = "odom";
-  readParam(pnh_, "basis_file", basis_file_);
-  readParam(pnh_, "dofs", dofs);
-  readParam(pnh_, "translation_model", translation_model_);
-  readParam(pnh_, "assumed_depth", assumed_depth_);
-  readParam(pnh_, "max_range", max_range_);
-  readParam(pnh_, "depth_spread", depth_spread_);
-  readParam(pnh_, "grid_cols", grid_cols_);
-  readParam(pnh_, "grid_rows", grid_rows_);
-  readParam(pnh_, "base_frame", base_frame_);
-  readParam(pnh_, "odom_frame", odom_frame_);
-  readParam(pnh_, "publish_tf", publish_tf_);
-  readParam(pnh_, "path_max_poses", path_max_poses_);
-  readParam(pnh_, "unestimated_variance", pipeline_config_.unestimated_variance);
-  readParam(pnh_, "expected_rate", pipeline_config_.expected_rate);
-  readParam(pnh_, "merge_factor", pipeline_config_.merge_factor);
-  readParam(pnh_, "restart_factor", pipeline_config_.restart_factor);
-  readParam(pnh_, "debug_pointers", debug_pointers_);
-  readParam(pnh_, "expected_min_rate", min_freq_);
-  readParam(pnh_, "expected_max_rate", max_freq_);
+  // Each parameter by the table (doc/ros_api.md): a wrong type or a value out of range is
+  // refused by name, never replaced by the default.
+  const std::vector<ParameterSpec>& T = egomotionNodeletParameters();
+  warnUnknownParameters(pnh_, T, "egomotion");
+  readChecked(pnh_, T, "basis_file", basis_file_);
+  readChecked(pnh_, T, "dofs", dofs);
+  readChecked(pnh_, T, "translation_model", translation_model_);
+  readChecked(pnh_, T, "assumed_depth", assumed_depth_);
+  readChecked(pnh_, T, "max_range", max_range_);
+  readChecked(pnh_, T, "depth_spread", depth_spread_);
+  readChecked(pnh_, T, "grid_cols", grid_cols_);
+  readChecked(pnh_, T, "grid_rows", grid_rows_);
+  readChecked(pnh_, T, "base_frame", base_frame_);
+  readChecked(pnh_, T, "odom_frame", odom_frame_);
+  readChecked(pnh_, T, "publish_tf", publish_tf_);
+  readChecked(pnh_, T, "path_max_poses", path_max_poses_);
+  readChecked(pnh_, T, "unestimated_variance", pipeline_config_.unestimated_variance);
+  readChecked(pnh_, T, "expected_rate", pipeline_config_.expected_rate);
+  readChecked(pnh_, T, "merge_factor", pipeline_config_.merge_factor);
+  readChecked(pnh_, T, "restart_factor", pipeline_config_.restart_factor);
+  readChecked(pnh_, T, "debug_pointers", debug_pointers_);
+  readChecked(pnh_, T, "expected_min_rate", min_freq_);
+  readChecked(pnh_, T, "expected_max_rate", max_freq_);
+  readChecked(pnh_, T, "max_speed", motion_bounds_.max_speed);
+  readChecked(pnh_, T, "max_yaw_rate", motion_bounds_.max_yaw_rate);
+  readChecked(pnh_, T, "min_depth", motion_bounds_.min_depth);
   for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
   {
     bool set = false;
@@ -62,12 +70,10 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
       throw std::invalid_argument("~" + bad);
   }
   schedule = formatSchedule(config_.schedule);
-  readParam(pnh_, "schedule", schedule);
+  readChecked(pnh_, T, "schedule", schedule);
   std::string loss = robustLossName(config_.loss), accumulation = config_.moment_accumulation ? "moments" : "direct";
-  readParam(pnh_, "loss", loss);
-  readParam(pnh_, "accumulation", accumulation);
-  if (accumulation != "moments" && accumulation != "direct")
-    throw std::invalid_argument("~accumulation must be moments or direct");
+  readChecked(pnh_, T, "loss", loss);
+  readChecked(pnh_, T, "accumulation", accumulation);
   config_.moment_accumulation = accumulation == "moments";
   config_.loss = parseRobustLoss(loss);
   dofs_ = parseDofs(dofs);
@@ -80,12 +86,8 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
     throw std::invalid_argument("invalid time-rule parameters: " + perr);
   if (translation_model_ != "constant_depth" && translation_model_ != "ground_plane")
     throw std::invalid_argument("~translation_model must be constant_depth or ground_plane");
-  if (!(depth_spread_ >= 0.0) || !std::isfinite(depth_spread_))
-    throw std::invalid_argument("~depth_spread must be >= 0 and finite");
-  if (!(assumed_depth_ > 0.0) || !(max_range_ > 0.0) || grid_cols_ < 2 || grid_rows_ < 2 || grid_cols_ > 1024 ||
-      grid_rows_ > 1024 || path_max_poses_ < 0 || !(min_freq_ > 0.0) || !(max_freq_ >= min_freq_))
-    throw std::invalid_argument("~assumed_depth, ~max_range > 0; ~grid_cols, ~grid_rows in 2..1024; "
-                                "~path_max_poses >= 0; 0 < ~expected_min_rate <= max");
+  if (!(max_freq_ >= min_freq_))
+    throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
   pipeline_.reset(new EgomotionPipeline(config_, pipeline_config_));  // validates both
   std::vector<double> mount;
   if (pnh_.getParam("camera_mount", mount))
@@ -112,6 +114,21 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   if (debug_pointers_)
     debug_pub_ = nh_.advertise<std_msgs::String>("debug/egomotion_pointers", 100);
   reset_srv_ = pnh_.advertiseService("reset", &EgomotionRos::onReset, this);
+  // dynamic_reconfigure for the parameters safe to change while running, starting from the
+  // values read and checked above.
+  dynamic_reconfigure::Config start;
+  EgomotionConfig::__getDefault__().__toMessage__(start);
+  for (auto& d : start.doubles)
+    for (const ConfigField& f : estimatorConfigFields())
+      if (d.name == f.name && f.real)
+        d.value = config_.*(f.real);
+  for (auto& str : start.strs)
+    if (str.name == "loss")
+      str.value = robustLossName(config_.loss);
+  EgomotionConfig initial = EgomotionConfig::__getDefault__();
+  initial.__fromMessage__(start);
+  reconfigure_.reset(new ReconfigureServer<EgomotionConfig>(
+      pnh_, initial, T, [this](const EgomotionConfig& c) { return onReconfigure(c); }));
   sub_ = nh_.subscribe("gradients", 20, &EgomotionRos::onGradients, this);
   // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
   diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
@@ -404,6 +421,31 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineRes
   }
 }
 
+std::string EgomotionRos::onReconfigure(const EgomotionConfig& c)
+{
+  dynamic_reconfigure::Config m;
+  c.__toMessage__(m);
+  EstimatorConfig next = config_;
+  for (const auto& d : m.doubles)
+    for (const ConfigField& f : estimatorConfigFields())
+      if (d.name == f.name && f.real)
+        next.*(f.real) = d.value;
+  try
+  {
+    for (const auto& str : m.strs)
+      if (str.name == "loss")
+        next.loss = parseRobustLoss(str.value);
+    pipeline_->setEstimatorConfig(next);  // keeps the previous frame and the odometry
+  }
+  catch (const std::exception& e)
+  {
+    return e.what();
+  }
+  config_ = next;
+  ROS_INFO("hfr_egomotion egomotion: reconfigured; the estimator goes on with the new parameters");
+  return "";
+}
+
 void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
 {
   drops_.report(stat);
@@ -419,6 +461,8 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("resets (~reset)", n.resets);
   stat.add("nominal frame period (s)", pipeline_->nominalPeriod());
   stat.add("processing time (ms)", last_ms_);
+  if (reconfigure_)
+    stat.add("reconfigure requests refused", reconfigure_->refused());
   if (const EgomotionEstimator* e = pipeline_->estimator())
   {
     stat.add("covariance model", e->basis().covariance_model.source);

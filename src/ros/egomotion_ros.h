@@ -19,10 +19,12 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "hfr_egomotion/EgomotionConfig.h"
 #include "hfr_egomotion/SpatioTemporalGradients.h"
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/geometry.h"
 #include "hfr_egomotion/runtime/pipeline.h"
+#include "reconfigure.h"
 #include "ros_common.h"
 
 namespace hfr_egomotion
@@ -40,6 +42,8 @@ private:
   bool baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T);
   void publish(const SpatioTemporalGradients& msg, const PipelineResult& r);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
+  /// A reconfigure request (already checked against the table): empty, or why it is refused.
+  std::string onReconfigure(const EgomotionConfig& c);
 
   ros::NodeHandle nh_, pnh_;
   // Parameters.
@@ -52,6 +56,7 @@ private:
   Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();
   EstimatorConfig config_;
   PipelineConfig pipeline_config_;
+  MotionBounds motion_bounds_;  ///< read and checked for the stages that plan with them
 
   ros::Publisher twist_pub_, twist_cov_pub_, odom_pub_, path_pub_, debug_pub_;
   ros::ServiceServer reset_srv_;
@@ -73,6 +78,7 @@ private:
   std::deque<geometry_msgs::PoseStamped> path_;
   ros::Subscriber sub_;
   ros::SteadyTimer diag_timer_;
+  std::unique_ptr<ReconfigureServer<EgomotionConfig>> reconfigure_;
 
   // Statistics for diagnostics.
   DropCounter drops_{ "egomotion" };

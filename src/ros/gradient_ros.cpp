@@ -1,4 +1,5 @@
 #include "gradient_ros.h"
+#include "parameters.h"
 
 #include <chrono>
 #include <algorithm>
@@ -16,23 +17,22 @@ namespace hfr_egomotion
 {
 GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh)
 {
-  // Wrongly typed values are refused by name (readParam), never replaced by the defaults.
-  readParam(pnh_, "downsample", downsample_);
-  readParam(pnh_, "pyramid_levels", levels_);
-  readParam(pnh_, "first_gradient_level", first_gradient_level_);
-  readParam(pnh_, "debug_pointers", debug_pointers_);
-  readParam(pnh_, "rectify", rectify_);
-  readParam(pnh_, "expected_min_rate", min_freq_);
-  readParam(pnh_, "expected_max_rate", max_freq_);
-  if (downsample_ < 1 || downsample_ > 8)
-    throw std::invalid_argument("~downsample must be 1..8, got " + std::to_string(downsample_));
-  if (levels_ < 1 || levels_ > 6)
-    throw std::invalid_argument("~pyramid_levels must be 1..6, got " + std::to_string(levels_));
-  if (first_gradient_level_ < 0 || first_gradient_level_ >= levels_)
+  // Each parameter by the table (doc/ros_api.md): a wrong type or a value out of range is
+  // refused by name, never replaced by the default.
+  const std::vector<ParameterSpec>& T = gradientNodeletParameters();
+  warnUnknownParameters(pnh_, T, "gradients");
+  readChecked(pnh_, T, "downsample", downsample_);
+  readChecked(pnh_, T, "pyramid_levels", levels_);
+  readChecked(pnh_, T, "first_gradient_level", first_gradient_level_);
+  readChecked(pnh_, T, "debug_pointers", debug_pointers_);
+  readChecked(pnh_, T, "rectify", rectify_);
+  readChecked(pnh_, T, "expected_min_rate", min_freq_);
+  readChecked(pnh_, T, "expected_max_rate", max_freq_);
+  if (first_gradient_level_ >= levels_)
     throw std::invalid_argument("~first_gradient_level must be in [0, pyramid_levels - 1], got " +
                                 std::to_string(first_gradient_level_));
-  if (!(min_freq_ > 0.0 && max_freq_ >= min_freq_))
-    throw std::invalid_argument("~expected_min_rate and ~expected_max_rate must satisfy 0 < min <= max");
+  if (!(max_freq_ >= min_freq_))
+    throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
 
   diag_.setHardwareID("none");
   rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));

@@ -69,10 +69,25 @@ EgomotionPipeline::EgomotionPipeline(EstimatorConfig estimator_config, PipelineC
 
 void EgomotionPipeline::setBasis(BasisFlowField basis)
 {
-  estimator_.reset(new EgomotionEstimator(std::move(basis), estimator_config_));
+  estimator_.reset(new EgomotionEstimator(basis, estimator_config_));
   prior_.reset(new MotionPrior(estimator_->basis().dofs(), estimator_config_, estimator_->defaultPriorInformation()));
+  basis_ = std::move(basis);
   have_prev_ = false;
   prev_owner_.reset();
+}
+
+void EgomotionPipeline::setEstimatorConfig(EstimatorConfig config)
+{
+  const std::string err = config.validate();
+  if (!err.empty())
+    throw std::invalid_argument("invalid estimator parameters: " + err);
+  if (estimator_)
+  {
+    std::unique_ptr<EgomotionEstimator> e(new EgomotionEstimator(basis_, config));
+    prior_.reset(new MotionPrior(e->basis().dofs(), config, e->defaultPriorInformation()));
+    estimator_ = std::move(e);
+  }
+  estimator_config_ = std::move(config);
 }
 
 void EgomotionPipeline::replaceBasis(BasisFlowField basis)

@@ -38,6 +38,17 @@ struct PipelineConfig
   std::string validate() const;
 };
 
+/// What the scene and the robot bound (parameters of the table, motionBoundParameters): the
+/// largest image motion a stage must expect follows from them. Read and checked by the
+/// egomotion nodelet; the stages that plan with them (a coarse-to-fine start that follows the
+/// motion) are yet to come.
+struct MotionBounds
+{
+  double max_speed = 2.0;     ///< m/s
+  double max_yaw_rate = 2.0;  ///< rad/s
+  double min_depth = 0.5;     ///< m
+};
+
 /// What became of a frame.
 enum class FrameOutcome
 {
@@ -86,6 +97,11 @@ public:
   /// Replaces the basis of the current estimator (same image size, grid and DOF) keeping the
   /// previous frame and the motion prior: for a basis that changes from frame to frame.
   void replaceBasis(BasisFlowField basis);
+  /// New estimator parameters while running (those of the table marked runtime_safe: noises,
+  /// priors, the loss): a new estimator from the basis given to setBasis and a new motion
+  /// prior; the previous frame and the odometry are kept, the depth feedback starts again.
+  /// Throws std::invalid_argument on an invalid configuration, leaving everything as it was.
+  void setEstimatorConfig(EstimatorConfig config);
   bool ready() const { return estimator_ != nullptr; }
   /// The estimator, or null before setBasis.
   const EgomotionEstimator* estimator() const { return estimator_.get(); }
@@ -121,6 +137,7 @@ private:
 
   EstimatorConfig estimator_config_;
   PipelineConfig config_;
+  BasisFlowField basis_;  ///< as given to setBasis
   std::unique_ptr<EgomotionEstimator> estimator_;
   std::unique_ptr<MotionPrior> prior_;
   FramePyramid prev_;

@@ -1,0 +1,16 @@
+/// @file parameter_tables.h
+/// @brief The parameter tables of the chain's nodelets: their own parameters, and the
+/// pipeline's and the estimator's from the runtime's table (runtime/parameters.h).
+#pragma once
+
+#include <vector>
+
+#include "hfr_egomotion/runtime/parameters.h"
+
+namespace hfr_egomotion
+{
+/// Every parameter of hfr_egomotion/EgomotionNodelet.
+const std::vector<ParameterSpec>& egomotionNodeletParameters();
+/// Every parameter of hfr_egomotion/GradientNodelet.
+const std::vector<ParameterSpec>& gradientNodeletParameters();
+}  // namespace hfr_egomotion
