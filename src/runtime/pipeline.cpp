@@ -158,11 +158,12 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
   PipelineResult r;
   if (!estimator_)
     return r;
-  // The nominal period from the intervals before this frame; then this one joins them.
+  // The nominal period from the intervals before this frame. An interval joins them when the
+  // frame is estimated or a duplicate (a camera period); a gap or a jump back empties them, so
+  // that a camera whose rate changes is followed from its next interval on.
   const double nominal = nominalPeriod();
-  if (have_last_ && stamp > last_stamp_)
-    noteInterval(stamp - last_stamp_);
   const bool went_back = have_last_ && stamp < last_stamp_;
+  const double since_last = have_last_ ? stamp - last_stamp_ : 0.0;
   last_stamp_ = stamp;
   have_last_ = true;
   if (went_back)
@@ -189,6 +190,7 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
   if (nominal > 0.0 && dt > config_.restart_factor * nominal * (1.0 + 1e-9))
   {
     restart();
+    interval_count_ = interval_next_ = 0;
     ++counts_.restarts_gap;
     keep(stamp, frame, std::move(owner));
     r.outcome = FrameOutcome::RestartGap;
@@ -202,6 +204,8 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
     r.dt = dt;
     return r;
   }
+  if (since_last > 0.0)
+    noteInterval(since_last);
   // A repeated frame (cameras and bags repeat frames) carries no motion: skipped, so the next
   // frame is estimated over the merged interval instead of a zero-velocity spike.
   const int finest = estimator_config_.finestLevel();

@@ -126,6 +126,17 @@ TEST(Pipeline, AGapOverTheRestartFactorRestartsInsteadOfAVelocity)
   ASSERT_EQ(next.outcome, FrameOutcome::Estimated);
   EXPECT_NEAR(next.dt, sc.stamp(7) - sc.stamp(6), 1e-9);
   EXPECT_LT(forwardSpeedError(sc, next, 6, 7), 0.1);
+  // Frames at the camera's rate go on being estimated after the gap: the gap is no interval of
+  // the nominal period (with one interval before it, a median over both was 5 s and merged
+  // every frame after it).
+  EgomotionPipeline few(test::testConfig(), PipelineConfig());
+  few.setBasis(sc.basis);
+  feed(sc, few, 0, 0.0);
+  feed(sc, few, 1, 0.01);
+  EXPECT_EQ(feed(sc, few, 2, 10.0).outcome, FrameOutcome::RestartGap);
+  for (int k = 3; k < 7; ++k)
+    EXPECT_EQ(feed(sc, few, k, 10.0 + 0.01 * (k - 2)).outcome, FrameOutcome::Estimated) << k;
+  EXPECT_NEAR(few.nominalPeriod(), 0.01, 1e-9);
   // Exactly restart_factor periods (four frames lost upstream) is still a velocity.
   EgomotionPipeline q(test::testConfig(), PipelineConfig());
   q.setBasis(sc.basis);

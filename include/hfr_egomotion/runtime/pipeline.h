@@ -4,7 +4,9 @@
 /// reset, the 6-DOF twist with the variance of the DOF not estimated, and the integrated pose.
 ///
 /// Time rules (doc/design.md, "Time"): the nominal frame period is 1 / expected_rate when
-/// set, else the median of the last 30 positive intervals between frames received. An interval
+/// set, else the median of the last 30 intervals between frames received that were estimated
+/// or skipped as duplicates (a restart empties them; while there are none, nothing is merged or
+/// restarts). An interval
 /// under merge_factor × nominal is merged with the next (the frame is skipped, the next one is
 /// estimated against the same previous frame); one over restart_factor × nominal restarts the
 /// estimator (no velocity is produced from it; the pose is kept); a stamp that goes back (a bag
