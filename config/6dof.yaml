@@ -2,46 +2,46 @@
 # for hand-held or aerial cameras. Loaded by launch/egomotion.launch into
 # the namespaces of the two nodelets. Units and ranges in the comments.
 gradients:
-  downsample: 1            # integer reduction of the camera image before the pyramid, 1..8
-  pyramid_levels: 2        # levels built; must cover the estimator's schedule, 1..6
-  first_gradient_level: 1  # images and gradients from this level on (the schedule's finest level; 0: all)
-  rectify: false           # undistort with camera_info D, R, P first (set by the launch argument)
-  expected_min_rate: 100.0 # Hz; diagnostics warn outside [min, max]
-  expected_max_rate: 200.0 # Hz
+  downsample: 1  # [1, 8]: integer reduction of the camera image before the pyramid
+  pyramid_levels: 2  # levels; [1, 6]: levels built; must cover the estimator's schedule
+  first_gradient_level: 1  # [0, 5]: images and gradients from this level on (below pyramid_levels; the schedule's finest level)
+  rectify: false  # true or false: undistort with camera_info's D, R, P before the gradients
+  expected_min_rate: 100.0  # Hz; (0, inf): diagnostics warn below this input and output rate
+  expected_max_rate: 200.0  # Hz; (0, inf): diagnostics warn above this rate (at least expected_min_rate)
 egomotion:
-  dofs: 6dof               # pioneer (vx, wy, wz), 6dof, or a list such as "vx,wz"
+  dofs: 6dof  # estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz
   # basis_file: set by the launch argument; empty = analytic bases from the parameters below
-  translation_model: constant_depth  # constant_depth or ground_plane (floor under base_link)
-  assumed_depth: 2.0       # m, constant_depth scene, > 0
-  max_range: 10.0          # m, ground_plane: rays above the horizon see this far, > 0
-  depth_spread: 0.0        # relative std of the analytic scene's inverse depth (basis uncertainty), >= 0
-  grid_cols: 33            # basis grid nodes, 2..1024
-  grid_rows: 33
+  translation_model: constant_depth  # one of constant_depth, ground_plane: scene of the analytic translational basis
+  assumed_depth: 2.0  # m; (0, inf): depth of the constant_depth scene
+  max_range: 10.0  # m; (0, inf): ground_plane: how far rays above the horizon see
+  depth_spread: 0.0  # [0, inf): relative std of the analytic scene's inverse depth (a basis uncertainty)
+  grid_cols: 33  # nodes; [2, 1024]: columns of the analytic basis grid
+  grid_rows: 33  # nodes; [2, 1024]: rows of the analytic basis grid
   # camera_mount: [0.15, 0.0, 0.4, 0.0]  # forward, left, up (m), pitch down (deg); default: tf
-  base_frame: base_link    # REP 105 frames
-  odom_frame: odom
-  publish_tf: true         # broadcast odom -> base_link
-  path_max_poses: 2000     # poses kept in egomotion/path, >= 0 (0: no path)
-  unestimated_variance: 1.0e+6  # (m/s)², (rad/s)² of the DOF not estimated (published as 0)
-  sigma_intensity: 0.02    # σ_I, Dt noise std, intensity in [0, 1]; (0, 1)
-  sigma_flow_px: 1.0       # √Σu, basis flow uncertainty, full-resolution px; [0, 10]
-  schedule: "1:2"      # coarse-to-fine LEVEL:ITERATIONS (level 0 = full resolution)
-  prior_sigma_translation: 0.1  # m per frame, > 0
-  prior_sigma_rotation: 0.1     # rad per frame, > 0
-  min_textured_fraction: 0.01   # below: frame flagged, [0, 1]
-  max_condition: 1.0e+7          # scaled-Hessian condition above which: flagged, > 1
-  loss: l2                 # robust loss on the brightness residual: l2, cauchy or tukey
-  loss_scale: 2.385        # its scale, in residual standard deviations, > 0
-  gain_compensation: false # estimate a global gain and offset per frame pair (auto-exposure)
-  process_noise_translation: 0.0  # constant-velocity prior, m/s per √s; 0 = off
-  process_noise_rotation: 0.0     # rad/s per √s; 0 = off
-  threads: 1               # row-band threads of the estimator (0: all cores), 0..16
-  basis_block_px: 8        # basis W constant over blocks of at most 8×8 px (0: bilinear), 0..64
-  depth_filter: false      # depth feedback: the translational basis follows the scene's filtered depth
-  depth_filter_process_noise: 0.1  # relative std added per frame to a node's inverse depth, [0, 10]
-  depth_filter_inflation: 9.0      # measurement variance factor (correlated pixels), > 0
-  depth_filter_prior: 2.0          # relative std of the starting basis's depth, > 0
-  depth_filter_floor: 0.3          # relative std of each node's depth the basis keeps, >= 0
-  depth_filter_pixel_step: 1       # every n-th row and column of the level measured, 1..8
-  expected_min_rate: 100.0 # Hz, diagnostics
-  expected_max_rate: 200.0
+  base_frame: base_link  # the robot's frame (REP 105): the twist's frame
+  odom_frame: odom  # the odometry's frame
+  publish_tf: true  # true or false: broadcast odom_frame -> base_frame
+  path_max_poses: 2000  # poses; [0, 1e+09]: poses kept in egomotion/path (0: no path)
+  unestimated_variance: 1.0e+6  # (m/s)^2 or (rad/s)^2; (0, inf): variance published for the DOF not estimated (their value is 0)
+  sigma_intensity: 0.02  # intensity in [0, 1]; (0, inf): std of the temporal gradient's noise (sigma_I); the floor of every pixel's weight
+  sigma_flow_px: 1.0  # px (full resolution); [0, inf): flow uncertainty of the basis (sqrt of Sigma_u), isotropic
+  schedule: "1:2"  # coarse-to-fine LEVEL:ITERATIONS,... (level 0: full resolution; levels 0-6, iterations 1-50, coarse first)
+  prior_sigma_translation: 0.1  # m per frame; (0, inf): std of the zero-motion prior on per-frame translation
+  prior_sigma_rotation: 0.1  # rad per frame; (0, inf): std of the zero-motion prior on per-frame rotation
+  min_textured_fraction: 0.01  # [0, 1]: share of textured pixels below which a frame is flagged
+  max_condition: 1.0e+7  # (1, inf): condition number of the scaled Hessian above which a frame is flagged
+  loss: l2  # one of l2, cauchy, tukey: robust loss on the normalised brightness residual
+  loss_scale: 2.385  # residual std; (0, inf): scale c of the robust loss, in units of the residual's modelled std
+  gain_compensation: false  # true or false: estimate a global gain and offset per frame pair (auto-exposure) with the motion
+  process_noise_translation: 0.0  # m/s per sqrt(s); [0, inf): constant-velocity prior: random-walk std of the velocity (0: off)
+  process_noise_rotation: 0.0  # rad/s per sqrt(s); [0, inf): constant-velocity prior: random-walk std of the rotation rate (0: off)
+  threads: 1  # [0, 16]: row-band threads of each accumulation pass (0: all cores)
+  basis_block_px: 8  # px; [0, 64]: basis constant over blocks of at most this many pixels square (0: bilinear per pixel)
+  depth_filter: false  # true or false: depth feedback: the translational basis follows the scene's filtered inverse depth
+  depth_filter_process_noise: 0.1  # relative std per frame; [0, 10]: added to a node's inverse depth every frame
+  depth_filter_inflation: 9.0  # (0, inf): measurement variance factor of the depth feedback (correlated pixels)
+  depth_filter_prior: 2.0  # relative std; (0, inf): uncertainty of the starting basis's inverse depth
+  depth_filter_floor: 0.3  # relative std; [0, inf): uncertainty of each node's depth that the basis keeps at least
+  depth_filter_pixel_step: 1  # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
+  expected_min_rate: 100.0  # Hz; (0, inf): diagnostics warn below this input and output rate
+  expected_max_rate: 200.0  # Hz; (0, inf): diagnostics warn above this rate (at least expected_min_rate)

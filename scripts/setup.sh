@@ -14,7 +14,7 @@ case ":$PATH:" in
   *) export PATH="/usr/bin:/bin:$PATH" ;;
 esac
 
-# Debian bookworm packages and what they are for (the README repeats this list).
+# Debian bookworm packages and what they are for (the README points here).
 HFR_PACKAGES=(
   build-essential cmake pkg-config     # compilers and build
   catkin catkin-lint                   # catkin build system, package linter

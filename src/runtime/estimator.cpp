@@ -78,7 +78,7 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translati
   // constant-depth basis the pixels' errors are correlated, the data are overconfident, and
   // vertical translation and pitch (lateral and yaw) trade off freely; the prior keeps the
   // rotation. A learned basis needs no such help: its prior is the true scale of hand-held
-  // motion. Both chosen on 7-Scenes RedKitchen frames 0-349 (README).
+  // motion. Both chosen on 7-Scenes RedKitchen frames 0-349 (doc/accuracy.md).
   c.prior_sigma_translation = learned_translation ? 0.01 : 0.001;
   if (learned_translation)
   {
@@ -88,7 +88,7 @@ EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translati
     c.process_noise_rotation = 1.0;
   }
   // The scene's depth, filtered from the images, in the translational basis: on frames 0-349
-  // rotation 0.180 -> 0.121 deg median, direction 39.4 -> 21.2 deg (analytic basis; README).
+  // rotation 0.180 -> 0.121 deg median, direction 39.4 -> 21.4 deg (analytic basis; doc/accuracy.md).
   c.depth_filter = true;
   return c;
 }

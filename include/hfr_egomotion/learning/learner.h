@@ -156,7 +156,7 @@ private:
 /// (the dense flow is smoothed across depth edges and reduced by a median per cell; the gradient
 /// fit linearises brightness constancy). On three learning splits of 7-Scenes frames 0-349 the
 /// mean beat the flow learner on rotation in all three and on direction and translation in two
-/// (README); on the rendered corridor it is worse. The basis uncertainty comes from the flow
+/// (doc/accuracy.md); on the rendered corridor it is worse. The basis uncertainty comes from the flow
 /// learner's residual.
 class CombinedBasisLearner : public BasisLearnerBase
 {
@@ -172,7 +172,7 @@ private:
 };
 
 /// The learner of the tools when none is named: dense flow. The combined learner is better on
-/// 7-Scenes, worse on the rendered corridor (README).
+/// 7-Scenes, worse on the rendered corridor (doc/accuracy.md).
 constexpr const char* kDefaultLearner = "flow";
 
 /// The learner named `method`: "flow" (FlowBasisLearner), "gradients" (GradientBasisLearner) or

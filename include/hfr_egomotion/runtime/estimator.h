@@ -48,7 +48,7 @@ struct EstimatorConfig
   double sigma_flow_px = 1.0;       ///< √Σu, flow uncertainty of the basis, full-res pixels
   /// Schedule, coarse to fine. The finest level listed gives the published information.
   /// Default: two iterations at half resolution, the best of the schedules tried on the
-  /// demo's training sequence (README) and among the cheapest.
+  /// demo's training sequence (doc/accuracy.md) and among the cheapest.
   std::vector<LevelIterations> schedule = std::vector<LevelIterations>(1, LevelIterations{ 1, 2 });
   double prior_sigma_translation = 0.1;  ///< prior std of per-frame translation, m
   double prior_sigma_rotation = 0.1;     ///< prior std of per-frame rotation, rad
@@ -79,7 +79,7 @@ struct EstimatorConfig
   /// sums per pixel); B > 0, constant over blocks of at most B×B pixels of the level, each
   /// within one grid cell, at the block's centre (5 sums per pixel, and the warped pass's flow
   /// constant per block). Both accumulations honour it. Default 8: as accurate as bilinear on
-  /// the demo's training sequence and on 7-Scenes frames 0-349 (README), and twice as fast.
+  /// the demo's training sequence and on 7-Scenes frames 0-349 (doc/accuracy.md), and twice as fast.
   int basis_block_px = 8;
   /// Depth feedback (NodeDepthFilter, depth_filter.h): after each estimate, the scene's inverse
   /// depth per node of the basis grid is measured from the brightness residual at the schedule's
