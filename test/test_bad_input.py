@@ -69,6 +69,19 @@ class BadInput(unittest.TestCase):
         self.frame += 1
         time.sleep(0.05)
 
+    def wait_status(self, suffix, at_least):
+        """Diagnostics come on a timer: waits (5 s at most) until the status whose name ends with
+        `suffix` counts at least `at_least[key]` for each key; returns its (level, values)."""
+        deadline = time.time() + 5
+        found = (None, {})
+        while time.time() < deadline:
+            hits = [v for k, v in self.diag.items() if k.endswith(suffix)]
+            found = hits[0] if hits else (None, {})
+            if all(int(found[1].get(k, "0")) >= n for k, n in at_least.items()):
+                break
+            time.sleep(0.2)
+        return found
+
     def wait_odom(self, n):
         deadline = time.time() + 10
         while time.time() < deadline and len(self.odom) < n:
@@ -121,19 +134,10 @@ class BadInput(unittest.TestCase):
         p = self.odom[-1].pose.pose.position
         self.assertLess(abs(p.x) + abs(p.y) + abs(p.z), 0.5)
         # Diagnostics name the reasons.
-        # Diagnostics come on a timer: wait until both nodelets' statuses include the events.
-        deadline = time.time() + 5
-        while time.time() < deadline:
-            grad = [v for k, v in self.diag.items() if k.endswith("gradients")]
-            ego = [v for k, v in self.diag.items() if k.endswith("egomotion")]
-            if (grad and int(grad[0][1].get("dropped: invalid input", "0")) >= 4 and ego and
-                    int(ego[0][1].get("restarts: time went back", "0")) >= 1):
-                break
-            time.sleep(0.2)
-        level, values = [v for k, v in self.diag.items() if k.endswith("gradients")][0]
+        level, values = self.wait_status("gradients", {"dropped: invalid input": 4})
         self.assertEqual(int(values["dropped: invalid input"]), 4)
         self.assertEqual(level, 1)  # WARN
-        ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
+        ego = self.wait_status("egomotion", {"restarts: time went back": 1})[1]
         self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
 
     def test_reconfigure_applies_good_values_and_refuses_bad_ones(self):
@@ -173,14 +177,7 @@ class BadInput(unittest.TestCase):
             self.assertTrue(np.all(np.isfinite(m.twist.covariance)))
         request("sigma_intensity", initial["sigma_intensity"])
         request("loss", initial["loss"])
-        deadline = time.time() + 5
-        ego = {}
-        while time.time() < deadline:
-            found = [v for k, v in self.diag.items() if k.endswith("egomotion")]
-            ego = found[0][1] if found else {}
-            if int(ego.get("reconfigure requests refused", "0")) >= 3:
-                break
-            time.sleep(0.2)
+        ego = self.wait_status("egomotion", {"reconfigure requests refused": 3})[1]
         self.assertGreaterEqual(int(ego["reconfigure requests refused"]), 3)
 
     def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
@@ -212,13 +209,7 @@ class BadInput(unittest.TestCase):
         for s in speeds:
             self.assertGreater(s, 0.6 * med, speeds)
             self.assertLess(s, 1.4 * med, speeds)
-        deadline = time.time() + 5
-        while time.time() < deadline:
-            ego = [v for k, v in self.diag.items() if k.endswith("egomotion")]
-            if ego and int(ego[0][1].get("duplicate frames (skipped)", "0")) >= 1:
-                break
-            time.sleep(0.2)
-        ego = [v for k, v in self.diag.items() if k.endswith("egomotion")][0][1]
+        ego = self.wait_status("egomotion", {"duplicate frames (skipped)": 1})[1]
         self.assertEqual(int(ego["duplicate frames (skipped)"]), 1)
 
     def test_time_rules_merge_a_tiny_interval_and_restart_after_a_gap(self):
@@ -251,15 +242,8 @@ class BadInput(unittest.TestCase):
         self.send(t)
         self.wait_odom(n0 + 6)
         self.assertEqual(len(self.odom), n0 + 6)
-        deadline = time.time() + 5
-        ego = {}
-        while time.time() < deadline:
-            found = [v for k, v in self.diag.items() if k.endswith("egomotion")]
-            ego = found[0][1] if found else {}
-            if (int(ego.get("merged intervals (under merge_factor)", "0")) >= 1 and
-                    int(ego.get("restarts: gap over restart_factor", "0")) >= 1):
-                break
-            time.sleep(0.2)
+        ego = self.wait_status("egomotion", {"merged intervals (under merge_factor)": 1,
+                                             "restarts: gap over restart_factor": 1})[1]
         self.assertGreaterEqual(int(ego["merged intervals (under merge_factor)"]), 1)
         self.assertGreaterEqual(int(ego["restarts: gap over restart_factor"]), 1)
 

@@ -24,12 +24,14 @@ std::string number(double v)
   return std::to_string(v);
 }
 
-ParameterSpec real(const std::string& name, double def, const std::string& unit, double lo, double hi, bool lo_open,
-                   bool hi_open, const std::string& what, bool safe = false)
+}  // namespace
+
+ParameterSpec numberParameter(const std::string& name, ParameterType type, double def, const std::string& unit,
+                              double lo, double hi, bool lo_open, bool hi_open, const std::string& what, bool safe)
 {
   ParameterSpec p;
   p.name = name;
-  p.type = ParameterType::Real;
+  p.type = type;
   p.default_value = number(def);
   p.unit = unit;
   p.min = lo;
@@ -41,8 +43,8 @@ ParameterSpec real(const std::string& name, double def, const std::string& unit,
   return p;
 }
 
-ParameterSpec text(const std::string& name, const std::string& def, std::vector<std::string> choices,
-                   const std::string& what, bool safe = false)
+ParameterSpec textParameter(const std::string& name, const std::string& def, std::vector<std::string> choices,
+                            const std::string& what, bool safe)
 {
   ParameterSpec p;
   p.name = name;
@@ -53,7 +55,13 @@ ParameterSpec text(const std::string& name, const std::string& def, std::vector<
   p.runtime_safe = safe;
   return p;
 }
-}  // namespace
+
+ParameterSpec flagParameter(const std::string& name, bool def, const std::string& what)
+{
+  ParameterSpec p = numberParameter(name, ParameterType::Boolean, 0.0, "", 0.0, 1.0, false, false, what);
+  p.default_value = def ? "true" : "false";
+  return p;
+}
 
 const char* parameterTypeName(ParameterType t)
 {
@@ -117,30 +125,36 @@ std::string ParameterSpec::checkText(const std::string& v) const
 std::vector<ParameterSpec> estimatorParameters(const EstimatorConfig& d)
 {
   std::vector<ParameterSpec> out;
-  out.push_back(text("schedule", formatSchedule(d.schedule), {},
-                     "coarse-to-fine LEVEL:ITERATIONS,... (level 0: full resolution; levels 0-6, iterations "
-                     "1-50, coarse first)"));
-  out.push_back(text("loss", robustLossName(d.loss), { "l2", "cauchy", "tukey" },
-                     "robust loss on the normalised brightness residual", true));
-  out.push_back(text("accumulation", d.moment_accumulation ? "moments" : "direct", { "moments", "direct" },
-                     "normal equations from per-cell moments (exact for the bilinear basis) or the direct sum"));
+  out.push_back(textParameter("schedule", formatSchedule(d.schedule), {},
+                              "coarse-to-fine LEVEL:ITERATIONS,... (level 0: full resolution; levels 0-6, "
+                              "iterations 1-50, coarse first)"));
+  out.push_back(textParameter("loss", robustLossName(d.loss), { "l2", "cauchy", "tukey" },
+                              "robust loss on the normalised brightness residual", true));
+  out.push_back(textParameter("accumulation", d.moment_accumulation ? "moments" : "direct", { "moments", "direct" },
+                              "normal equations from per-cell moments (exact for the bilinear basis) or the direct "
+                              "sum"));
   for (const ConfigField& f : estimatorConfigFields())
   {
-    ParameterSpec p;
-    p.name = f.name;
-    p.type = f.real ? ParameterType::Real : f.integer ? ParameterType::Integer : ParameterType::Boolean;
-    p.default_value = f.real ? number(d.*(f.real)) : f.integer ? number(d.*(f.integer)) : (d.*(f.flag) ? "true" : "false");
-    p.unit = f.unit;
-    p.min = f.min;
-    p.max = f.max;
-    p.min_open = f.min_open;
-    p.max_open = f.max_open;
-    p.description = f.description;
-    p.runtime_safe = f.runtime_safe;
-    out.push_back(p);
+    if (f.flag)
+    {
+      out.push_back(flagParameter(f.name, d.*(f.flag), f.description));
+      continue;
+    }
+    out.push_back(numberParameter(f.name, f.real ? ParameterType::Real : ParameterType::Integer,
+                                  f.real ? d.*(f.real) : d.*(f.integer), f.unit, f.min, f.max, f.min_open, f.max_open,
+                                  f.description, f.runtime_safe));
   }
   return out;
 }
+
+namespace
+{
+ParameterSpec real(const std::string& name, double def, const std::string& unit, double lo, double hi, bool lo_open,
+                   bool hi_open, const std::string& what)
+{
+  return numberParameter(name, ParameterType::Real, def, unit, lo, hi, lo_open, hi_open, what);
+}
+}  // namespace
 
 std::vector<ParameterSpec> pipelineParameters()
 {

@@ -44,6 +44,17 @@ struct ParameterSpec
   std::string checkText(const std::string& value) const;
 };
 
+/// A number (ParameterType::Real or Integer) with its default and range.
+ParameterSpec numberParameter(const std::string& name, ParameterType type, double default_value,
+                              const std::string& unit, double min, double max, bool min_open, bool max_open,
+                              const std::string& description, bool runtime_safe = false);
+/// A string, one of `choices` unless they are empty.
+ParameterSpec textParameter(const std::string& name, const std::string& default_value,
+                            std::vector<std::string> choices, const std::string& description,
+                            bool runtime_safe = false);
+/// A boolean.
+ParameterSpec flagParameter(const std::string& name, bool default_value, const std::string& description);
+
 /// The estimator's parameters (EstimatorConfig: the YAML files of config/estimator_*.yaml and
 /// the egomotion nodelet's), with the defaults of `defaults`.
 std::vector<ParameterSpec> estimatorParameters(const EstimatorConfig& defaults = EstimatorConfig());
