@@ -18,13 +18,13 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   : start_(start), config_(config)
 {
   const NodeDepthFilterConfig& c = config_;
-  const double sum = c.sigma_intensity + c.sigma_flow_px + c.loss_scale + c.measurement_inflation +
-                     c.process_rel_sigma + c.prior_rel_sigma + c.basis_rel_sigma_floor + c.min_gradient;
-  if (c.level < 0 || c.level > 8 || c.pixel_step < 1 || c.pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
-      !(c.measurement_inflation > 0.0) || !(c.process_rel_sigma >= 0.0) || !(c.prior_rel_sigma > 0.0) ||
-      !(c.basis_rel_sigma_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
+  const double sum = c.sigma_intensity + c.sigma_flow_px + c.loss_scale + c.depth_filter_inflation +
+                     c.depth_filter_process_noise + c.depth_filter_prior + c.depth_filter_floor + c.min_gradient;
+  if (c.level < 0 || c.level > 8 || c.depth_filter_pixel_step < 1 || c.depth_filter_pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
+      !(c.depth_filter_inflation > 0.0) || !(c.depth_filter_process_noise >= 0.0) || !(c.depth_filter_prior > 0.0) ||
+      !(c.depth_filter_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
-                                "measurement_inflation and prior_rel_sigma > 0; the others >= 0; all finite)");
+                                "depth_filter_inflation and depth_filter_prior > 0; the others >= 0; all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
   if (trans_.empty())
@@ -65,12 +65,12 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
 void NodeDepthFilter::reset()
 {
   f_.assign(rho_start_.size(), 1.0);
-  var_.assign(rho_start_.size(), config_.prior_rel_sigma * config_.prior_rel_sigma);
+  var_.assign(rho_start_.size(), config_.depth_filter_prior * config_.depth_filter_prior);
 }
 
 double NodeDepthFilter::measuredFraction() const
 {
-  const double known = 0.1 * config_.prior_rel_sigma * config_.prior_rel_sigma;
+  const double known = 0.1 * config_.depth_filter_prior * config_.depth_filter_prior;
   size_t n = 0;
   for (size_t i = 0; i < f_.size(); ++i)
     n += var_[i] < known * f_[i] * f_[i] ? 1 : 0;
@@ -87,7 +87,7 @@ std::vector<double> NodeDepthFilter::inverseDepth() const
 
 void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
 {
-  const double q2 = config_.process_rel_sigma * config_.process_rel_sigma;
+  const double q2 = config_.depth_filter_process_noise * config_.depth_filter_process_noise;
   const int l = config_.level;
   const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
                       l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
@@ -178,7 +178,7 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
   const float gain = static_cast<float>(e.quality.gain), offset = static_cast<float>(e.quality.offset);
   const float min_g2 = static_cast<float>(config_.min_gradient * config_.min_gradient);
   const float xmax = static_cast<float>(w - 1), ymax = static_cast<float>(h - 1);
-  const int step = config_.pixel_step;
+  const int step = config_.depth_filter_pixel_step;
   for (int r = kBorder; r < h - kBorder; r += step)
   {
     const float* i1 = prev.blurred.ptr<float>(r);
@@ -229,7 +229,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     if (!(h_[n] > 0.0) || !std::isfinite(b_[n]))
       continue;  // no textured pixel, or no translation that moves this node's pixels
     const double z = f_[n] + b_[n] / h_[n];
-    const double R = config_.measurement_inflation / h_[n];
+    const double R = config_.depth_filter_inflation / h_[n];
     if ((z - f_[n]) * (z - f_[n]) > 9.0 * (var_[n] + R))
       continue;  // gate: one pair's measurement far outside the map's uncertainty
     const double k = var_[n] / (var_[n] + R);
@@ -287,7 +287,7 @@ void NodeDepthFilter::move(const MotionEstimate& e)
     else
     {
       f_[m] = 1.0;
-      var_[m] = config_.prior_rel_sigma * config_.prior_rel_sigma;
+      var_[m] = config_.depth_filter_prior * config_.depth_filter_prior;
     }
   }
 }
@@ -327,7 +327,7 @@ void NodeDepthFilter::writeBasis(BasisFlowField& b) const
     b.provenance = start_.provenance + ", translational flows scaled by the inverse depth filtered from the images";
   }
   const int cols = start_.gridCols();
-  const double floor2 = config_.basis_rel_sigma_floor * config_.basis_rel_sigma_floor;
+  const double floor2 = config_.depth_filter_floor * config_.depth_filter_floor;
   b.translation_rel_var.resize(f_.size());
   for (int j = 0; j < start_.gridRows(); ++j)
     for (int i = 0; i < cols; ++i)

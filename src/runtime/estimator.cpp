@@ -47,9 +47,7 @@ std::string robustLossName(RobustLoss l)
   return l == RobustLoss::Cauchy ? "cauchy" : l == RobustLoss::Tukey ? "tukey" : "l2";
 }
 
-namespace
-{
-NodeDepthFilterConfig depthFilterConfig(const EstimatorConfig& c)
+NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
 {
   NodeDepthFilterConfig d;
   d.level = c.finestLevel();
@@ -57,14 +55,13 @@ NodeDepthFilterConfig depthFilterConfig(const EstimatorConfig& c)
   d.sigma_flow_px = c.sigma_flow_px;
   d.loss_scale = c.loss_scale;
   d.min_gradient = c.texture_gradient * 2.0;
-  d.measurement_inflation = c.depth_filter_inflation;
-  d.process_rel_sigma = c.depth_filter_process_noise;
-  d.prior_rel_sigma = c.depth_filter_prior;
-  d.basis_rel_sigma_floor = c.depth_filter_floor;
-  d.pixel_step = c.depth_filter_pixel_step;
+  d.depth_filter_inflation = c.depth_filter_inflation;
+  d.depth_filter_process_noise = c.depth_filter_process_noise;
+  d.depth_filter_prior = c.depth_filter_prior;
+  d.depth_filter_floor = c.depth_filter_floor;
+  d.depth_filter_pixel_step = c.depth_filter_pixel_step;
   return d;
 }
-}  // namespace
 
 EstimatorConfig EstimatorConfig::forFrameRate(double fps, bool learned_translation)
 {
@@ -173,7 +170,7 @@ EgomotionEstimator::EgomotionEstimator(BasisFlowField basis, EstimatorConfig con
   }
   prepareBasis();
   if (config_.depth_filter && std::any_of(basis_.dofs().begin(), basis_.dofs().end(), isTranslation))
-    depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
+    depth_ = std::make_unique<NodeDepthFilter>(basis_, NodeDepthFilterConfig::from(config_));
   const int k = basis_.numDofs();
   for (int d = 0; d < k; ++d)
     if (isTranslation(basis_.dofs()[static_cast<size_t>(d)]))
@@ -278,7 +275,7 @@ void EgomotionEstimator::setBasis(BasisFlowField basis)
     throw std::invalid_argument("setBasis needs a basis of the same image size, grid and DOF");
   basis_ = std::move(basis);
   if (depth_)
-    depth_ = std::make_unique<NodeDepthFilter>(basis_, depthFilterConfig(config_));
+    depth_ = std::make_unique<NodeDepthFilter>(basis_, NodeDepthFilterConfig::from(config_));
   prepareBasis();
 }
 

@@ -194,8 +194,8 @@ TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
     EXPECT_EQ(x, 1.0);
   EXPECT_TRUE(filter.basis().data() == start.data());  // the starting basis again
 
-  for (auto bad : { &NodeDepthFilterConfig::sigma_intensity, &NodeDepthFilterConfig::measurement_inflation,
-                    &NodeDepthFilterConfig::prior_rel_sigma, &NodeDepthFilterConfig::loss_scale })
+  for (auto bad : { &NodeDepthFilterConfig::sigma_intensity, &NodeDepthFilterConfig::depth_filter_inflation,
+                    &NodeDepthFilterConfig::depth_filter_prior, &NodeDepthFilterConfig::loss_scale })
   {
     NodeDepthFilterConfig w = fc;
     w.*bad = 0.0;
@@ -204,7 +204,7 @@ TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
     EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
   }
   NodeDepthFilterConfig w = fc;
-  w.process_rel_sigma = -1.0;
+  w.depth_filter_process_noise = -1.0;
   EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
   const BasisFlowField rotation = BasisFlowField::analytic(c.camera(), c.baseToCamera(), parseDofs("wx,wy,wz"), 9, 9,
                                                            constantInverseDepth(2.0), "t");

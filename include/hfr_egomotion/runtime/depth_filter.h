@@ -22,19 +22,30 @@
 
 namespace hfr_egomotion
 {
-/// Parameters of NodeDepthFilter.
+/// The depth feedback's parameters: the estimator's depth_filter_* parameters and the noise
+/// model it shares with the estimator, under the same names and with the same defaults
+/// (EstimatorConfig's; from() takes them from a configuration).
 struct NodeDepthFilterConfig
 {
-  int level = 1;                        ///< pyramid level of the measurements
-  double sigma_intensity = 0.02;        ///< σ_I of the residual, intensity in [0, 1]
-  double sigma_flow_px = 1.0;           ///< flow uncertainty, full-resolution pixels
-  double loss_scale = 2.385;            ///< Cauchy scale on the normalised residual
-  double measurement_inflation = 9.0;   ///< correlation of neighbouring pixels' residuals
-  double process_rel_sigma = 0.05;      ///< per frame, relative to the node's inverse depth
-  double prior_rel_sigma = 2.0;         ///< relative std of the starting inverse depth
-  double basis_rel_sigma_floor = 0.3;   ///< relative std the basis keeps at least per node
-  double min_gradient = 2.0 / 255.0;    ///< |∇I| below which a pixel is skipped (no depth information)
-  int pixel_step = 1;                   ///< every pixel_step-th row and column of the level is measured
+  int level = EstimatorConfig{}.finestLevel();  ///< pyramid level of the measurements
+  double sigma_intensity = EstimatorConfig{}.sigma_intensity;  ///< σ_I of the residual, intensity in [0, 1]
+  double sigma_flow_px = EstimatorConfig{}.sigma_flow_px;      ///< flow uncertainty, full-resolution pixels
+  double loss_scale = EstimatorConfig{}.loss_scale;            ///< Cauchy scale on the normalised residual
+  /// Measurement variance factor: correlation of neighbouring pixels' residuals.
+  double depth_filter_inflation = EstimatorConfig{}.depth_filter_inflation;
+  /// Relative std added per frame to a node's inverse depth.
+  double depth_filter_process_noise = EstimatorConfig{}.depth_filter_process_noise;
+  /// Relative std of the starting inverse depth.
+  double depth_filter_prior = EstimatorConfig{}.depth_filter_prior;
+  /// Relative std the basis keeps at least per node.
+  double depth_filter_floor = EstimatorConfig{}.depth_filter_floor;
+  /// |∇I| below which a pixel is skipped (no depth information): twice texture_gradient.
+  double min_gradient = 2.0 * EstimatorConfig{}.texture_gradient;
+  /// Every n-th row and column of the level is measured.
+  int depth_filter_pixel_step = EstimatorConfig{}.depth_filter_pixel_step;
+
+  /// The depth feedback's parameters of an estimator configuration.
+  static NodeDepthFilterConfig from(const EstimatorConfig& c);
 };
 
 /// Per-node inverse-depth filter on the grid of a translational basis. Not thread-safe.
