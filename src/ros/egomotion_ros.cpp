@@ -57,17 +57,12 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "min_depth", motion_bounds_.min_depth);
   for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
   {
-    bool set = false;
     if (f.real)
-      set = readParam(pnh_, f.name, config_.*(f.real));
+      readChecked(pnh_, T, f.name, config_.*(f.real));
     else if (f.integer)
-      set = readParam(pnh_, f.name, config_.*(f.integer));
+      readChecked(pnh_, T, f.name, config_.*(f.integer));
     else
-      set = readParam(pnh_, f.name, config_.*(f.flag));
-    const double v = f.real ? config_.*(f.real) : f.integer ? config_.*(f.integer) : (config_.*(f.flag) ? 1.0 : 0.0);
-    const std::string bad = set ? checkConfigField(f, v) : "";
-    if (!bad.empty())
-      throw std::invalid_argument("~" + bad);
+      readChecked(pnh_, T, f.name, config_.*(f.flag));
   }
   schedule = formatSchedule(config_.schedule);
   readChecked(pnh_, T, "schedule", schedule);
@@ -78,17 +73,10 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   config_.loss = parseRobustLoss(loss);
   dofs_ = parseDofs(dofs);
   config_.schedule = parseSchedule(schedule);
-  const std::string err = config_.validate();
-  if (!err.empty())
-    throw std::invalid_argument("invalid estimator parameters: " + err);
-  const std::string perr = pipeline_config_.validate();
-  if (!perr.empty())
-    throw std::invalid_argument("invalid time-rule parameters: " + perr);
-  if (translation_model_ != "constant_depth" && translation_model_ != "ground_plane")
-    throw std::invalid_argument("~translation_model must be constant_depth or ground_plane");
   if (!(max_freq_ >= min_freq_))
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
-  pipeline_.reset(new EgomotionPipeline(config_, pipeline_config_));  // validates both
+  // Validates what no single entry of the table can (the schedule's order, ...).
+  pipeline_.reset(new EgomotionPipeline(config_, pipeline_config_));
   std::vector<double> mount;
   if (pnh_.getParam("camera_mount", mount))
   {

@@ -99,6 +99,7 @@ void EgomotionPipeline::replaceBasis(BasisFlowField basis)
 
 void EgomotionPipeline::restart()
 {
+  interval_count_ = interval_next_ = 0;  // a restart starts the nominal period again
   have_prev_ = false;
   prev_owner_.reset();
   if (prior_)
@@ -111,7 +112,6 @@ void EgomotionPipeline::reset(bool reset_odometry)
 {
   restart();
   have_last_ = false;
-  interval_count_ = interval_next_ = 0;
   if (reset_odometry)
     setPose(Eigen::Isometry3d::Identity());
   ++counts_.resets;
@@ -170,7 +170,6 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
   {
     restart();
     setPose(Eigen::Isometry3d::Identity());
-    interval_count_ = interval_next_ = 0;  // the intervals of another time line
     ++counts_.restarts_backwards;
     keep(stamp, frame, std::move(owner));
     r.outcome = FrameOutcome::RestartBackwards;
@@ -190,7 +189,6 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
   if (nominal > 0.0 && dt > config_.restart_factor * nominal * (1.0 + 1e-9))
   {
     restart();
-    interval_count_ = interval_next_ = 0;
     ++counts_.restarts_gap;
     keep(stamp, frame, std::move(owner));
     r.outcome = FrameOutcome::RestartGap;
