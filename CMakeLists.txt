@@ -36,8 +36,8 @@ find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS calib3d core features2d imgcodecs imgproc optflow video)
 find_package(OpenMP REQUIRED)
 
-add_message_files(FILES GradientLevel.msg SpatioTemporalGradients.msg)
-generate_messages(DEPENDENCIES std_msgs)
+add_message_files(FILES CameraMotion.msg GradientLevel.msg SpatioTemporalGradients.msg)
+generate_messages(DEPENDENCIES geometry_msgs std_msgs)
 # The egomotion nodelet's parameters that are safe to change while running.
 generate_dynamic_reconfigure_options(cfg/Egomotion.cfg)
 

@@ -25,6 +25,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64, String
+from hfr_egomotion.msg import CameraMotion
 
 FRAMES = 121
 SIZE = "256"
@@ -52,11 +53,12 @@ class Chain(unittest.TestCase):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def setUp(self):
-        self.got = {k: [] for k in ("image", "gt", "twist", "twc", "odom", "gptr", "eptr", "vis")}
+        self.got = {k: [] for k in ("image", "gt", "twist", "twc", "odom", "cam", "gptr", "eptr", "vis")}
         subs = [("/camera/image_raw", Image, "image"), ("/ground_truth/odom", Odometry, "gt"),
                 ("/egomotion/twist", TwistStamped, "twist"),
                 ("/egomotion/twist_with_covariance", TwistWithCovarianceStamped, "twc"),
-                ("/egomotion/odom", Odometry, "odom"), ("/debug/gradient_pointers", String, "gptr"),
+                ("/egomotion/odom", Odometry, "odom"), ("/egomotion/camera_motion", CameraMotion, "cam"),
+                ("/debug/gradient_pointers", String, "gptr"),
                 ("/debug/egomotion_pointers", String, "eptr"),
                 ("/gradients/image", Image, "vis")]  # as rviz subscribes to it
         self.subs = [rospy.Subscriber(t, c, lambda m, k=k: self.got[k].append(m), queue_size=500)
@@ -164,6 +166,18 @@ class Chain(unittest.TestCase):
             self.assertGreater(np.linalg.eigvalsh(0.5 * (cov + cov.T)).min(), 0.0)
         pose_cov = np.array(g["odom"][-1].pose.covariance).reshape(6, 6)
         self.assertGreater(np.linalg.eigvalsh(0.5 * (pose_cov + pose_cov.T)).min(), 0.0)
+        # The camera's view of each estimate, for the depth stages: one per twist, stamped and
+        # framed like the image, over the interval between the two images, the covariance filled.
+        self.assertEqual([m.header.stamp for m in g["cam"]], image_stamps[1:])
+        image_frame = g["image"][0].header.frame_id
+        for k, m in enumerate(g["cam"]):
+            self.assertEqual(m.header.frame_id, image_frame)
+            self.assertAlmostEqual(m.dt, (image_stamps[k + 1] - image_stamps[k]).to_sec(), places=9)
+            self.assertEqual(list(m.dofs), ["vx", "wy", "wz"])
+            cov = np.array(m.covariance).reshape(6, 6)
+            self.assertTrue(np.all(np.isfinite(cov)))
+            self.assertGreater(np.trace(cov), 0.0)
+            self.assertGreater(np.linalg.eigvalsh(0.5 * (cov + cov.T)).min(), -1e-15)
 
         # Accuracy against ground truth, matched by stamp (the core tests' tolerances).
         truth = {m.header.stamp: m.twist.twist for m in g["gt"]}

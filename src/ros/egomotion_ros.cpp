@@ -1,6 +1,8 @@
 #include "egomotion_ros.h"
 #include "parameters.h"
 
+#include "hfr_egomotion/CameraMotion.h"
+
 #include "hfr_egomotion/runtime/depth_filter.h"
 
 #include <chrono>
@@ -99,6 +101,8 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   twist_cov_pub_ = nh_.advertise<geometry_msgs::TwistWithCovarianceStamped>("egomotion/twist_with_covariance", 10);
   odom_pub_ = nh_.advertise<nav_msgs::Odometry>("egomotion/odom", 10);
   path_pub_ = nh_.advertise<nav_msgs::Path>("egomotion/path", 1);
+  // For the stages that follow (translational flow, depth): the motion in the camera's frame.
+  camera_motion_pub_ = nh_.advertise<CameraMotion>("egomotion/camera_motion", 10);
   if (debug_pointers_)
     debug_pub_ = nh_.advertise<std_msgs::String>("debug/egomotion_pointers", 100);
   reset_srv_ = pnh_.advertiseService("reset", &EgomotionRos::onReset, this);
@@ -371,9 +375,19 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineRes
       odom->pose.covariance[static_cast<size_t>(6 * r + c)] = pose_cov(r, c) + (r == c ? 1e-9 : 0.0);
     }
   }
+  CameraMotion::Ptr cm(new CameraMotion);
+  cm->header = msg.header;  // the current frame's stamp and optical frame
+  cm->dt = r.dt;
+  cm->motion = toTransform(r.camera_motion);
+  for (int i = 0; i < 36; ++i)
+    cm->covariance[static_cast<size_t>(i)] = r.camera_covariance(i / 6, i % 6);
+  for (Dof d : pipeline_->estimator()->basis().dofs())
+    cm->dofs.push_back(dofName(d));
+  cm->valid = r.estimate.valid;
   twist_pub_.publish(twist);
   twist_cov_pub_.publish(twc);
   odom_pub_.publish(odom);
+  camera_motion_pub_.publish(cm);
   const double latency = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
   last_latency_ms_ = latency;
   if (latencies_ms_.size() < kLatencyWindow)

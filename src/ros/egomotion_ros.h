@@ -58,7 +58,7 @@ private:
   PipelineConfig pipeline_config_;
   MotionBounds motion_bounds_;  ///< read and checked for the stages that plan with them
 
-  ros::Publisher twist_pub_, twist_cov_pub_, odom_pub_, path_pub_, debug_pub_;
+  ros::Publisher twist_pub_, twist_cov_pub_, odom_pub_, path_pub_, camera_motion_pub_, debug_pub_;
   ros::ServiceServer reset_srv_;
   tf2_ros::TransformBroadcaster tf_pub_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;

@@ -240,6 +240,12 @@ PipelineResult EgomotionPipeline::process(double stamp, FramePyramid& frame, std
   for (int a = 0; a < 6; ++a)
     if (std::find(dofs.begin(), dofs.end(), static_cast<Dof>(a)) == dofs.end())
       r.velocity_covariance(a, a) = config_.unestimated_variance;
+  // The camera's motion: T_bc⁻¹ exp(y) T_bc = exp(Ad(T_bc⁻¹) y), so its twist's covariance is
+  // Ad(T_bc⁻¹) Σ Ad(T_bc⁻¹)ᵀ.
+  const Eigen::Isometry3d& T_bc = estimator_->basis().baseToCamera();
+  r.camera_motion = cameraMotion(r.estimate.y, dofs, T_bc);
+  const Matrix6d ad_cb = adjoint(T_bc.inverse());
+  r.camera_covariance = ad_cb * cov6 * ad_cb.transpose();
   // Pose: T_k = T_{k−1} exp(y); its covariance (odom-frame perturbation) grows by Ad Σ Adᵀ.
   const Matrix6d ad = adjoint(pose_);
   pose_ = pose_ * expSE3(y6);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include "hfr_egomotion/runtime/pipeline.h"
@@ -224,6 +225,22 @@ TEST(Pipeline, TheTwistHasSixDofWithTheUnestimatedVariance)
   EXPECT_NEAR(r.velocity_covariance(5, 5), r.estimate.covariance(2, 2) / (r.dt * r.dt), 1e-15);
   EXPECT_GT(r.velocity_covariance(0, 0), 0.0);
   EXPECT_GT(p.poseCovariance()(0, 0), 0.0);
+
+  // The camera's view of the same motion: T_bc^-1 exp(y) T_bc, its twist's covariance through
+  // the mounting's adjoint (rotation blocks keep their trace), near the true camera motion.
+  const Eigen::Isometry3d& T_bc = sc.basis.baseToCamera();
+  EXPECT_TRUE(r.camera_motion.isApprox(cameraMotion(r.estimate.y, sc.basis.dofs(), T_bc), 1e-12));
+  const Matrix6d& cov_cam = r.camera_covariance;
+  EXPECT_LT((cov_cam - cov_cam.transpose()).norm(), 1e-18);
+  EXPECT_GE(Eigen::SelfAdjointEigenSolver<Matrix6d>(cov_cam).eigenvalues().minCoeff(), -1e-18);
+  const double rotation_trace = cov_cam.bottomRightCorner<3, 3>().trace();
+  EXPECT_NEAR(rotation_trace, r.estimate.covariance(1, 1) + r.estimate.covariance(2, 2), 1e-15);  // wy, wz
+  const Eigen::Isometry3d truth = T_bc.inverse() * sc.frames[0].T_odom_base.inverse() * sc.frames[1].T_odom_base * T_bc;
+  const double moved = truth.translation().norm();
+  std::cout << "[ measured ] camera translation error " << (r.camera_motion.translation() - truth.translation()).norm()
+            << " m of " << moved << " m" << std::endl;
+  EXPECT_GT(moved, 1e-3);
+  EXPECT_LT((r.camera_motion.translation() - truth.translation()).norm(), 0.05 * moved);  // measured 0.016
 }
 
 TEST(Pipeline, BadTimeRuleParametersAreRefusedByName)

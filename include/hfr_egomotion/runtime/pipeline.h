@@ -73,6 +73,11 @@ struct PipelineResult
   double dt = 0.0;              ///< seconds between the two frames used
   Vector6d velocity = Vector6d::Zero();            ///< base_link twist (v, ω), 0 where not estimated
   Matrix6d velocity_covariance = Matrix6d::Zero(); ///< unestimated_variance on the DOF not estimated
+  /// The camera's motion over the interval, T_prev_cur in the optical frame (cameraMotion), and
+  /// the covariance of its per-frame twist log(T_prev_cur): the base_link motion's covariance
+  /// through the mounting's adjoint (the DOF not estimated are held at zero and add nothing).
+  Eigen::Isometry3d camera_motion = Eigen::Isometry3d::Identity();
+  Matrix6d camera_covariance = Matrix6d::Zero();
   double ms = 0.0;              ///< time of the estimate (prior and solve)
 };
 
