@@ -165,6 +165,8 @@ class BadInput(unittest.TestCase):
         self.assertAlmostEqual(request("min_textured_fraction", 1.5)["min_textured_fraction"],
                                before["min_textured_fraction"])
         self.assertEqual(request("loss", "huber")["loss"], before["loss"])
+        # Not reconfigurable (the schedule sizes the pyramids): refused, not ignored silently.
+        self.assertEqual(request("schedule", "2:3")["loss"], before["loss"])
         self.assertEqual(request("loss", "tukey")["loss"], "tukey")
         self.assertAlmostEqual(rospy.get_param("/egomotion/sigma_intensity"), 0.03)
         # The chain goes on: the frame before the reconfiguration is still the previous one.
@@ -177,8 +179,8 @@ class BadInput(unittest.TestCase):
             self.assertTrue(np.all(np.isfinite(m.twist.covariance)))
         request("sigma_intensity", initial["sigma_intensity"])
         request("loss", initial["loss"])
-        ego = self.wait_status("egomotion", {"reconfigure requests refused": 3})[1]
-        self.assertGreaterEqual(int(ego["reconfigure requests refused"]), 3)
+        ego = self.wait_status("egomotion", {"reconfigure requests refused": 4})[1]
+        self.assertGreaterEqual(int(ego["reconfigure requests refused"]), 4)
 
     def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
         # A camera that repeats a frame: the copy carries a new stamp but the old image. The

@@ -365,22 +365,22 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineRes
   odom->child_frame_id = base_frame_;
   odom->pose.pose = toPose(pose);
   odom->twist.twist = twist->twist;
-  for (int r = 0; r < 6; ++r)
+  CameraMotion::Ptr cm(new CameraMotion);
+  for (int i = 0; i < 6; ++i)
   {
-    for (int c = 0; c < 6; ++c)
+    for (int j = 0; j < 6; ++j)
     {
-      twc->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
-      odom->twist.covariance[static_cast<size_t>(6 * r + c)] = vel_cov(r, c);
+      const size_t k = static_cast<size_t>(6 * i + j);
+      twc->twist.covariance[k] = vel_cov(i, j);
+      odom->twist.covariance[k] = vel_cov(i, j);
       // A small floor keeps the pose covariance positive definite at the start.
-      odom->pose.covariance[static_cast<size_t>(6 * r + c)] = pose_cov(r, c) + (r == c ? 1e-9 : 0.0);
+      odom->pose.covariance[k] = pose_cov(i, j) + (i == j ? 1e-9 : 0.0);
+      cm->covariance[k] = r.camera_covariance(i, j);
     }
   }
-  CameraMotion::Ptr cm(new CameraMotion);
   cm->header = msg.header;  // the current frame's stamp and optical frame
   cm->dt = r.dt;
   cm->motion = toTransform(r.camera_motion);
-  for (int i = 0; i < 36; ++i)
-    cm->covariance[static_cast<size_t>(i)] = r.camera_covariance(i / 6, i % 6);
   for (Dof d : pipeline_->estimator()->basis().dofs())
     cm->dofs.push_back(dofName(d));
   cm->valid = r.estimate.valid;

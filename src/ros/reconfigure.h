@@ -2,14 +2,16 @@
 // rqt_reconfigure and dynparam work with it) for a generated Config, with two differences from
 // dynamic_reconfigure::Server: it starts from the values the nodelet has already read and
 // checked (Server's init reads the parameter server again, replacing a wrongly typed value by
-// the default and clamping one out of range), and a request out of range is refused by name
-// against the parameter table, not clamped.
+// the default and clamping one out of range), and a request out of range, or for a parameter
+// that cannot change while running, is refused by name against the parameter table, not
+// clamped or ignored.
 //
 // Threading: the service callback runs on the node handle's callback queue; the nodelet gives
 // its single-threaded one, so the apply callback needs no lock.
 #pragma once
 
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,16 @@ public:
                     Apply apply)
     : pnh_(pnh), table_(table), apply_(std::move(apply)), config_(initial)
   {
+    dynamic_reconfigure::Config names;
+    ConfigType::__getDefault__().__toMessage__(names);
+    for (const auto& d : names.doubles)
+      reconfigurable_.insert(d.name);
+    for (const auto& i : names.ints)
+      reconfigurable_.insert(i.name);
+    for (const auto& b : names.bools)
+      reconfigurable_.insert(b.name);
+    for (const auto& str : names.strs)
+      reconfigurable_.insert(str.name);
     descriptions_ = pnh_.advertise<dynamic_reconfigure::ConfigDescription>("parameter_descriptions", 1, true);
     descriptions_.publish(ConfigType::__getDescriptionMessage__());
     updates_ = pnh_.advertise<dynamic_reconfigure::Config>("parameter_updates", 1, true);
@@ -55,8 +67,13 @@ private:
     for (const auto& i : req.ints)
       if (const std::string bad = checkNumber(i.name, i.value); !bad.empty())
         return bad;
+    for (const auto& b : req.bools)
+      if (const std::string bad = checkReconfigurable(b.name); !bad.empty())
+        return bad;
     for (const auto& s : req.strs)
     {
+      if (const std::string bad = checkReconfigurable(s.name); !bad.empty())
+        return bad;
       const ParameterSpec* p = findParameter(table_, s.name);
       if (!p)
         return "unknown parameter " + s.name;
@@ -68,8 +85,17 @@ private:
 
   std::string checkNumber(const std::string& name, double v) const
   {
+    if (const std::string bad = checkReconfigurable(name); !bad.empty())
+      return bad;
     const ParameterSpec* p = findParameter(table_, name);
     return p ? p->check(v) : "unknown parameter " + name;
+  }
+
+  /// A parameter the Config does not hold cannot change while running (its request would be
+  /// ignored silently).
+  std::string checkReconfigurable(const std::string& name) const
+  {
+    return reconfigurable_.count(name) ? "" : name + " cannot be changed while running (restart the nodelet)";
   }
 
   bool onSet(dynamic_reconfigure::Reconfigure::Request& req, dynamic_reconfigure::Reconfigure::Response& rsp)
@@ -115,6 +141,7 @@ private:
   std::vector<ParameterSpec> table_;
   Apply apply_;
   ConfigType config_;
+  std::set<std::string> reconfigurable_;  ///< the names the Config holds
   ros::Publisher descriptions_, updates_;
   ros::ServiceServer service_;
   uint64_t refused_ = 0;
