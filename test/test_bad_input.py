@@ -52,10 +52,11 @@ class BadInput(unittest.TestCase):
         for s in msg.status:
             self.diag[s.name] = (s.level, {kv.key: kv.value for kv in s.values})
 
-    def send(self, stamp, encoding="mono8", data=None, step=None, info_width=W, shift=None):
+    def send(self, stamp, encoding="mono8", data=None, step=None, info_width=W, shift=None, bigendian=False):
         shift = self.frame * 0.5 if shift is None else shift
         img = Image()
         img.header.stamp = rospy.Time.from_sec(stamp)
+        img.is_bigendian = 1 if bigendian else 0
         img.header.frame_id = "camera_optical_frame"
         img.width, img.height, img.encoding = W, H, encoding
         img.step = W if step is None else step
@@ -77,7 +78,7 @@ class BadInput(unittest.TestCase):
         while time.time() < deadline:
             hits = [v for k, v in self.diag.items() if k.endswith(suffix)]
             found = hits[0] if hits else (None, {})
-            if all(int(found[1].get(k, "0")) >= n for k, n in at_least.items()):
+            if hits and all(int(found[1].get(k, "0")) >= n for k, n in at_least.items()):
                 break
             time.sleep(0.2)
         return found
@@ -139,6 +140,28 @@ class BadInput(unittest.TestCase):
         self.assertEqual(level, 1)  # WARN
         ego = self.wait_status("egomotion", {"restarts: time went back": 1})[1]
         self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
+
+    def test_big_endian_mono16_is_read_and_the_rate_statuses_are_told_apart(self):
+        t = 600.0
+        self.send(t)
+        time.sleep(0.3)  # the chain starts again on this frame (a jump from the other tests)
+        n0 = len(self.odom)
+        for _ in range(3):
+            t += 0.01
+            # The texture at 16 bits, most significant byte first.
+            grey = texture(self.frame * 0.5).astype(np.uint16) * 257 + 3
+            self.send(t, encoding="mono16", data=grey.astype(">u2").tobytes(), step=2 * W, bigendian=True)
+        self.wait_odom(n0 + 3)
+        self.assertEqual(len(self.odom), n0 + 3)
+        # Estimated, not dropped (big-endian mono16 was refused); test_gradients checks the bytes.
+        for m in self.odom[n0:]:
+            v = m.twist.twist
+            self.assertLess(abs(v.linear.x) + abs(v.linear.y) + abs(v.linear.z), 10.0)
+        # Each nodelet's rate statuses carry its name (they shared "input rate" in one manager).
+        for stage in ("gradients", "egomotion"):
+            for which in ("input rate", "output rate"):
+                name = "%s %s" % (stage, which)
+                self.assertTrue(self.wait_status(name, {})[0] is not None, name + " not published")
 
     def test_reconfigure_applies_good_values_and_refuses_bad_ones(self):
         rospy.wait_for_service("/egomotion/set_parameters", timeout=10)

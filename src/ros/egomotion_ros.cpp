@@ -94,7 +94,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   }
 
   diag_.setHardwareID("none");
-  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "egomotion"));
   diag_.add("egomotion", this, &EgomotionRos::diagnose);
 
   twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("egomotion/twist", 10);

@@ -35,7 +35,7 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
 
   diag_.setHardwareID("none");
-  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "gradients"));
   diag_.add("gradients", this, &GradientRos::diagnose);
 
   pub_ = nh_.advertise<SpatioTemporalGradients>("gradients", 5);
@@ -74,25 +74,36 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    // Validated above, so this shares the buffer without surprises.
-    const cv_bridge::CvImageConstPtr cv = cv_bridge::toCvShare(img, img->encoding);
+    // Validated above, so this shares the buffer without surprises. A big-endian 16-bit image
+    // is viewed as it is and read in its byte order by toGrayFloat: cv_bridge would copy it,
+    // swapped, into a Mat of two 8-bit channels.
+    cv_bridge::CvImageConstPtr bridged;
+    cv::Mat pixels;
+    if (enc == PixelEncoding::Mono16 && img->is_bigendian)
+      pixels = cv::Mat(static_cast<int>(img->height), static_cast<int>(img->width), CV_16UC1,
+                       const_cast<uint8_t*>(img->data.data()), img->step);
+    else
+    {
+      bridged = cv_bridge::toCvShare(img, img->encoding);
+      pixels = bridged->image;
+    }
     // An 8-bit grey image that needs no resampling goes into the pyramid as it is (scaled on
     // the way); every other one is converted to float first.
     const bool direct8 = enc == PixelEncoding::Mono8 && !rectify_ && downsample_ == 1;
-    if (direct8 ? cv->image.type() != CV_8UC1 : !toGrayFloat(cv->image, enc, gray_))
+    if (direct8 ? pixels.type() != CV_8UC1 : !toGrayFloat(pixels, enc, gray_, img->is_bigendian != 0))
     {
       drops_.drop("invalid input", "pixel layout does not match encoding " + img->encoding);
       return;
     }
     // Intrinsics of the image the pyramid is built from (full size, before downsampling).
     PinholeCamera full;
-    full.width = cv->image.cols;
-    full.height = cv->image.rows;
+    full.width = pixels.cols;
+    full.height = pixels.rows;
     full.fx = info->K[0];
     full.fy = info->K[4];
     full.cx = info->K[2];
     full.cy = info->K[5];
-    const cv::Mat* level0 = direct8 ? &cv->image : &gray_;
+    const cv::Mat* level0 = direct8 ? &pixels : &gray_;
     if (rectify_)
     {
       std::string why;

@@ -71,14 +71,15 @@ bool readParam(const ros::NodeHandle& pnh, const std::string& name, T& out)
   return true;
 }
 
-/// Input and output rate statuses of a stage, expected within [min, max] Hz.
+/// Input and output rate statuses of a stage, expected within [min, max] Hz, named after the
+/// stage ("gradients input rate"): two stages in one manager are told apart.
 struct RateDiagnostics
 {
-  RateDiagnostics(double min_hz, double max_hz, diagnostic_updater::Updater& updater)
+  RateDiagnostics(double min_hz, double max_hz, diagnostic_updater::Updater& updater, const std::string& stage)
     : min(min_hz)
     , max(max_hz)
-    , in(diagnostic_updater::FrequencyStatusParam(&min, &max), "input rate")
-    , out(diagnostic_updater::FrequencyStatusParam(&min, &max), "output rate")
+    , in(diagnostic_updater::FrequencyStatusParam(&min, &max), stage + " input rate")
+    , out(diagnostic_updater::FrequencyStatusParam(&min, &max), stage + " output rate")
   {
     updater.add(in);
     updater.add(out);

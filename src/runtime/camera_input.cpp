@@ -35,8 +35,6 @@ std::string checkCameraInput(const ImageDescription& img, const IntrinsicsDescri
   const uint64_t need = static_cast<uint64_t>(img.step) * (img.height - 1) + row;
   if (static_cast<uint64_t>(img.bytes) < need)
     return "truncated image: " + std::to_string(img.bytes) + " bytes, need " + std::to_string(need);
-  if (bpp == 2 && img.big_endian)
-    return "big-endian mono16 is not supported";
   if (info.width != img.width || info.height != img.height)
     return "camera_info is for " + std::to_string(info.width) + "x" + std::to_string(info.height) +
            ", the image is " + std::to_string(img.width) + "x" + std::to_string(img.height);

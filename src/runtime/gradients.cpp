@@ -2,6 +2,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <cstdint>
+
 #include <vector>
 
 #include "moment_kernel.h"
@@ -25,8 +27,10 @@ bool parseEncoding(const std::string& name, PixelEncoding& out)
   return false;
 }
 
-bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out)
+bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out, bool big_endian)
 {
+  const uint16_t one = 1;
+  const bool host_big_endian = *reinterpret_cast<const uint8_t*>(&one) == 0;
   switch (enc)
   {
     case PixelEncoding::Mono8:
@@ -37,6 +41,19 @@ bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out)
     case PixelEncoding::Mono16:
       if (in.type() != CV_16UC1)
         return false;
+      if (big_endian != host_big_endian)
+      {
+        // The other byte order: each pixel's two bytes swapped on the way to float.
+        out.create(in.size(), CV_32F);
+        for (int r = 0; r < in.rows; ++r)
+        {
+          const uint16_t* src = in.ptr<uint16_t>(r);
+          float* dst = out.ptr<float>(r);
+          for (int c = 0; c < in.cols; ++c)
+            dst[c] = static_cast<float>(static_cast<uint16_t>((src[c] >> 8) | (src[c] << 8))) * (1.0f / 65535.0f);
+        }
+        return true;
+      }
       in.convertTo(out, CV_32F, 1.0 / 65535.0);
       return true;
     case PixelEncoding::Bgr8:

@@ -34,6 +34,17 @@ TEST(ImageChecks, GoodInputPassesForEveryAcceptedEncoding)
   }
 }
 
+TEST(ImageChecks, BigEndianMono16IsAccepted)
+{
+  sensor_msgs::Image img;
+  sensor_msgs::CameraInfo info;
+  makePair(img, info, "mono16", 2);
+  img.is_bigendian = 1;  // the gradient nodelet reads it in its byte order
+  PixelEncoding enc;
+  EXPECT_EQ(checkCameraInput(img, info, enc), "");
+  EXPECT_EQ(enc, PixelEncoding::Mono16);
+}
+
 TEST(ImageChecks, BadInputIsRefusedWithTheReason)
 {
   sensor_msgs::Image img;

@@ -1,4 +1,6 @@
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -92,6 +94,30 @@ TEST(Gradients, EncodingsGiveTheSameGreyAndWrongTypesAreRefused)
   out.release();
   EXPECT_FALSE(toGrayFloat(bgr, e, out));  // a colour Mat labelled mono8
   EXPECT_TRUE(out.empty());
+}
+
+TEST(Gradients, BigEndianMono16IsReadInItsByteOrder)
+{
+  cv::Mat little(4, 5, CV_16UC1), big(4, 5, CV_16UC1);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 5; ++c)
+    {
+      const uint16_t v = static_cast<uint16_t>(1000 * r + 97 * c + 3);  // distinct high and low bytes
+      little.at<uint16_t>(r, c) = v;
+      const uint8_t bytes[2] = { static_cast<uint8_t>(v >> 8), static_cast<uint8_t>(v & 0xFF) };  // big-endian
+      std::memcpy(&big.at<uint16_t>(r, c), bytes, 2);
+    }
+  const uint16_t one = 1;
+  const bool host_big = *reinterpret_cast<const uint8_t*>(&one) == 0;
+  cv::Mat a, b;
+  ASSERT_TRUE(toGrayFloat(host_big ? big : little, PixelEncoding::Mono16, a, host_big));
+  ASSERT_TRUE(toGrayFloat(big, PixelEncoding::Mono16, b, true));
+  EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
+  EXPECT_FLOAT_EQ(b.at<float>(2, 3), (2000 + 291 + 3) / 65535.0f);
+  // Read as the other order, the same bytes give other values (the flag matters).
+  cv::Mat wrong;
+  ASSERT_TRUE(toGrayFloat(big, PixelEncoding::Mono16, wrong, false));
+  EXPECT_GT(cv::norm(wrong, b, cv::NORM_INF), 0.01);
 }
 
 TEST(Gradients, PyramidLevelsKeepPixelCentres)

@@ -28,9 +28,11 @@ enum class PixelEncoding
 /// Parses an encoding name; returns false for one not on the allow-list.
 bool parseEncoding(const std::string& name, PixelEncoding& out);
 
-/// Converts an image of the given encoding to single-channel float in [0, 1]. Returns false
-/// (and leaves `out` untouched) when the Mat's depth or channel count contradicts `enc`.
-bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out);
+/// Converts an image of the given encoding to single-channel float in [0, 1]; a 16-bit image
+/// whose bytes are big-endian (`big_endian`, sensor_msgs/Image's is_bigendian) is read as such
+/// on any host. Returns false (and leaves `out` untouched) when the Mat's depth or channel count
+/// contradicts `enc`.
+bool toGrayFloat(const cv::Mat& in, PixelEncoding enc, cv::Mat& out, bool big_endian = false);
 
 /// One pyramid level: blurred image and its spatial gradients (intensity per pixel).
 struct PyramidLevel
