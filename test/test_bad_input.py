@@ -83,6 +83,13 @@ class BadInput(unittest.TestCase):
             time.sleep(0.2)
         return found
 
+    def start_over(self, stamp, **frame):
+        """Sends one frame at `stamp`, far from the other tests' stamps: the chain starts again on
+        it. Returns the number of odometry messages so far."""
+        self.send(stamp, **frame)
+        time.sleep(0.3)
+        return len(self.odom)
+
     def wait_odom(self, n):
         deadline = time.time() + 10
         while time.time() < deadline and len(self.odom) < n:
@@ -143,9 +150,7 @@ class BadInput(unittest.TestCase):
 
     def test_big_endian_mono16_is_read_and_the_rate_statuses_are_told_apart(self):
         t = 600.0
-        self.send(t)
-        time.sleep(0.3)  # the chain starts again on this frame (a jump from the other tests)
-        n0 = len(self.odom)
+        n0 = self.start_over(t)
         for _ in range(3):
             t += 0.01
             # The texture at 16 bits, most significant byte first.
@@ -177,9 +182,7 @@ class BadInput(unittest.TestCase):
             return dict([(p.name, p.value) for p in r.doubles] + [(p.name, p.value) for p in r.strs])
 
         t = 200.0
-        self.send(t)
-        time.sleep(0.3)
-        n0 = len(self.odom)
+        n0 = self.start_over(t)
         initial = request()
         before = request("sigma_intensity", 0.03)
         self.assertAlmostEqual(before["sigma_intensity"], 0.03)
@@ -209,9 +212,7 @@ class BadInput(unittest.TestCase):
         # A camera that repeats a frame: the copy carries a new stamp but the old image. The
         # texture moves 0.5 px per frame; after the copy the true motion continues.
         t, shift = 300.0, 0.0
-        self.send(t, shift=shift)
-        time.sleep(0.3)  # a jump in time: the chain restarts on this frame
-        n0 = len(self.odom)
+        n0 = self.start_over(t, shift=shift)
         for k in range(8):
             t += 0.01
             shift += 0.5
@@ -239,9 +240,7 @@ class BadInput(unittest.TestCase):
 
     def test_time_rules_merge_a_tiny_interval_and_restart_after_a_gap(self):
         t = 500.0
-        self.send(t)
-        time.sleep(0.3)  # the chain starts again on this frame (a jump from the other tests)
-        n0 = len(self.odom)
+        n0 = self.start_over(t)
         for _ in range(4):
             t += 0.01
             self.send(t)

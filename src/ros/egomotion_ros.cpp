@@ -28,6 +28,7 @@ bool sameIntrinsics(double a, double b)
 EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
 {
   std::string dofs = "6dof", schedule;
+  EstimatorConfig config;  // the pipeline keeps it once built
   translation_model_ = "constant_depth";
   base_frame_ = "base_link";
   odom_frame_ = "odom";
@@ -60,25 +61,25 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
   {
     if (f.real)
-      readChecked(pnh_, T, f.name, config_.*(f.real));
+      readChecked(pnh_, T, f.name, config.*(f.real));
     else if (f.integer)
-      readChecked(pnh_, T, f.name, config_.*(f.integer));
+      readChecked(pnh_, T, f.name, config.*(f.integer));
     else
-      readChecked(pnh_, T, f.name, config_.*(f.flag));
+      readChecked(pnh_, T, f.name, config.*(f.flag));
   }
-  schedule = formatSchedule(config_.schedule);
+  schedule = formatSchedule(config.schedule);
   readChecked(pnh_, T, "schedule", schedule);
-  std::string loss = robustLossName(config_.loss), accumulation = config_.moment_accumulation ? "moments" : "direct";
+  std::string loss = robustLossName(config.loss), accumulation = config.moment_accumulation ? "moments" : "direct";
   readChecked(pnh_, T, "loss", loss);
   readChecked(pnh_, T, "accumulation", accumulation);
-  config_.moment_accumulation = accumulation == "moments";
-  config_.loss = parseRobustLoss(loss);
+  config.moment_accumulation = accumulation == "moments";
+  config.loss = parseRobustLoss(loss);
   dofs_ = parseDofs(dofs);
-  config_.schedule = parseSchedule(schedule);
+  config.schedule = parseSchedule(schedule);
   if (!(max_freq_ >= min_freq_))
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
   // Validates what no single entry of the table can (the schedule's order, ...).
-  pipeline_.reset(new EgomotionPipeline(config_, pipeline_config_));
+  pipeline_.reset(new EgomotionPipeline(config, pipeline_config_));
   std::vector<double> mount;
   if (pnh_.getParam("camera_mount", mount))
   {
@@ -113,10 +114,10 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   for (auto& d : start.doubles)
     for (const ConfigField& f : estimatorConfigFields())
       if (d.name == f.name && f.real)
-        d.value = config_.*(f.real);
+        d.value = config.*(f.real);
   for (auto& str : start.strs)
     if (str.name == "loss")
-      str.value = robustLossName(config_.loss);
+      str.value = robustLossName(config.loss);
   EgomotionConfig initial = EgomotionConfig::__getDefault__();
   initial.__fromMessage__(start);
   reconfigure_.reset(new ReconfigureServer<EgomotionConfig>(
@@ -255,10 +256,11 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
   }
   try
   {
-    if (msg->levels.empty() || msg->downsample < 1 || static_cast<int>(msg->levels.size()) < config_.pyramidLevels())
+    const int needed = pipeline_->estimatorConfig().pyramidLevels();
+    if (msg->levels.empty() || msg->downsample < 1 || static_cast<int>(msg->levels.size()) < needed)
     {
       drops_.drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
-                                " levels, the schedule needs " + std::to_string(config_.pyramidLevels()));
+                                " levels, the schedule needs " + std::to_string(needed));
       diag_.update();
       return;
     }
@@ -427,7 +429,7 @@ std::string EgomotionRos::onReconfigure(const EgomotionConfig& c)
 {
   dynamic_reconfigure::Config m;
   c.__toMessage__(m);
-  EstimatorConfig next = config_;
+  EstimatorConfig next = pipeline_->estimatorConfig();
   for (const auto& d : m.doubles)
     for (const ConfigField& f : estimatorConfigFields())
       if (d.name == f.name && f.real)
@@ -443,7 +445,6 @@ std::string EgomotionRos::onReconfigure(const EgomotionConfig& c)
   {
     return e.what();
   }
-  config_ = next;
   ROS_INFO("hfr_egomotion egomotion: reconfigured; the estimator goes on with the new parameters");
   return "";
 }

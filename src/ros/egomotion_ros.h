@@ -54,7 +54,6 @@ private:
   int grid_cols_ = 33, grid_rows_ = 33, path_max_poses_ = 1000;
   bool publish_tf_ = true, debug_pointers_ = false, have_mount_ = false;
   Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();
-  EstimatorConfig config_;
   PipelineConfig pipeline_config_;
   MotionBounds motion_bounds_;  ///< read and checked for the stages that plan with them
 

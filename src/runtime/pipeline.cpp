@@ -67,10 +67,18 @@ EgomotionPipeline::EgomotionPipeline(EstimatorConfig estimator_config, PipelineC
     throw std::invalid_argument("invalid pipeline parameters: " + err);
 }
 
+void EgomotionPipeline::build(const BasisFlowField& basis, const EstimatorConfig& config)
+{
+  // Both made before either is replaced: a throw leaves the pipeline as it was.
+  std::unique_ptr<EgomotionEstimator> e(new EgomotionEstimator(basis, config));
+  std::unique_ptr<MotionPrior> p(new MotionPrior(e->basis().dofs(), config, e->defaultPriorInformation()));
+  estimator_ = std::move(e);
+  prior_ = std::move(p);
+}
+
 void EgomotionPipeline::setBasis(BasisFlowField basis)
 {
-  estimator_.reset(new EgomotionEstimator(basis, estimator_config_));
-  prior_.reset(new MotionPrior(estimator_->basis().dofs(), estimator_config_, estimator_->defaultPriorInformation()));
+  build(basis, estimator_config_);
   basis_ = std::move(basis);
   have_prev_ = false;
   prev_owner_.reset();
@@ -82,11 +90,7 @@ void EgomotionPipeline::setEstimatorConfig(EstimatorConfig config)
   if (!err.empty())
     throw std::invalid_argument("invalid estimator parameters: " + err);
   if (estimator_)
-  {
-    std::unique_ptr<EgomotionEstimator> e(new EgomotionEstimator(basis_, config));
-    prior_.reset(new MotionPrior(e->basis().dofs(), config, e->defaultPriorInformation()));
-    estimator_ = std::move(e);
-  }
+    build(basis_, config);
   estimator_config_ = std::move(config);
 }
 

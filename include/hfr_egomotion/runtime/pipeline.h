@@ -138,6 +138,8 @@ public:
   bool hasPrevious() const { return have_prev_; }
 
 private:
+  /// A new estimator and motion prior for `basis` and `config`.
+  void build(const BasisFlowField& basis, const EstimatorConfig& config);
   void restart();
   void keep(double stamp, FramePyramid& frame, std::shared_ptr<const void> owner);
   void noteInterval(double dt);
