@@ -45,7 +45,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES
     ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
-    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
+    ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
   CATKIN_DEPENDS
     cv_bridge diagnostic_updater dynamic_reconfigure geometry_msgs image_transport message_runtime nav_msgs nodelet
     pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs tf2_msgs tf2_ros
@@ -98,9 +98,18 @@ add_library(${PROJECT_NAME}_learning src/learning/learner.cpp)
 target_link_libraries(${PROJECT_NAME}_learning PUBLIC ${PROJECT_NAME}_data opencv_video opencv_optflow)
 
 # evaluation: scores against ground truth, the covariance calibration, the baselines.
-add_library(${PROJECT_NAME}_evaluation src/evaluation/baselines.cpp src/evaluation/evaluation.cpp)
+add_library(${PROJECT_NAME}_evaluation src/evaluation/baselines.cpp src/evaluation/depth_evaluation.cpp
+  src/evaluation/evaluation.cpp)
 target_link_libraries(${PROJECT_NAME}_evaluation PUBLIC ${PROJECT_NAME}_runtime opencv_calib3d opencv_features2d
   opencv_video)
+
+# depth: the dense depth stages (translational flow by DIS or TV-L1, the per-pixel inverse-depth
+# filter), ROS-free; the egomotion chain does not link it (it needs OpenCV's video module).
+add_library(${PROJECT_NAME}_depth src/depth/depth_config.cpp src/depth/depth_pipeline.cpp
+  src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp)
+target_link_libraries(${PROJECT_NAME}_depth PUBLIC ${PROJECT_NAME}_runtime opencv_video opencv_optflow)
+set_source_files_properties(src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp
+  PROPERTIES COMPILE_OPTIONS "-O3")
 
 # ros: the chain's nodelets (thin glue around the runtime), and the replay-only nodelets in a
 # library of their own; the same classes as nodes.
@@ -157,6 +166,7 @@ add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
 
 install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
+    ${PROJECT_NAME}_depth
     ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -199,6 +209,10 @@ if(CATKIN_ENABLE_TESTING)
     test/test_main.cpp
   )
   target_link_libraries(test_data ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+
+  catkin_add_gtest(test_depth test/depth/test_depth.cpp test/test_main.cpp)
+  target_link_libraries(test_depth ${PROJECT_NAME}_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+  target_compile_definitions(test_depth PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
   catkin_add_gtest(test_learning test/learning/test_learner.cpp test/test_main.cpp)
   target_link_libraries(test_learning ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)

@@ -282,7 +282,7 @@ Eigen::Isometry3d Trajectory::basePose(double t) const
 
 // ----------------------------------------------------------------------------------- scene
 
-Scene::Scene(SceneType type, uint64_t seed)
+Scene::Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes)
 {
   uint64_t s = mix64(seed * 0x9e3779b97f4a7c15ULL + 3);
   if (type == SceneType::Corridor)
@@ -299,6 +299,8 @@ Scene::Scene(SceneType type, uint64_t seed)
       addBox(Eigen::Vector3d(b[0], b[2], 0.0), Eigen::Vector3d(b[1], b[3], uniformIn(s, 0.4, 1.2)), s);
     }
   }
+  for (const auto& b : extra_boxes)
+    addBox(b.lo, b.hi, s);
 }
 
 void Scene::addRoomInterior(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, uint64_t& s)
@@ -410,7 +412,7 @@ SequenceRenderer::SequenceRenderer(const RenderConfig& config)
   , camera_(config.camera())
   , T_base_camera_(config.baseToCamera())
   , trajectory_(config, config.frames / config.fps + 1.0)
-  , scene_(config.scene, config.seed)
+  , scene_(config.scene, config.seed, config.extra_boxes)
 {
 }
 

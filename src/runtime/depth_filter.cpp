@@ -6,6 +6,7 @@
 
 #include "hfr_egomotion/runtime/camera.h"
 #include "hfr_egomotion/runtime/geometry.h"
+#include "hfr_egomotion/runtime/scalar_kalman.h"
 
 namespace hfr_egomotion
 {
@@ -87,7 +88,6 @@ std::vector<double> NodeDepthFilter::inverseDepth() const
 
 void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
 {
-  const double q2 = config_.depth_filter_process_noise * config_.depth_filter_process_noise;
   const int l = config_.level;
   const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
                       l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
@@ -100,7 +100,7 @@ void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, 
     move(e);
   }
   for (size_t n = 0; n < f_.size(); ++n)
-    var_[n] += q2 * f_[n] * f_[n];
+    var_[n] = scalar_kalman::predictVariance(f_[n], var_[n], config_.depth_filter_process_noise);
   if (usable)
     holdMean();
 }
@@ -230,11 +230,10 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
       continue;  // no textured pixel, or no translation that moves this node's pixels
     const double z = f_[n] + b_[n] / h_[n];
     const double R = config_.depth_filter_inflation / h_[n];
-    if ((z - f_[n]) * (z - f_[n]) > 9.0 * (var_[n] + R))
+    if (!scalar_kalman::passesGate(f_[n], var_[n], z, R, 3.0))
       continue;  // gate: one pair's measurement far outside the map's uncertainty
-    const double k = var_[n] / (var_[n] + R);
-    f_[n] = std::min(std::max(f_[n] + k * (z - f_[n]), 0.02), 20.0);
-    var_[n] *= 1.0 - k;
+    scalar_kalman::update(f_[n], var_[n], z, R);
+    f_[n] = std::min(std::max(f_[n], 0.02), 20.0);
   }
 }
 

@@ -62,6 +62,13 @@ struct RenderConfig
   double mount_pitch_down_rad = 0.0;
   /// Height of base_link's origin for SixDof and PureRotation (ground robots: on the floor).
   double rig_height_m = 0.6;
+  /// Boxes added to the scene (odom corners, m; textured like the scene's own boxes), e.g. an
+  /// object at a known distance in front of a wall. Not stored in sequence files.
+  struct Box
+  {
+    Eigen::Vector3d lo, hi;
+  };
+  std::vector<Box> extra_boxes;
 
   /// Empty when valid, else what is wrong.
   std::string validate() const;
@@ -100,7 +107,7 @@ private:
 class Scene
 {
 public:
-  Scene(SceneType type, uint64_t seed);
+  Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes = {});
   /// Intensity in [0, 1] of the first surface hit by a ray (unit direction), with the
   /// footprint (m) of one pixel there; returns false if nothing is hit. `range` receives the
   /// distance along the ray.

@@ -1,0 +1,99 @@
+/// @file translational_flow.h
+/// @brief The first depth stage: dense flow from the current frame to a reference frame
+/// (OpenCV DIS, or TV-L1 offline), minus the rotational flow of the motion between them, leaves
+/// the translational flow, which is linear in each pixel's inverse depth given the translation
+/// (doc/design.md, "Dense depth"). Also the reference-frame policy: the motions of the frames
+/// between the reference and the current one composed with their covariances.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "hfr_egomotion/depth/depth_config.h"
+#include "hfr_egomotion/runtime/camera.h"
+#include "hfr_egomotion/runtime/geometry.h"
+#include "hfr_egomotion/runtime/gradients.h"
+
+namespace hfr_egomotion
+{
+/// A camera motion with its covariance: T_ref_cur (X_ref = T X_cur, optical frames) and the
+/// covariance of a left perturbation of it, T_true = exp(δ) T, δ = (v, ω) in the reference
+/// camera's frame. For one frame interval this is the egomotion's CameraMotion message (the
+/// covariance of log(T_prev_cur) stands for that of δ: the motion is small).
+struct RelativeMotion
+{
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  Matrix6d covariance = Matrix6d::Zero();
+  double dt = 0.0;     ///< seconds
+  bool valid = true;   ///< false: one of the frame estimates was flagged
+  int frames = 0;      ///< frame intervals composed
+};
+
+/// Appends `next` (T_a_b) to `m` (T_r_a): T_r_b = T_r_a T_a_b, Σ_rb = Σ_ra + Ad(T_r_a) Σ_ab Ad(T_r_a)ᵀ.
+void composeMotion(RelativeMotion& m, const RelativeMotion& next);
+
+/// The reference-frame policy: a reference image and the motion since. Every `gap` frames
+/// (ready()), the current frame is measured against the reference and becomes the next one.
+class ReferenceChain
+{
+public:
+  /// The new reference: its 8-bit image for the dense flow, copied.
+  void start(double stamp, const cv::Mat& image8);
+  /// A frame's motion from the previous frame; false (nothing changed) when its start
+  /// (stamp − dt) is not the previous frame's stamp: a frame's estimate is missing, restart.
+  bool add(double stamp, const RelativeMotion& frame_motion);
+  bool started() const { return started_; }
+  bool ready(int gap) const { return started_ && motion_.frames >= gap; }
+  const cv::Mat& reference() const { return reference_; }
+  double referenceStamp() const { return reference_stamp_; }
+  double lastStamp() const { return last_stamp_; }
+  /// T_ref_cur and its covariance, composed over the frames since the reference.
+  const RelativeMotion& motion() const { return motion_; }
+  void clear() { started_ = false; }
+
+private:
+  bool started_ = false;
+  cv::Mat reference_;
+  double reference_stamp_ = 0.0, last_stamp_ = 0.0;
+  RelativeMotion motion_;
+};
+
+/// Dense flow of every pixel of `cur` to `ref` (cur(x) ≈ ref(x + f(x))): DIS with the
+/// configured preset and overrides, or TV-L1.
+class DenseFlow
+{
+public:
+  /// Throws std::invalid_argument on an invalid configuration.
+  explicit DenseFlow(const DepthConfig& config);
+  /// 8-bit images of one size; `flow` CV_32FC2.
+  void compute(const cv::Mat& cur8, const cv::Mat& ref8, cv::Mat& flow);
+
+private:
+  cv::Ptr<cv::DenseOpticalFlow> impl_;
+};
+
+/// A level's blurred image (CV_32F in [0, 1]) requantised to 8 bits for the dense flow.
+void toFlowImage(const cv::Mat& blurred, cv::Mat& out8);
+
+/// What became of the pixels of one translational flow.
+struct FlowCounts
+{
+  int pixels = 0;
+  int measured = 0;      ///< a translational flow was kept
+  int textureless = 0;   ///< |∇I·ê| < min_gradient: no texture along the epipolar line
+  int off_epipolar = 0;  ///< the flow lies further than max_epipolar_px from its epipolar line
+  int no_translation = 0;  ///< the motion has no translation: nothing to measure
+};
+
+/// The translational flow of each pixel of the current frame: its dense flow to the reference
+/// frame `flow` minus the displacement that the rotation of T_ref_cur alone would give;
+/// CV_32FC2 in level pixels, NaN where it is not measured (FlowCounts). `cur`: the current
+/// frame's level (its gradients, intensity per pixel, test the texture along the epipolar line).
+FlowCounts translationalFlow(const cv::Mat& flow, const PyramidLevel& cur, const PinholeCamera& cam,
+                             const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out);
+
+/// A colour picture of a flow field (hue: direction, value: magnitude up to `max_px`; black
+/// where NaN), CV_8UC3 BGR.
+void flowToColour(const cv::Mat& flow, double max_px, cv::Mat& bgr);
+}  // namespace hfr_egomotion

@@ -1,0 +1,189 @@
+#include "hfr_egomotion/depth/depth_config.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <opencv2/core/persistence.hpp>
+
+namespace hfr_egomotion
+{
+namespace
+{
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// One member of DepthConfig with its table entry: exactly one member pointer is set.
+struct DepthField
+{
+  ParameterSpec spec;
+  double DepthConfig::*real = nullptr;
+  int DepthConfig::*integer = nullptr;
+  std::string DepthConfig::*text = nullptr;
+};
+
+std::vector<DepthField> depthFields(const DepthConfig& d)
+{
+  using T = ParameterType;
+  std::vector<DepthField> f;
+  auto real = [&f](double DepthConfig::*m, ParameterSpec s) { f.push_back({ std::move(s), m, nullptr, nullptr }); };
+  auto integer = [&f](int DepthConfig::*m, ParameterSpec s) { f.push_back({ std::move(s), nullptr, m, nullptr }); };
+  auto text = [&f](std::string DepthConfig::*m, ParameterSpec s) { f.push_back({ std::move(s), nullptr, nullptr, m }); };
+  integer(&DepthConfig::level,
+          numberParameter("level", T::Integer, d.level, "", 0, 6, false, false,
+                          "pyramid level of the gradient message the depth map is computed at (it must carry "
+                          "its blurred image and gradients); depth/camera_info is scaled to it"));
+  text(&DepthConfig::flow_method,
+       textParameter("flow_method", d.flow_method, { "dis", "tvl1" },
+                     "dense flow: dis (OpenCV DIS, real time) or tvl1 (TV-L1, about a second a frame: offline)"));
+  text(&DepthConfig::dis_preset, textParameter("dis_preset", d.dis_preset, { "ultrafast", "fast", "medium" },
+                                               "DIS preset (speed against accuracy)"));
+  integer(&DepthConfig::dis_finest_scale,
+          numberParameter("dis_finest_scale", T::Integer, d.dis_finest_scale, "", -1, 6, false, false,
+                          "DIS finest scale (0: flow at every pixel of the level; -1: the preset's)"));
+  integer(&DepthConfig::dis_patch_size, numberParameter("dis_patch_size", T::Integer, d.dis_patch_size, "px", -1, 64,
+                                                        false, false, "DIS patch size (-1: the preset's)"));
+  integer(&DepthConfig::dis_patch_stride,
+          numberParameter("dis_patch_stride", T::Integer, d.dis_patch_stride, "px", -1, 64, false, false,
+                          "DIS patch stride (-1: the preset's)"));
+  integer(&DepthConfig::dis_refinement_iterations,
+          numberParameter("dis_refinement_iterations", T::Integer, d.dis_refinement_iterations, "", -1, 100, false,
+                          false, "DIS variational refinement iterations (-1: the preset's)"));
+  integer(&DepthConfig::reference_gap,
+          numberParameter("reference_gap", T::Integer, d.reference_gap, "frames", 1, 60, false, false,
+                          "frames between the reference frame and the current one; the map is updated once "
+                          "per gap, against the frame that many estimates back"));
+  real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
+                                                    false, "std of one component of the dense flow (level pixels)"));
+  real(&DepthConfig::min_gradient,
+       numberParameter("min_gradient", T::Real, d.min_gradient, "1/px", 0, kInf, false, false,
+                       "image gradient along the epipolar line (intensity in [0, 1] per level pixel) below "
+                       "which a pixel has no texture to measure"));
+  real(&DepthConfig::max_epipolar_px,
+       numberParameter("max_epipolar_px", T::Real, d.max_epipolar_px, "px", 0, kInf, true, false,
+                       "translational flow further than this from the epipolar line is an outlier"));
+  real(&DepthConfig::max_measurement_rel_std,
+       numberParameter("max_measurement_rel_std", T::Real, d.max_measurement_rel_std, "", 0, kInf, true, false,
+                       "a measurement of relative std above this says nothing (near the focus of "
+                       "expansion, or too far): not used, counted"));
+  real(&DepthConfig::process_noise,
+       numberParameter("process_noise", T::Real, d.process_noise, "", 0, kInf, false, false,
+                       "relative std added to each pixel's inverse depth per update"));
+  real(&DepthConfig::gate_sigma, numberParameter("gate_sigma", T::Real, d.gate_sigma, "sigma", 0, kInf, true, false,
+                                                 "Mahalanobis gate on a pixel's innovation"));
+  integer(&DepthConfig::max_rejections,
+          numberParameter("max_rejections", T::Integer, d.max_rejections, "", 1, 1000, false, false,
+                          "consecutive gated-out measurements after which a pixel starts again from the "
+                          "measurement (the scene moved, an occlusion)"));
+  real(&DepthConfig::confident_rel_std,
+       numberParameter("confident_rel_std", T::Real, d.confident_rel_std, "", 0, kInf, true, false,
+                       "a pixel whose inverse depth is known to this relative std is confident: published "
+                       "in depth/image and depth/points"));
+  real(&DepthConfig::min_depth, numberParameter("min_depth", T::Real, d.min_depth, "m", 0, kInf, true, false,
+                                                "measurements nearer than this are refused"));
+  real(&DepthConfig::max_depth, numberParameter("max_depth", T::Real, d.max_depth, "m", 0, kInf, true, false,
+                                                "measurements further than this are refused"));
+  return f;
+}
+
+const DepthField* findField(const std::vector<DepthField>& fields, const std::string& name)
+{
+  const auto it = std::find_if(fields.begin(), fields.end(), [&name](const DepthField& x) { return x.spec.name == name; });
+  return it == fields.end() ? nullptr : &*it;
+}
+}  // namespace
+
+std::vector<ParameterSpec> depthParameters(const DepthConfig& defaults)
+{
+  std::vector<ParameterSpec> out;
+  for (auto& f : depthFields(defaults))
+    out.push_back(std::move(f.spec));
+  return out;
+}
+
+std::string DepthConfig::validate() const
+{
+  for (const auto& f : depthFields(DepthConfig()))
+  {
+    const std::string bad = f.real ? f.spec.check(this->*(f.real))
+                            : f.integer ? f.spec.check(this->*(f.integer))
+                                        : f.spec.checkText(this->*(f.text));
+    if (!bad.empty())
+      return bad;
+  }
+  if (!(min_depth < max_depth))
+    return "min_depth (" + std::to_string(min_depth) + ") must be below max_depth (" + std::to_string(max_depth) + ")";
+  return "";
+}
+
+std::string setDepthParameter(DepthConfig& c, const std::string& name, double value)
+{
+  const auto fields = depthFields(DepthConfig());
+  const DepthField* f = findField(fields, name);
+  if (!f || f->text)
+    return "'" + name + "' is not a numeric depth parameter";
+  const std::string bad = f->spec.check(value);
+  if (!bad.empty())
+    return bad;
+  if (f->real)
+    c.*(f->real) = value;
+  else
+    c.*(f->integer) = static_cast<int>(value);
+  return "";
+}
+
+std::string setDepthParameter(DepthConfig& c, const std::string& name, const std::string& value)
+{
+  const auto fields = depthFields(DepthConfig());
+  const DepthField* f = findField(fields, name);
+  if (!f || !f->text)
+    return "'" + name + "' is not a text depth parameter";
+  const std::string bad = f->spec.checkText(value);
+  if (!bad.empty())
+    return bad;
+  c.*(f->text) = value;
+  return "";
+}
+
+DepthConfig loadDepthConfig(const std::string& path)
+{
+  DepthConfig c;
+  cv::FileStorage fs;
+  try
+  {
+    if (!fs.open(path, cv::FileStorage::READ))
+      throw std::invalid_argument("cannot read depth parameters '" + path + "'");
+  }
+  catch (const cv::Exception& e)
+  {
+    throw std::invalid_argument("depth parameters '" + path + "' are malformed: " + e.msg);
+  }
+  const auto fields = depthFields(DepthConfig());
+  for (const auto& n : fs.root())
+  {
+    const std::string key = n.name();
+    const DepthField* f = findField(fields, key);
+    if (!f)
+      throw std::invalid_argument("unknown depth parameter '" + key + "' in " + path);
+    std::string bad;
+    if (f->text)
+    {
+      if (!n.isString())
+        throw std::invalid_argument(key + " in " + path + " must be a string");
+      bad = setDepthParameter(c, key, static_cast<std::string>(n));
+    }
+    else
+    {
+      if (!(n.isInt() || (f->real && n.isReal())))
+        throw std::invalid_argument(key + " in " + path + " must be " + (f->real ? "a number" : "an integer"));
+      bad = setDepthParameter(c, key, n.isInt() ? static_cast<double>(static_cast<int>(n)) : static_cast<double>(n));
+    }
+    if (!bad.empty())
+      throw std::invalid_argument(bad + " in " + path);
+  }
+  const std::string err = c.validate();
+  if (!err.empty())
+    throw std::invalid_argument("invalid depth parameters in " + path + ": " + err);
+  return c;
+}
+}  // namespace hfr_egomotion

@@ -1,0 +1,63 @@
+#include "hfr_egomotion/depth/depth_pipeline.h"
+
+#include <chrono>
+
+namespace hfr_egomotion
+{
+namespace
+{
+double msSince(std::chrono::steady_clock::time_point t0)
+{
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+DepthPipeline::DepthPipeline(DepthConfig config) : config_(config), flow_(config), map_(config)
+{
+}
+
+void DepthPipeline::reset()
+{
+  chain_.clear();
+  map_.reset();
+}
+
+DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level, const PinholeCamera& cam,
+                                        const RelativeMotion* motion)
+{
+  DepthFrameResult r;
+  toFlowImage(level.blurred, cur8_);
+  if (!motion || !chain_.add(stamp, *motion) || chain_.reference().size() != cur8_.size())
+  {
+    chain_.start(stamp, cur8_);
+    map_.reset();
+    r.restarted = true;
+    return r;
+  }
+  if (!chain_.ready(config_.reference_gap))
+    return r;
+  const RelativeMotion& m = chain_.motion();
+  r.updated = true;
+  if (m.valid)
+  {
+    auto t0 = std::chrono::steady_clock::now();
+    flow_.compute(cur8_, chain_.reference(), dense_);
+    r.ms_flow = msSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_);
+    r.ms_subtract = msSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    r.depth = map_.update(translational_, cam, m.T, m.covariance);
+    r.ms_filter = msSince(t0);
+    r.measured = true;
+  }
+  else
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    map_.predict(cam, m.T);
+    r.ms_filter = msSince(t0);
+  }
+  chain_.start(stamp, cur8_);
+  return r;
+}
+}  // namespace hfr_egomotion

@@ -1,0 +1,294 @@
+#include "hfr_egomotion/depth/inverse_depth_map.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "hfr_egomotion/runtime/scalar_kalman.h"
+
+namespace hfr_egomotion
+{
+namespace
+{
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+}
+
+bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double flow_x, double flow_y,
+                         const Eigen::Isometry3d& T_ref_cur, const Matrix6d& covariance, double sigma_flow_px,
+                         InverseDepthMeasurement& out)
+{
+  // The reference pixel of a current pixel at inverse depth ρ is p = (q + ρ m) / (q₃ + ρ m₃),
+  // q = K R x̄, m = K t: p (q₃ + ρ m₃) = q + ρ m is linear in ρ, a ρ = b per image axis, solved by
+  // least squares (the projection of the flow on the direction the translation predicts).
+  const Eigen::Matrix3d& R = T_ref_cur.linear();
+  const Eigen::Vector3d& t = T_ref_cur.translation();
+  const Eigen::Vector3d xbar((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+  const Eigen::Vector3d Rx = R * xbar;
+  const Eigen::Vector3d q(cam.fx * Rx.x() + cam.cx * Rx.z(), cam.fy * Rx.y() + cam.cy * Rx.z(), Rx.z());
+  const Eigen::Vector3d m(cam.fx * t.x() + cam.cx * t.z(), cam.fy * t.y() + cam.cy * t.z(), t.z());
+  if (!(q.z() > 0.0))
+    return false;  // the direction points behind the reference camera
+  const double px = q.x() / q.z() + flow_x, py = q.y() / q.z() + flow_y;  // observed reference pixel
+  const double ax = m.x() - px * m.z(), ay = m.y() - py * m.z();
+  const double bx = px * q.z() - q.x(), by = py * q.z() - q.y();
+  const double aa = ax * ax + ay * ay;
+  if (!(aa > 0.0))
+    return false;
+  const double rho = (ax * bx + ay * by) / aa;
+  const double s = q.z() + rho * m.z();  // Z_ref / Z_cur
+  if (!(s > 0.0) || !(rho > 0.0))
+  {
+    out.rho = rho;
+    return false;
+  }
+  // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
+  const double jx = ax / s, jy = ay / s, jj = jx * jx + jy * jy;
+  out.rho = rho;
+  out.flow_variance = sigma_flow_px * sigma_flow_px / jj;
+  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) / std::sqrt(aa);
+  // Motion: the point X_ref = R x̄ / ρ + t moves with a perturbation δ = (δv, δω) by
+  // δv + δω × X_ref; its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|².
+  const Eigen::Vector3d X = Rx / rho + t;
+  const double iz = 1.0 / X.z();
+  const Eigen::Vector3d w(cam.fx * iz * jx, cam.fy * iz * jy, -(cam.fx * X.x() * jx + cam.fy * X.y() * jy) * iz * iz);
+  Vector6d g;
+  g.head<3>() = w;
+  g.tail<3>() = X.cross(w);
+  g /= jj;
+  out.variance = out.flow_variance + g.dot(covariance * g);
+  return true;
+}
+
+InverseDepthMap::InverseDepthMap(DepthConfig config) : config_(std::move(config))
+{
+  const std::string bad = config_.validate();
+  if (!bad.empty())
+    throw std::invalid_argument(bad);
+}
+
+void InverseDepthMap::reset()
+{
+  rho_.release();
+  var_.release();
+  misses_.release();
+}
+
+void InverseDepthMap::predict(const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur)
+{
+  move(cam, T_ref_cur);
+}
+
+void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur)
+{
+  const bool same = !rho_.empty() && cam.width == cam_.width && cam.height == cam_.height;
+  cam_ = cam;
+  if (!same)
+  {
+    rho_.create(cam.height, cam.width, CV_32F);
+    var_.create(cam.height, cam.width, CV_32F);
+    misses_.create(cam.height, cam.width, CV_8U);
+    rho_.setTo(kNaN);
+    var_.setTo(kNaN);
+    misses_.setTo(0);
+    return;
+  }
+  const int W = cam.width, H = cam.height;
+  rho_next_.create(H, W, CV_32F);
+  var_next_.create(H, W, CV_32F);
+  misses_next_.create(H, W, CV_8U);
+  rho_next_.setTo(kNaN);
+  var_next_.setTo(kNaN);
+  misses_next_.setTo(0);
+  // Each pixel's point, seen from the current camera: ρ X_cur = R' x̄ + ρ t', splatted to its
+  // nearest pixel; the nearest surface wins (z-buffer: the largest inverse depth).
+  const Eigen::Isometry3d T = T_ref_cur.inverse();
+  const Eigen::Matrix3d& R = T.linear();
+  const Eigen::Vector3d& t = T.translation();
+  const double q = config_.process_noise;
+  for (int v = 0; v < H; ++v)
+  {
+    const float* r = rho_.ptr<float>(v);
+    const float* s = var_.ptr<float>(v);
+    const uint8_t* mi = misses_.ptr<uint8_t>(v);
+    for (int u = 0; u < W; ++u)
+    {
+      if (!(r[u] > 0.0f))
+        continue;
+      const Eigen::Vector3d xbar((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d Rx = R * xbar;
+      const double Y3 = Rx.z() + r[u] * t.z();
+      if (!(Y3 > 0.0))
+        continue;
+      const Eigen::Vector3d Y = Rx + static_cast<double>(r[u]) * t;
+      const long tu = std::lround(cam.fx * Y.x() / Y3 + cam.cx), tv = std::lround(cam.fy * Y.y() / Y3 + cam.cy);
+      if (tu < 0 || tv < 0 || tu >= W || tv >= H)
+        continue;
+      const double rho = r[u] / Y3;
+      float& target = rho_next_.at<float>(static_cast<int>(tv), static_cast<int>(tu));
+      if (target >= rho)
+        continue;
+      const double d = Rx.z() / (Y3 * Y3);  // dρ_cur / dρ_ref
+      target = static_cast<float>(rho);
+      var_next_.at<float>(static_cast<int>(tv), static_cast<int>(tu)) =
+          static_cast<float>(scalar_kalman::predictVariance(rho, d * d * s[u], q));
+      misses_next_.at<uint8_t>(static_cast<int>(tv), static_cast<int>(tu)) = mi[u];
+    }
+  }
+  // Holes the splat leaves where the image expands: a pixel with two or more direct neighbours
+  // takes the furthest of them (at an occlusion edge, the background it uncovers).
+  for (int v = 0; v < H; ++v)
+  {
+    float* r = rho_.ptr<float>(v);
+    float* s = var_.ptr<float>(v);
+    uint8_t* mi = misses_.ptr<uint8_t>(v);
+    const float* c = rho_next_.ptr<float>(v);
+    const float* cs = var_next_.ptr<float>(v);
+    const uint8_t* cm = misses_next_.ptr<uint8_t>(v);
+    for (int u = 0; u < W; ++u)
+    {
+      r[u] = c[u];
+      s[u] = cs[u];
+      mi[u] = cm[u];
+      if (c[u] > 0.0f)
+        continue;
+      int count = 0, best_r = -1, best_c = -1;
+      float best = std::numeric_limits<float>::infinity();
+      const int nb[4][2] = { { v - 1, u }, { v + 1, u }, { v, u - 1 }, { v, u + 1 } };
+      for (const auto& n : nb)
+      {
+        if (n[0] < 0 || n[1] < 0 || n[0] >= H || n[1] >= W)
+          continue;
+        const float x = rho_next_.at<float>(n[0], n[1]);
+        if (!(x > 0.0f))
+          continue;
+        ++count;
+        if (x < best)
+        {
+          best = x;
+          best_r = n[0];
+          best_c = n[1];
+        }
+      }
+      if (count >= 2)
+      {
+        r[u] = best;
+        s[u] = var_next_.at<float>(best_r, best_c);
+        mi[u] = misses_next_.at<uint8_t>(best_r, best_c);
+      }
+    }
+  }
+}
+
+DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
+                                    const Matrix6d& covariance)
+{
+  if (flow.type() != CV_32FC2 || flow.cols != cam.width || flow.rows != cam.height)
+    throw std::invalid_argument("translational flow must be CV_32FC2 of the camera's size");
+  move(cam, T_ref_cur);
+  DepthCounts n;
+  n.pixels = cam.width * cam.height;
+  const double rho_min = 1.0 / config_.max_depth, rho_max = 1.0 / config_.min_depth;
+  const double max_rel2 = config_.max_measurement_rel_std * config_.max_measurement_rel_std;
+  const double conf2 = config_.confident_rel_std * config_.confident_rel_std;
+  InverseDepthMeasurement z;
+  for (int v = 0; v < cam.height; ++v)
+  {
+    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
+    float* r = rho_.ptr<float>(v);
+    float* s = var_.ptr<float>(v);
+    uint8_t* mi = misses_.ptr<uint8_t>(v);
+    for (int u = 0; u < cam.width; ++u)
+    {
+      if (std::isfinite(f[u][0]) && std::isfinite(f[u][1]))
+      {
+        ++n.measurements;
+        if (!measureInverseDepth(cam, u, v, f[u][0], f[u][1], T_ref_cur, covariance, config_.flow_sigma_px, z) ||
+            z.rho < rho_min || z.rho > rho_max || !std::isfinite(z.variance))
+          ++n.out_of_range;
+        else if (z.variance > max_rel2 * z.rho * z.rho)
+          ++n.near_focus;
+        else if (!(r[u] > 0.0f))
+        {
+          r[u] = static_cast<float>(z.rho);
+          s[u] = static_cast<float>(z.variance);
+          mi[u] = 0;
+          ++n.initialised;
+        }
+        else if (!scalar_kalman::passesGate(r[u], s[u], z.rho, z.variance, config_.gate_sigma))
+        {
+          if (++mi[u] >= config_.max_rejections)
+          {
+            r[u] = static_cast<float>(z.rho);
+            s[u] = static_cast<float>(z.variance);
+            mi[u] = 0;
+            ++n.restarted;
+          }
+          else
+            ++n.gated;
+        }
+        else
+        {
+          double mean = r[u], var = s[u];
+          scalar_kalman::update(mean, var, z.rho, z.variance);
+          r[u] = static_cast<float>(mean);
+          s[u] = static_cast<float>(var);
+          mi[u] = 0;
+          ++n.updated;
+        }
+      }
+      if (r[u] > 0.0f)
+      {
+        ++n.with_state;
+        n.confident += s[u] <= conf2 * r[u] * r[u] ? 1 : 0;
+      }
+    }
+  }
+  return n;
+}
+
+bool InverseDepthMap::confident(int row, int col) const
+{
+  const float r = rho_.at<float>(row, col);
+  const double c = config_.confident_rel_std;
+  return r > 0.0f && var_.at<float>(row, col) <= c * c * r * r;
+}
+
+int InverseDepthMap::withState() const
+{
+  int n = 0;
+  for (int v = 0; v < rho_.rows; ++v)
+    for (int u = 0; u < rho_.cols; ++u)
+      n += rho_.at<float>(v, u) > 0.0f ? 1 : 0;
+  return n;
+}
+
+int InverseDepthMap::confidentPixels() const
+{
+  int n = 0;
+  for (int v = 0; v < rho_.rows; ++v)
+    for (int u = 0; u < rho_.cols; ++u)
+      n += confident(v, u) ? 1 : 0;
+  return n;
+}
+
+void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
+{
+  depth.create(rho_.size(), CV_32F);
+  if (depth_variance)
+    depth_variance->create(rho_.size(), CV_32F);
+  for (int v = 0; v < rho_.rows; ++v)
+  {
+    const float* r = rho_.ptr<float>(v);
+    const float* s = var_.ptr<float>(v);
+    float* d = depth.ptr<float>(v);
+    float* dv = depth_variance ? depth_variance->ptr<float>(v) : nullptr;
+    for (int u = 0; u < rho_.cols; ++u)
+    {
+      const bool has = r[u] > 0.0f;
+      d[u] = has && confident(v, u) ? 1.0f / r[u] : kNaN;
+      if (dv)
+        dv[u] = has ? s[u] / (r[u] * r[u] * r[u] * r[u]) : kNaN;  // var z = var ρ / ρ⁴
+    }
+  }
+}
+}  // namespace hfr_egomotion

@@ -1,0 +1,173 @@
+#include "hfr_egomotion/depth/translational_flow.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/optflow.hpp>
+
+namespace hfr_egomotion
+{
+void composeMotion(RelativeMotion& m, const RelativeMotion& next)
+{
+  const Matrix6d A = adjoint(m.T);
+  m.covariance += A * next.covariance * A.transpose();
+  m.T = m.T * next.T;
+  m.dt += next.dt;
+  m.valid = m.valid && next.valid;
+  m.frames += next.frames;
+}
+
+void ReferenceChain::start(double stamp, const cv::Mat& image8)
+{
+  image8.copyTo(reference_);
+  reference_stamp_ = last_stamp_ = stamp;
+  motion_ = RelativeMotion();
+  started_ = true;
+}
+
+bool ReferenceChain::add(double stamp, const RelativeMotion& frame_motion)
+{
+  // The motion must start where the chain ends (1 µs: stamps travel as ROS times).
+  if (!started_ || !(std::abs(stamp - frame_motion.dt - last_stamp_) < 1e-6) || !(stamp > last_stamp_))
+    return false;
+  composeMotion(motion_, frame_motion);
+  last_stamp_ = stamp;
+  return true;
+}
+
+DenseFlow::DenseFlow(const DepthConfig& c)
+{
+  const std::string bad = c.validate();
+  if (!bad.empty())
+    throw std::invalid_argument(bad);
+  if (c.flow_method == "tvl1")
+  {
+    impl_ = cv::optflow::DualTVL1OpticalFlow::create();
+    return;
+  }
+  const int preset = c.dis_preset == "ultrafast" ? cv::DISOpticalFlow::PRESET_ULTRAFAST
+                     : c.dis_preset == "medium"  ? cv::DISOpticalFlow::PRESET_MEDIUM
+                                                 : cv::DISOpticalFlow::PRESET_FAST;
+  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(preset);
+  if (c.dis_finest_scale >= 0)
+    dis->setFinestScale(c.dis_finest_scale);
+  if (c.dis_patch_size > 0)
+    dis->setPatchSize(c.dis_patch_size);
+  if (c.dis_patch_stride > 0)
+    dis->setPatchStride(c.dis_patch_stride);
+  if (c.dis_refinement_iterations >= 0)
+    dis->setVariationalRefinementIterations(c.dis_refinement_iterations);
+  impl_ = dis;
+}
+
+void DenseFlow::compute(const cv::Mat& cur8, const cv::Mat& ref8, cv::Mat& flow)
+{
+  if (cur8.type() != CV_8UC1 || ref8.type() != CV_8UC1 || cur8.size() != ref8.size())
+    throw std::invalid_argument("dense flow needs two 8-bit images of one size");
+  impl_->calc(cur8, ref8, flow);
+}
+
+void toFlowImage(const cv::Mat& blurred, cv::Mat& out8)
+{
+  blurred.convertTo(out8, CV_8U, 255.0);
+}
+
+FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, const PinholeCamera& cam,
+                             const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out)
+{
+  FlowCounts n;
+  const int W = flow_in.cols, H = flow_in.rows;
+  n.pixels = W * H;
+  out.create(H, W, CV_32FC2);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Eigen::Vector3d t = T_ref_cur.translation();
+  if (!(t.norm() > 0.0))
+  {
+    out.setTo(cv::Scalar(nan, nan));
+    n.no_translation = n.pixels;
+    return n;
+  }
+  // K R and m = K t in this level's pixels: the reference pixel of a current pixel at inverse
+  // depth ρ is (K R x̄ + ρ m) / ((K R x̄)₃ + ρ m₃), x̄ = K⁻¹ (u, v, 1): on the line through the
+  // rotational position (ρ = 0) towards the epipole.
+  Eigen::Matrix3d K;
+  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
+  const Eigen::Matrix3d KRKinv = K * T_ref_cur.linear() * K.inverse();
+  const Eigen::Vector3d m = K * t;
+  cv::Mat rot(H, W, CV_32FC2), dir(H, W, CV_32FC2), J(H, W, CV_32F);  // per pixel: ρ = 0 position, ê, ∇I·ê
+  for (int v = 0; v < H; ++v)
+  {
+    const float* gxr = cur.gx.ptr<float>(v);
+    const float* gyr = cur.gy.ptr<float>(v);
+    cv::Vec2f* ro = rot.ptr<cv::Vec2f>(v);
+    cv::Vec2f* di = dir.ptr<cv::Vec2f>(v);
+    float* j = J.ptr<float>(v);
+    for (int u = 0; u < W; ++u)
+    {
+      const Eigen::Vector3d q = KRKinv * Eigen::Vector3d(u, v, 1.0);
+      const double px = q.x() / q.z(), py = q.y() / q.z();
+      double ex = (m.x() - px * m.z()) / q.z(), ey = (m.y() - py * m.z()) / q.z();
+      const double en = std::hypot(ex, ey);
+      ex = en > 0.0 ? ex / en : 0.0;
+      ey = en > 0.0 ? ey / en : 0.0;
+      ro[u] = cv::Vec2f(static_cast<float>(px), static_cast<float>(py));
+      di[u] = cv::Vec2f(static_cast<float>(ex), static_cast<float>(ey));
+      j[u] = static_cast<float>(gxr[u] * ex + gyr[u] * ey);
+    }
+  }
+  const cv::Mat& f = flow_in;
+  const double min_g = config.min_gradient, max_perp = config.max_epipolar_px;
+  for (int v = 0; v < H; ++v)
+  {
+    const cv::Vec2f* fr = f.ptr<cv::Vec2f>(v);
+    const cv::Vec2f* ro = rot.ptr<cv::Vec2f>(v);
+    const cv::Vec2f* di = dir.ptr<cv::Vec2f>(v);
+    const float* j = J.ptr<float>(v);
+    cv::Vec2f* o = out.ptr<cv::Vec2f>(v);
+    for (int u = 0; u < W; ++u)
+    {
+      o[u] = cv::Vec2f(nan, nan);
+      if (!(std::abs(j[u]) >= min_g))
+      {
+        ++n.textureless;  // also at the epipole itself: no direction to measure along
+        continue;
+      }
+      const double tx = u + fr[u][0] - ro[u][0], ty = v + fr[u][1] - ro[u][1];
+      if (!std::isfinite(tx) || !std::isfinite(ty) || std::abs(tx * di[u][1] - ty * di[u][0]) > max_perp)
+      {
+        ++n.off_epipolar;
+        continue;
+      }
+      o[u] = cv::Vec2f(static_cast<float>(tx), static_cast<float>(ty));
+      ++n.measured;
+    }
+  }
+  return n;
+}
+
+void flowToColour(const cv::Mat& flow, double max_px, cv::Mat& bgr)
+{
+  cv::Mat hsv(flow.size(), CV_8UC3);
+  for (int v = 0; v < flow.rows; ++v)
+  {
+    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
+    cv::Vec3b* h = hsv.ptr<cv::Vec3b>(v);
+    for (int u = 0; u < flow.cols; ++u)
+    {
+      const float x = f[u][0], y = f[u][1];
+      if (!std::isfinite(x) || !std::isfinite(y))
+      {
+        h[u] = cv::Vec3b(0, 0, 0);
+        continue;
+      }
+      const double angle = std::atan2(y, x) * 180.0 / CV_PI;  // (−180, 180]
+      const double mag = std::min(1.0, std::hypot(x, y) / max_px);
+      h[u] = cv::Vec3b(static_cast<uchar>((angle < 0 ? angle + 360.0 : angle) / 2.0), 255,
+                       static_cast<uchar>(std::lround(255.0 * mag)));
+    }
+  }
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+}
+}  // namespace hfr_egomotion

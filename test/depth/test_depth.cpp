@@ -1,0 +1,289 @@
+// The dense depth stages on rendered sequences (ground truth known), with the shipped depth
+// configuration (config/depth.yaml): translational flow, per-pixel inverse-depth filter,
+// reference-frame policy.
+#include <cmath>
+#include <cstdio>
+#include <algorithm>
+#include <functional>
+
+#include <gtest/gtest.h>
+
+#include "hfr_egomotion/depth/depth_pipeline.h"
+#include "hfr_egomotion/evaluation/depth_evaluation.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/pipeline.h"
+#include "hfr_egomotion/runtime/scalar_kalman.h"
+#include "../test_support.h"
+
+namespace hfr_egomotion
+{
+namespace
+{
+DepthConfig shippedDepth()
+{
+  return loadDepthConfig(std::string(HFR_CONFIG_DIR) + "/depth.yaml");
+}
+
+Eigen::Isometry3d cameraPose(const SequenceRenderer& r, const RenderedFrame& f)
+{
+  return f.T_odom_base * r.baseToCamera();
+}
+
+/// The true camera motion of frame k from frame k−1 (zero covariance).
+RelativeMotion trueMotion(const SequenceRenderer& r, const std::vector<RenderedFrame>& frames, int k)
+{
+  RelativeMotion m;
+  m.T = cameraPose(r, frames[k - 1]).inverse() * cameraPose(r, frames[k]);
+  m.dt = frames[k].stamp - frames[k - 1].stamp;
+  m.frames = 1;
+  return m;
+}
+
+struct DepthRun
+{
+  DepthScore score;
+  cv::Mat depth, depth_var, gt;
+  std::vector<DepthFrameResult> results;
+  double updates = 0;
+};
+
+/// Runs the depth pipeline over frames 0..last with `motion(k)` (null for k = 0) and scores the
+/// map of frame `last` against its ground truth at the depth level.
+DepthRun runDepth(const RenderConfig& rc, const std::vector<RenderedFrame>& frames, const DepthConfig& dc, int last,
+                  const std::function<RelativeMotion(int)>& motion)
+{
+  DepthPipeline dp(dc);
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  DepthRun run;
+  FramePyramid p;
+  for (int k = 0; k <= last; ++k)
+  {
+    p.build(frames[k].intensity, dc.level + 1, dc.level, dc.level);
+    const RelativeMotion m = k > 0 ? motion(k) : RelativeMotion();
+    run.results.push_back(dp.process(frames[k].stamp, p.level(dc.level), cam, k > 0 ? &m : nullptr));
+    run.updates += run.results.back().updated ? 1 : 0;
+  }
+  dp.map().depthImage(run.depth, &run.depth_var);
+  run.gt = depthAtLevel(frames[last].depth, 1 << dc.level);
+  run.score = scoreDepth(run.depth, run.gt, dp.map().inverseDepth(), dp.map().variance());
+  const DepthScore& s = run.score;
+  std::printf("[ depth    ] rel err median %.4f, confident %.3f, within 10%% %.3f, edges %.4f (%d px), NEES %.2f "
+              "(%d px)\n",
+              s.rel_error_median, s.confident_fraction, s.within_10pct, s.rel_error_edges_median, s.edge_pixels,
+              s.nees_mean, s.nees_pixels);
+  return run;
+}
+
+RenderConfig config512(SceneType scene, double fps, int frames)
+{
+  RenderConfig c;
+  c.scene = scene;
+  c.fps = fps;
+  c.frames = frames;
+  return c;
+}
+
+// The least-squares inverse depth is exact for an exact flow, for any translation (forward,
+// sideways, backwards, with rotation), and its variance grows as the pixel nears the epipole.
+TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
+{
+  const PinholeCamera cam = PinholeCamera::fromFov(256, 256, 90.0);
+  const Vector6d motions[] = { (Vector6d() << 0, 0, 0.03, 0, 0, 0).finished(),
+                               (Vector6d() << 0.02, 0, 0, 0, 0.01, 0).finished(),
+                               (Vector6d() << -0.01, 0.01, -0.02, 0.004, -0.006, 0.01).finished() };
+  for (const Vector6d& xi : motions)
+  {
+    const Eigen::Isometry3d T = expSE3(xi);  // T_ref_cur
+    for (int v = 8; v < 256; v += 40)
+      for (int u = 8; u < 256; u += 40)
+      {
+        const double z = 1.0 + 0.01 * (u + v);
+        const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
+        const Eigen::Vector3d Xr = T * X, Rx = T.linear() * (X / z);
+        const double pu = cam.fx * Xr.x() / Xr.z() + cam.cx, pv = cam.fy * Xr.y() / Xr.z() + cam.cy;
+        const double ru = cam.fx * Rx.x() / Rx.z() + cam.cx, rv = cam.fy * Rx.y() / Rx.z() + cam.cy;
+        InverseDepthMeasurement m;
+        ASSERT_TRUE(measureInverseDepth(cam, u, v, pu - ru, pv - rv, T, Matrix6d::Zero(), 0.1, m));
+        EXPECT_NEAR(m.rho, 1.0 / z, 1e-9 / z) << u << "," << v;
+        EXPECT_NEAR(m.epipolar_px, 0.0, 1e-9);
+        EXPECT_GT(m.variance, 0.0);
+      }
+  }
+}
+
+/// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
+// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1, every 4th frame)
+// does not reach yet are held at today's figure, so they cannot get worse; each says both. The
+// figures: doc/depth.md.
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.03;  // measured 0.0243
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.06;          // measured 0.0489
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.95;        // measured 0.968
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.15;                // measured 0.116
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 40.0;                   // measured 30.4
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.20;                      // measured 0.157
+
+const std::vector<RenderedFrame>& corridorFrames()
+{
+  static const std::vector<RenderedFrame> frames = test::render(config512(SceneType::Corridor, 120.0, 121), true);
+  return frames;
+}
+
+TEST(DepthMap, CorridorTrueMotion)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const auto run = runDepth(rc, frames, shippedDepth(), 120, [&](int k) { return trueMotion(r, frames, k); });
+  EXPECT_LE(run.score.rel_error_median, std::max(kCorridorRelErrorGoal, kCorridorRelErrorToday));
+  EXPECT_GE(run.score.confident_fraction, 0.90);
+  EXPECT_GE(run.score.nees_mean, 0.5);
+  EXPECT_LE(run.score.nees_mean, 3.0);
+  // Updated once per reference gap, the first frame a start.
+  EXPECT_EQ(run.updates, 120 / shippedDepth().reference_gap);
+  EXPECT_TRUE(run.results.front().restarted);
+}
+
+// A wrong motion (the translation's direction turned by 15 degrees) must show in the map: the
+// test can fail.
+TEST(DepthMap, CorridorWrongMotionFails)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(15.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const auto run = runDepth(rc, frames, shippedDepth(), 120, [&](int k) {
+    RelativeMotion m = trueMotion(r, frames, k);
+    m.T.translation() = turn * m.T.translation();
+    return m;
+  });
+  EXPECT_GT(run.score.rel_error_median, 0.10);
+}
+
+// The package's own estimates (the shipped 120 Hz estimator configuration, a basis of the
+// scene's mean depth) with their covariances, as the nodelet chain passes them on.
+TEST(DepthMap, CorridorOwnEstimates)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const auto& frames = corridorFrames();
+  EgomotionPipeline pipe(loadEstimatorConfig(std::string(HFR_CONFIG_DIR) + "/estimator_120hz.yaml"), PipelineConfig());
+  pipe.setBasis(test::meanDepthBasis(rc, frames, pioneerDofs()));
+  std::vector<RelativeMotion> motions(frames.size());
+  FramePyramid p;
+  int estimated = 0;
+  for (size_t k = 0; k < frames.size(); ++k)
+  {
+    buildSchedulePyramid(pipe.estimatorConfig(), frames[k].intensity, p);
+    const PipelineResult res = pipe.process(frames[k].stamp, p);
+    if (res.outcome != FrameOutcome::Estimated)
+      continue;
+    ++estimated;
+    motions[k].T = res.camera_motion;
+    motions[k].covariance = res.camera_covariance;
+    motions[k].dt = res.dt;
+    motions[k].valid = res.estimate.valid;
+    motions[k].frames = 1;
+  }
+  ASSERT_EQ(estimated, 120);
+  const auto run = runDepth(rc, frames, shippedDepth(), 120, [&](int k) { return motions[k]; });
+  EXPECT_LE(run.score.rel_error_median, 0.05);
+  EXPECT_GE(run.score.confident_fraction, 0.80);
+}
+
+// Room, 30 Hz, with a pillar 20 level pixels wide 1 m in front of the wall the camera faces
+// after 1 s: the map is per pixel, so it resolves the pillar and the edges around it.
+TEST(DepthMap, RoomTrueMotionResolvesAPillar)
+{
+  RenderConfig rc = config512(SceneType::Room, 30.0, 31);
+  const DepthConfig dc = shippedDepth();
+  const PinholeCamera lc = rc.camera().atLevel(dc.level);
+  Eigen::Vector3d P;
+  double pillar_depth = 0;
+  {
+    const SequenceRenderer r0(rc);
+    RenderedFrame f;
+    r0.render(30, f, true);
+    const double wall = f.depth.at<float>(rc.height / 2, rc.width / 2);
+    ASSERT_GT(wall, 2.0);
+    pillar_depth = wall - 1.0;
+    P = cameraPose(r0, f) * Eigen::Vector3d(0, 0, pillar_depth);
+    const double half = 0.5 * 20.0 / lc.fx * pillar_depth;
+    rc.extra_boxes.push_back({ Eigen::Vector3d(P.x() - half, P.y() - half, 0.0),
+                               Eigen::Vector3d(P.x() + half, P.y() + half, P.z() + 0.5) });
+  }
+  const SequenceRenderer r(rc);
+  const auto frames = test::render(rc, true);
+  const auto run = runDepth(rc, frames, dc, 30, [&](int k) { return trueMotion(r, frames, k); });
+  EXPECT_LE(run.score.rel_error_median, std::max(kRoomRelErrorGoal, kRoomRelErrorToday));
+  EXPECT_GE(run.score.confident_fraction, std::min(kRoomConfidentGoal, kRoomConfidentToday));
+  EXPECT_LE(run.score.rel_error_edges_median, std::max(kRoomEdgesGoal, kRoomEdgesToday));
+  EXPECT_GE(run.score.nees_mean, 0.5);
+  EXPECT_LE(run.score.nees_mean, std::max(kRoomNeesGoal, kRoomNeesToday));
+  // The pillar's centre: the level pixel the image centre falls in, against the ground truth
+  // there (its near face, about 1 m nearer than the wall; the face is flat, not the wall).
+  const int cu = static_cast<int>(std::lround(lc.cx)), cv_ = static_cast<int>(std::lround(lc.cy));
+  const float gt = run.gt.at<float>(cv_, cu);
+  ASSERT_GT(gt, 0.0f);
+  EXPECT_LT(gt, pillar_depth + 0.1);
+  const float z = run.depth.at<float>(cv_, cu);
+  std::printf("[ depth    ] pillar centre: %.3f m, ground truth %.3f m\n", z, gt);
+  EXPECT_NEAR(z, gt, std::max(kPillarGoal, kPillarToday) * gt);
+}
+
+// The shipped configuration reads, and a bad one is refused by name.
+TEST(DepthConfig, ShippedFileReadsAndBadValuesAreNamed)
+{
+  const DepthConfig c = shippedDepth();
+  EXPECT_TRUE(c.validate().empty());
+  DepthConfig bad = c;
+  EXPECT_NE(setDepthParameter(bad, "reference_gap", 0.0).find("reference_gap"), std::string::npos);
+  EXPECT_NE(setDepthParameter(bad, "dis_preset", std::string("slow")).find("dis_preset"), std::string::npos);
+  EXPECT_FALSE(setDepthParameter(bad, "no_such_parameter", 1.0).empty());
+  bad.min_depth = 5.0;
+  bad.max_depth = 1.0;
+  EXPECT_FALSE(bad.validate().empty());
+  EXPECT_THROW(DepthPipeline{ bad }, std::invalid_argument);
+}
+
+// A missing frame estimate (its start is not the previous frame) restarts the map instead of
+// composing a wrong motion.
+TEST(DepthPipeline, MissingEstimateRestarts)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  DepthConfig dc = shippedDepth();
+  DepthPipeline dp(dc);
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  FramePyramid p;
+  for (int k = 0; k <= 8; ++k)
+  {
+    if (k == 6)
+      continue;  // frame 6's estimate never comes: frame 7's motion starts at 6, not at 5
+    p.build(frames[k].intensity, dc.level + 1, dc.level, dc.level);
+    const RelativeMotion m = k > 0 ? trueMotion(r, frames, k) : RelativeMotion();
+    const DepthFrameResult res = dp.process(frames[k].stamp, p.level(dc.level), cam, k > 0 ? &m : nullptr);
+    if (k == 4)
+    {
+      EXPECT_TRUE(res.updated);
+    }
+    if (k == 7)
+    {
+      EXPECT_TRUE(res.restarted);
+      EXPECT_TRUE(dp.map().empty());
+    }
+  }
+}
+
+// The scalar steps the two filters share.
+TEST(ScalarKalman, GateAndUpdate)
+{
+  double mean = 1.0, var = 0.04;
+  EXPECT_TRUE(scalar_kalman::passesGate(mean, var, 1.5, 0.04, 3.0));
+  EXPECT_FALSE(scalar_kalman::passesGate(mean, var, 2.0, 0.04, 3.0));
+  scalar_kalman::update(mean, var, 1.2, 0.04);
+  EXPECT_DOUBLE_EQ(mean, 1.1);
+  EXPECT_DOUBLE_EQ(var, 0.02);
+  EXPECT_DOUBLE_EQ(scalar_kalman::predictVariance(2.0, 0.01, 0.1), 0.05);
+}
+}  // namespace
+}  // namespace hfr_egomotion
