@@ -17,6 +17,7 @@ find_package(catkin REQUIRED COMPONENTS
   dynamic_reconfigure
   geometry_msgs
   image_transport
+  message_filters
   message_generation
   nav_msgs
   nodelet
@@ -45,9 +46,10 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES
     ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
-    ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
+    ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_replay_nodelets
   CATKIN_DEPENDS
-    cv_bridge diagnostic_updater dynamic_reconfigure geometry_msgs image_transport message_runtime nav_msgs nodelet
+    cv_bridge diagnostic_updater dynamic_reconfigure geometry_msgs image_transport message_filters message_runtime
+    nav_msgs nodelet
     pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs tf2_msgs tf2_ros
   DEPENDS EIGEN3 OpenCV
 )
@@ -125,6 +127,20 @@ target_include_directories(${PROJECT_NAME}_nodelets SYSTEM PRIVATE ${catkin_INCL
 target_link_libraries(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_runtime ${catkin_LIBRARIES})
 add_dependencies(${PROJECT_NAME}_nodelets ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg)
 
+# The depth stages' nodelets in a library of their own (they link the depth library, OpenCV's
+# video module and PCL; the egomotion chain's library links none of them). PCL (through pcl_ros)
+# is included by depth_map_nodelet.cpp alone: its headers are slow to compile.
+find_package(pcl_ros REQUIRED)
+find_package(pcl_conversions REQUIRED)
+add_library(${PROJECT_NAME}_depth_nodelets src/ros/depth_map_nodelet.cpp src/ros/depth_parameters.cpp
+  src/ros/translational_flow_nodelet.cpp)
+add_dependencies(${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_generate_messages_cpp)
+target_include_directories(${PROJECT_NAME}_depth_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+set_source_files_properties(src/ros/depth_map_nodelet.cpp PROPERTIES INCLUDE_DIRECTORIES
+  "${pcl_ros_INCLUDE_DIRS};${pcl_conversions_INCLUDE_DIRS}")
+target_link_libraries(${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES}
+  ${pcl_ros_LIBRARIES})
+
 add_library(${PROJECT_NAME}_replay_nodelets src/ros/bag_camera_nodelet.cpp)
 target_include_directories(${PROJECT_NAME}_replay_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(${PROJECT_NAME}_replay_nodelets ${catkin_LIBRARIES})
@@ -160,14 +176,14 @@ target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
 add_executable(parameter_table src/tools/parameter_table.cpp)
 target_include_directories(parameter_table SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(parameter_table ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
+target_link_libraries(parameter_table ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
 
 add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
 
 install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
     ${PROJECT_NAME}_depth
-    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_replay_nodelets
+    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_replay_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
@@ -240,4 +256,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_input.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_input_30hz.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_params.test DEPENDENCIES egomotion_node ${PROJECT_NAME}_nodelets)
+  add_rostest(test/depth_chain.test DEPENDENCIES render_sequence ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets)
 endif()

@@ -7,6 +7,14 @@
     <description>Spatio-temporal gradients to egomotion: twist, odometry, tf and path of base_link.</description>
   </class>
 </library>
+<library path="lib/libhfr_egomotion_depth_nodelets">
+  <class name="hfr_egomotion/TranslationalFlowNodelet" type="hfr_egomotion::TranslationalFlowNodelet" base_class_type="nodelet::Nodelet">
+    <description>Gradients and the egomotion's camera motion to the translational flow against a reference frame (dense flow minus rotational flow).</description>
+  </class>
+  <class name="hfr_egomotion/DepthMapNodelet" type="hfr_egomotion::DepthMapNodelet" base_class_type="nodelet::Nodelet">
+    <description>Translational flow to a per-pixel inverse-depth Kalman map: depth image, variance, camera_info and a PCL cloud.</description>
+  </class>
+</library>
 <library path="lib/libhfr_egomotion_replay_nodelets">
   <class name="hfr_egomotion/BagCameraNodelet" type="hfr_egomotion::BagCameraNodelet" base_class_type="nodelet::Nodelet">
     <description>A camera from a bag inside the manager: its image and camera_info at their recorded spacing, zero-copy to the chain (replays and the demo's CPU figure).</description>

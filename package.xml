@@ -24,8 +24,11 @@
   <depend>geometry_msgs</depend>
   <depend>image_transport</depend>
   <depend>libopencv-dev</depend>
+  <depend>message_filters</depend>
   <depend>nav_msgs</depend>
   <depend>nodelet</depend>
+  <depend>pcl_conversions</depend>
+  <depend>pcl_ros</depend>
   <depend>pluginlib</depend>
   <depend>rosbag</depend>
   <depend>roscpp</depend>

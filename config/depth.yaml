@@ -1,11 +1,17 @@
 %YAML:1.0
 # The shipped depth configuration: the one scripts/demo, the tests and the CPU figure use.
 # DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera), measured against
-# the frame 4 estimates back (120 Hz: about 1 px of translational flow per frame pair, 4 px
-# over the gap). Every parameter: doc/ros_api.md (DepthMapNodelet, TranslationalFlowNodelet).
+# the frame 4 estimates back (120 Hz: about 0.5 px of translational flow per frame pair at
+# level 1, 2 px over the gap). Every parameter: doc/ros_api.md (DepthMapNodelet).
+# [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1
+# one of dis, tvl1: dense flow: dis (OpenCV DIS, real time) or tvl1 (TV-L1, about a second a frame: offline)
 flow_method: "dis"
+# one of ultrafast, fast, medium: DIS preset (speed against accuracy)
 dis_preset: "fast"
+# [-1, 6]: DIS finest scale (0: flow at every pixel of the level; -1: the preset's)
 dis_finest_scale: 1
+# 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
 min_gradient: 0.002
+# frames; [1, 60]: frames between the reference frame and the current one; the map is updated once per gap, against the frame that many estimates back
 reference_gap: 4

@@ -9,6 +9,8 @@
   <arg name="rectify" default="false" doc="undistort with camera_info's D, R, P before the gradients (distorted lenses)"/>
   <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml, config/pioneer.yaml (120 Hz sets) or config/6dof_30hz.yaml (a 30 Hz hand-held camera)"/>
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
+  <arg name="depth" default="false" doc="also run the depth stages (TranslationalFlowNodelet, DepthMapNodelet): depth/image, depth/points"/>
+  <arg name="depth_config" default="$(find hfr_egomotion)/config/depth.yaml" doc="the depth stages' parameter file"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
   <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
   <arg name="standalone" default="false" doc="run the same classes as two separate nodes instead of nodelets"/>
@@ -30,6 +32,14 @@
     <node pkg="nodelet" type="nodelet" name="egomotion" args="load hfr_egomotion/EgomotionNodelet $(arg mgr)" output="screen">
       <param name="basis_file" value="$(arg basis_file)"/>
       <param name="debug_pointers" value="$(arg debug_pointers)"/>
+    </node>
+  </group>
+  <group if="$(eval depth and not standalone)">
+    <node pkg="nodelet" type="nodelet" name="translational_flow" args="load hfr_egomotion/TranslationalFlowNodelet $(arg mgr)" output="screen">
+      <param name="depth_config" value="$(arg depth_config)"/>
+    </node>
+    <node pkg="nodelet" type="nodelet" name="depth" args="load hfr_egomotion/DepthMapNodelet $(arg mgr)" output="screen">
+      <param name="depth_config" value="$(arg depth_config)"/>
     </node>
   </group>
   <group if="$(arg standalone)">

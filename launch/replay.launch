@@ -7,6 +7,7 @@
   <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml"/>
   <arg name="basis_file" default=""/>
   <arg name="rviz" default="false"/>
+  <arg name="depth" default="false" doc="also run the depth stages"/>
 
   <param name="use_sim_time" value="true"/>
   <include file="$(find hfr_egomotion)/launch/egomotion.launch">
@@ -14,6 +15,7 @@
     <arg name="config" value="$(arg config)"/>
     <arg name="basis_file" value="$(arg basis_file)"/>
     <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="depth" value="$(arg depth)"/>
   </include>
   <!-- A short delay lets the chain subscribe before the first frame. -->
   <node pkg="rosbag" type="play" name="player" args="--clock -d 2 -r $(arg rate) $(arg bag)" required="true"/>

@@ -29,6 +29,8 @@ HFR_PACKAGES=(
   libcv-bridge-dev libimage-transport-dev  # camera images in and out
   libtf2-ros-dev                           # base-to-camera transform, odom -> base_link
   libdiagnostic-updater-dev                # diagnostics of every nodelet
+  libmessage-filters-dev                   # exact-time pairs of the depth nodelets' inputs
+  libpcl-ros-dev libpcl-conversions-dev libpcl-dev  # the depth nodelet's PCL cloud (pcl_ros)
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure  # reconfigure while running
   python3-std-srvs python3-diagnostic-msgs # Python test nodes
   libeigen3-dev                        # linear algebra in the core

@@ -99,10 +99,11 @@ def main():
         path = os.path.join(config_dir, name)
         text = open(path).read()
         problems = []
-        if text.startswith("%YAML:1.0"):  # an estimator file, read by OpenCV's FileStorage
+        if text.startswith("%YAML:1.0"):  # an estimator or depth file, read by OpenCV's FileStorage
+            table = tables["depth_file" if name.startswith("depth") else "estimator_file"]
             data = yaml.safe_load(text.split("\n", 1)[1])
-            problems = problems_of(data, tables["estimator_file"], numeric_bools=True)
-            new_text, bad = comments(text, lambda section: tables["estimator_file"], write, above=True)
+            problems = problems_of(data, table, numeric_bools=True)
+            new_text, bad = comments(text, lambda section: table, write, above=True)
         else:  # a ROS parameter file: one section per nodelet of launch/egomotion.launch
             data = yaml.safe_load(text)
             for section, values in data.items():

@@ -25,7 +25,7 @@ check() {
   files="$(find "$root/src/$layer" "$root/include/hfr_egomotion/$layer" -type f 2>/dev/null)"
   [ -n "$files" ] || { echo "no files in layer $layer"; return 1; }
   # shellcheck disable=SC2086
-  if grep -Hn '#include "hfr_egomotion/\(runtime\|data\|learning\|evaluation\|ros\)/' $files |
+  if grep -Hn '#include "hfr_egomotion/\(runtime\|data\|learning\|evaluation\|depth\|ros\)/' $files |
       grep -vE "hfr_egomotion/($allowed)/"; then
     echo "layer $layer includes a header of a layer it must not depend on (above)"
     return 1
@@ -38,7 +38,8 @@ status=0
   check data || status=1
   check learning data || status=1
   check evaluation || status=1
-  check ros || status=1
+  check depth || status=1
+  check ros depth || status=1
   # The runtime: no ROS, no message headers, OpenCV core and imgproc only.
   if grep -rHn '#include <\(ros\|sensor_msgs\|geometry_msgs\|nav_msgs\|std_msgs\)/\|#include "hfr_egomotion/[A-Z]' \
       "$root/src/runtime" "$root/include/hfr_egomotion/runtime"; then

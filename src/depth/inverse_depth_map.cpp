@@ -13,37 +13,35 @@ namespace
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 }
 
-bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double flow_x, double flow_y,
-                         const Eigen::Isometry3d& T_ref_cur, const Matrix6d& covariance, double sigma_flow_px,
-                         InverseDepthMeasurement& out)
+namespace
+{
+/// measureInverseDepth with R x̄ given (`Rx`, the current pixel's direction in the reference
+/// camera) and m = K t: the per-pixel loop computes both incrementally.
+inline bool measureFromDirection(const PinholeCamera& cam, const Eigen::Vector3d& Rx, const Eigen::Vector3d& t,
+                                 const Eigen::Vector3d& m, double flow_x, double flow_y, const Matrix6d& covariance,
+                                 double sigma_flow_px, InverseDepthMeasurement& out)
 {
   // The reference pixel of a current pixel at inverse depth ρ is p = (q + ρ m) / (q₃ + ρ m₃),
   // q = K R x̄, m = K t: p (q₃ + ρ m₃) = q + ρ m is linear in ρ, a ρ = b per image axis, solved by
   // least squares (the projection of the flow on the direction the translation predicts).
-  const Eigen::Matrix3d& R = T_ref_cur.linear();
-  const Eigen::Vector3d& t = T_ref_cur.translation();
-  const Eigen::Vector3d xbar((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-  const Eigen::Vector3d Rx = R * xbar;
-  const Eigen::Vector3d q(cam.fx * Rx.x() + cam.cx * Rx.z(), cam.fy * Rx.y() + cam.cy * Rx.z(), Rx.z());
-  const Eigen::Vector3d m(cam.fx * t.x() + cam.cx * t.z(), cam.fy * t.y() + cam.cy * t.z(), t.z());
-  if (!(q.z() > 0.0))
+  if (!(Rx.z() > 0.0))
     return false;  // the direction points behind the reference camera
-  const double px = q.x() / q.z() + flow_x, py = q.y() / q.z() + flow_y;  // observed reference pixel
+  const double q1 = cam.fx * Rx.x() + cam.cx * Rx.z(), q2 = cam.fy * Rx.y() + cam.cy * Rx.z(), q3 = Rx.z();
+  const double iq3 = 1.0 / q3;
+  const double px = q1 * iq3 + flow_x, py = q2 * iq3 + flow_y;  // observed reference pixel
   const double ax = m.x() - px * m.z(), ay = m.y() - py * m.z();
-  const double bx = px * q.z() - q.x(), by = py * q.z() - q.y();
+  const double bx = px * q3 - q1, by = py * q3 - q2;
   const double aa = ax * ax + ay * ay;
   if (!(aa > 0.0))
     return false;
   const double rho = (ax * bx + ay * by) / aa;
-  const double s = q.z() + rho * m.z();  // Z_ref / Z_cur
-  if (!(s > 0.0) || !(rho > 0.0))
-  {
-    out.rho = rho;
-    return false;
-  }
-  // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
-  const double jx = ax / s, jy = ay / s, jj = jx * jx + jy * jy;
   out.rho = rho;
+  const double s = q3 + rho * m.z();  // Z_ref / Z_cur
+  if (!(s > 0.0) || !(rho > 0.0))
+    return false;
+  // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
+  const double is = 1.0 / s;
+  const double jx = ax * is, jy = ay * is, jj = jx * jx + jy * jy;
   out.flow_variance = sigma_flow_px * sigma_flow_px / jj;
   out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) / std::sqrt(aa);
   // Motion: the point X_ref = R x̄ / ρ + t moves with a perturbation δ = (δv, δω) by
@@ -57,6 +55,29 @@ bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double fl
   g /= jj;
   out.variance = out.flow_variance + g.dot(covariance * g);
   return true;
+}
+
+Eigen::Vector3d pixelTimesK(const PinholeCamera& cam, const Eigen::Vector3d& t)
+{
+  return Eigen::Vector3d(cam.fx * t.x() + cam.cx * t.z(), cam.fy * t.y() + cam.cy * t.z(), t.z());
+}
+
+/// R K⁻¹: the direction of pixel (u, v) in the other camera is R K⁻¹ (u, v, 1).
+Eigen::Matrix3d rotationTimesKinv(const PinholeCamera& cam, const Eigen::Matrix3d& R)
+{
+  Eigen::Matrix3d Kinv;
+  Kinv << 1.0 / cam.fx, 0, -cam.cx / cam.fx, 0, 1.0 / cam.fy, -cam.cy / cam.fy, 0, 0, 1;
+  return R * Kinv;
+}
+}  // namespace
+
+bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double flow_x, double flow_y,
+                         const Eigen::Isometry3d& T_ref_cur, const Matrix6d& covariance, double sigma_flow_px,
+                         InverseDepthMeasurement& out)
+{
+  const Eigen::Vector3d Rx = rotationTimesKinv(cam, T_ref_cur.linear()) * Eigen::Vector3d(u, v, 1.0);
+  return measureFromDirection(cam, Rx, T_ref_cur.translation(), pixelTimesK(cam, T_ref_cur.translation()), flow_x,
+                              flow_y, covariance, sigma_flow_px, out);
 }
 
 InverseDepthMap::InverseDepthMap(DepthConfig config) : config_(std::move(config))
@@ -102,7 +123,7 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
   // Each pixel's point, seen from the current camera: ρ X_cur = R' x̄ + ρ t', splatted to its
   // nearest pixel; the nearest surface wins (z-buffer: the largest inverse depth).
   const Eigen::Isometry3d T = T_ref_cur.inverse();
-  const Eigen::Matrix3d& R = T.linear();
+  const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T.linear());
   const Eigen::Vector3d& t = T.translation();
   const double q = config_.process_noise;
   for (int v = 0; v < H; ++v)
@@ -114,24 +135,24 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
     {
       if (!(r[u] > 0.0f))
         continue;
-      const Eigen::Vector3d xbar((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-      const Eigen::Vector3d Rx = R * xbar;
+      const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
       const double Y3 = Rx.z() + r[u] * t.z();
       if (!(Y3 > 0.0))
         continue;
       const Eigen::Vector3d Y = Rx + static_cast<double>(r[u]) * t;
-      const long tu = std::lround(cam.fx * Y.x() / Y3 + cam.cx), tv = std::lround(cam.fy * Y.y() / Y3 + cam.cy);
-      if (tu < 0 || tv < 0 || tu >= W || tv >= H)
+      const double iY3 = 1.0 / Y3;
+      const double fu = cam.fx * Y.x() * iY3 + cam.cx + 0.5, fv = cam.fy * Y.y() * iY3 + cam.cy + 0.5;
+      if (!(fu >= 0.0 && fv >= 0.0 && fu < W && fv < H))
         continue;
-      const double rho = r[u] / Y3;
-      float& target = rho_next_.at<float>(static_cast<int>(tv), static_cast<int>(tu));
+      const int tu = static_cast<int>(fu), tv = static_cast<int>(fv);  // the nearest pixel
+      const double rho = r[u] * iY3;
+      float& target = rho_next_.at<float>(tv, tu);
       if (target >= rho)
         continue;
-      const double d = Rx.z() / (Y3 * Y3);  // dρ_cur / dρ_ref
+      const double d = Rx.z() * iY3 * iY3;  // dρ_cur / dρ_ref
       target = static_cast<float>(rho);
-      var_next_.at<float>(static_cast<int>(tv), static_cast<int>(tu)) =
-          static_cast<float>(scalar_kalman::predictVariance(rho, d * d * s[u], q));
-      misses_next_.at<uint8_t>(static_cast<int>(tv), static_cast<int>(tu)) = mi[u];
+      var_next_.at<float>(tv, tu) = static_cast<float>(scalar_kalman::predictVariance(rho, d * d * s[u], q));
+      misses_next_.at<uint8_t>(tv, tu) = mi[u];
     }
   }
   // Holes the splat leaves where the image expands: a pixel with two or more direct neighbours
@@ -191,6 +212,9 @@ DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& ca
   const double max_rel2 = config_.max_measurement_rel_std * config_.max_measurement_rel_std;
   const double conf2 = config_.confident_rel_std * config_.confident_rel_std;
   InverseDepthMeasurement z;
+  const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T_ref_cur.linear());
+  const Eigen::Vector3d& t = T_ref_cur.translation();
+  const Eigen::Vector3d m = pixelTimesK(cam, t);
   for (int v = 0; v < cam.height; ++v)
   {
     const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
@@ -202,7 +226,8 @@ DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& ca
       if (std::isfinite(f[u][0]) && std::isfinite(f[u][1]))
       {
         ++n.measurements;
-        if (!measureInverseDepth(cam, u, v, f[u][0], f[u][1], T_ref_cur, covariance, config_.flow_sigma_px, z) ||
+        const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
+        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, config_.flow_sigma_px, z) ||
             z.rho < rho_min || z.rho > rho_max || !std::isfinite(z.variance))
           ++n.out_of_range;
         else if (z.variance > max_rel2 * z.rho * z.rho)

@@ -104,14 +104,18 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
     cv::Vec2f* ro = rot.ptr<cv::Vec2f>(v);
     cv::Vec2f* di = dir.ptr<cv::Vec2f>(v);
     float* j = J.ptr<float>(v);
-    for (int u = 0; u < W; ++u)
+    // q = K R K⁻¹ (u, v, 1) grows by the first column along the row.
+    Eigen::Vector3d q = KRKinv * Eigen::Vector3d(0.0, v, 1.0);
+    const Eigen::Vector3d dq = KRKinv.col(0);
+    for (int u = 0; u < W; ++u, q += dq)
     {
-      const Eigen::Vector3d q = KRKinv * Eigen::Vector3d(u, v, 1.0);
-      const double px = q.x() / q.z(), py = q.y() / q.z();
-      double ex = (m.x() - px * m.z()) / q.z(), ey = (m.y() - py * m.z()) / q.z();
-      const double en = std::hypot(ex, ey);
-      ex = en > 0.0 ? ex / en : 0.0;
-      ey = en > 0.0 ? ey / en : 0.0;
+      const double iz = 1.0 / q.z();
+      const double px = q.x() * iz, py = q.y() * iz;
+      double ex = (m.x() - px * m.z()) * iz, ey = (m.y() - py * m.z()) * iz;
+      const double en2 = ex * ex + ey * ey;
+      const double ien = en2 > 0.0 ? 1.0 / std::sqrt(en2) : 0.0;
+      ex *= ien;
+      ey *= ien;
       ro[u] = cv::Vec2f(static_cast<float>(px), static_cast<float>(py));
       di[u] = cv::Vec2f(static_cast<float>(ex), static_cast<float>(ey));
       j[u] = static_cast<float>(gxr[u] * ex + gyr[u] * ey);

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "hfr_egomotion/depth/depth_config.h"
 #include "hfr_egomotion/evaluation/evaluation.h"
 #include "hfr_egomotion/ros/parameter_tables.h"
 
@@ -12,9 +13,11 @@ using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: parameter_table [--markdown egomotion|gradients|estimator_file]
+const char* const kUsage = R"(usage: parameter_table [--markdown TABLE]
+  TABLE: egomotion, gradients, translational_flow, depth, estimator_file or depth_file
   without options: every table as JSON {"egomotion": {NAME: {...}}, "gradients": ...,
-  "estimator_file": ...} (estimator_file: the keys of config/estimator_*.yaml)
+  "estimator_file": ..., "depth_file": ...} (estimator_file: the keys of
+  config/estimator_*.yaml; depth_file: those of config/depth.yaml)
 )";
 
 JsonObject json(const std::vector<ParameterSpec>& table)
@@ -68,16 +71,26 @@ int main(int argc, char** argv)
         markdown(egomotionNodeletParameters());
       else if (which == "gradients")
         markdown(gradientNodeletParameters());
+      else if (which == "translational_flow")
+        markdown(translationalFlowNodeletParameters());
+      else if (which == "depth")
+        markdown(depthMapNodeletParameters());
       else if (which == "estimator_file")
         markdown(file);
+      else if (which == "depth_file")
+        markdown(depthParameters());
       else
-        throw std::invalid_argument("--markdown takes egomotion, gradients or estimator_file");
+        throw std::invalid_argument("--markdown takes egomotion, gradients, translational_flow, depth, estimator_file "
+                                    "or depth_file");
       return 0;
     }
     JsonObject root;
     root.set("egomotion", json(egomotionNodeletParameters()))
         .set("gradients", json(gradientNodeletParameters()))
-        .set("estimator_file", json(file));
+        .set("translational_flow", json(translationalFlowNodeletParameters()))
+        .set("depth", json(depthMapNodeletParameters()))
+        .set("estimator_file", json(file))
+        .set("depth_file", json(depthParameters()));
     root.write(std::cout);
     std::cout << "\n";
     return 0;

@@ -13,4 +13,9 @@ namespace hfr_egomotion
 const std::vector<ParameterSpec>& egomotionNodeletParameters();
 /// Every parameter of hfr_egomotion/GradientNodelet.
 const std::vector<ParameterSpec>& gradientNodeletParameters();
+/// Every parameter of hfr_egomotion/TranslationalFlowNodelet and hfr_egomotion/DepthMapNodelet
+/// (the depth stages' table, depth_config.h, and their own); defined in
+/// libhfr_egomotion_depth_nodelets, which links the depth library.
+const std::vector<ParameterSpec>& translationalFlowNodeletParameters();
+const std::vector<ParameterSpec>& depthMapNodeletParameters();
 }  // namespace hfr_egomotion

@@ -1,0 +1,237 @@
+// hfr_egomotion/DepthMapNodelet: translational flow + its reference motion + the level's
+// camera_info (exact-time triples from TranslationalFlowNodelet) to the per-pixel inverse-depth
+// map: depth/image (32FC1 m, NaN unknown, REP 118), depth/variance (32FC1 m²), depth/camera_info,
+// and the confident pixels as a PCL cloud on depth/points (lazy), optionally voxel-filtered.
+// The only translation unit of the package that includes PCL.
+//
+// Threading: the synchronizer's callbacks and the diagnostics timer arrive on the nodelet's
+// single-threaded queue, so state needs no lock.
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/time_synchronizer.h>
+#include <nodelet/nodelet.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_types.h>
+#include <pcl_ros/point_cloud.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/image_encodings.h>
+
+#include "depth_common.h"
+#include "hfr_egomotion/depth/inverse_depth_map.h"
+#include "ros_common.h"
+
+namespace hfr_egomotion
+{
+using Cloud = pcl::PointCloud<pcl::PointXYZI>;
+
+class DepthMapRos
+{
+public:
+  DepthMapRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), drops_("depth")
+  {
+    const auto& T = depthMapNodeletParameters();
+    config_ = readDepthConfig(pnh_, T, "depth");
+    readChecked(pnh_, T, "expected_min_rate", min_freq_);
+    readChecked(pnh_, T, "expected_max_rate", max_freq_);
+    readChecked(pnh_, T, "voxel_leaf_size", voxel_leaf_);
+    if (!(max_freq_ >= min_freq_))
+      throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
+    map_.reset(new InverseDepthMap(config_));
+    diag_.setHardwareID("none");
+    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "depth"));
+    diag_.add("depth", this, &DepthMapRos::diagnose);
+    depth_pub_ = nh_.advertise<sensor_msgs::Image>("depth/image", 5);
+    var_pub_ = nh_.advertise<sensor_msgs::Image>("depth/variance", 5);
+    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>("depth/camera_info", 5);
+    cloud_pub_ = nh_.advertise<Cloud>("depth/points", 2);
+    if (voxel_leaf_ > 0.0)
+      filtered_pub_ = nh_.advertise<Cloud>("depth/points_filtered", 2);
+    flow_sub_.subscribe(nh_, "flow/translational", 10);
+    motion_sub_.subscribe(nh_, "flow/translational/motion", 10);
+    info_sub_.subscribe(nh_, "flow/camera_info", 10);
+    sync_.reset(new Sync(flow_sub_, motion_sub_, info_sub_, 10));
+    sync_->registerCallback(&DepthMapRos::onTriple, this);
+    diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+  }
+
+private:
+  using Sync = message_filters::TimeSynchronizer<sensor_msgs::Image, CameraMotion, sensor_msgs::CameraInfo>;
+
+  void onTriple(const sensor_msgs::Image::ConstPtr& flow, const CameraMotion::ConstPtr& m,
+                const sensor_msgs::CameraInfo::ConstPtr& info)
+  {
+    rates_->in.tick();
+    if (flow->encoding != sensor_msgs::image_encodings::TYPE_32FC2 || flow->width != info->width ||
+        flow->height != info->height || flow->step != flow->width * 8 ||
+        flow->data.size() != static_cast<size_t>(flow->step) * flow->height || !(info->K[0] > 0.0) ||
+        !(info->K[4] > 0.0))
+    {
+      drops_.drop("invalid input", "translational flow must be 32FC2 of camera_info's size, with its intrinsics");
+      return;
+    }
+    PinholeCamera cam;
+    cam.width = static_cast<int>(info->width);
+    cam.height = static_cast<int>(info->height);
+    cam.fx = info->K[0];
+    cam.fy = info->K[4];
+    cam.cx = info->K[2];
+    cam.cy = info->K[5];
+    const cv::Mat f(cam.height, cam.width, CV_32FC2, const_cast<uint8_t*>(flow->data.data()));
+    const RelativeMotion motion = fromMessage(*m);
+    try
+    {
+      // The flow's reference must be the frame the map is in; else the map starts again.
+      const double ref = flow->header.stamp.toSec() - motion.dt;
+      if (have_map_ && std::abs(ref - map_stamp_) > 1e-6)
+      {
+        ++resets_;
+        map_->reset();
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      if (motion.valid)
+        last_ = map_->update(f, cam, motion.T, motion.covariance);
+      else
+        map_->predict(cam, motion.T);
+      ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      ms_sum_ += ms_;
+      ++updates_;
+      have_map_ = true;
+      map_stamp_ = flow->header.stamp.toSec();
+      publish(*flow, *info, cam);
+    }
+    catch (const std::exception& e)
+    {
+      drops_.drop("internal error", e.what());
+      map_->reset();
+      have_map_ = false;
+    }
+  }
+
+  static sensor_msgs::ImagePtr floatImage(const std_msgs::Header& h, const cv::Mat& m)
+  {
+    sensor_msgs::ImagePtr out(new sensor_msgs::Image);
+    out->header = h;
+    out->encoding = sensor_msgs::image_encodings::TYPE_32FC1;
+    out->width = static_cast<uint32_t>(m.cols);
+    out->height = static_cast<uint32_t>(m.rows);
+    out->step = out->width * 4;
+    out->data.resize(static_cast<size_t>(out->step) * out->height);
+    cv::Mat view(m.rows, m.cols, CV_32F, out->data.data());
+    m.copyTo(view);
+    return out;
+  }
+
+  void publish(const sensor_msgs::Image& flow, const sensor_msgs::CameraInfo& info, const PinholeCamera& cam)
+  {
+    map_->depthImage(depth_, &depth_var_);
+    depth_pub_.publish(floatImage(flow.header, depth_));
+    var_pub_.publish(floatImage(flow.header, depth_var_));
+    sensor_msgs::CameraInfoPtr ci(new sensor_msgs::CameraInfo(info));
+    ci->header = flow.header;
+    info_pub_.publish(ci);
+    const bool want_filtered = voxel_leaf_ > 0.0 && filtered_pub_.getNumSubscribers() > 0;
+    if (cloud_pub_.getNumSubscribers() == 0 && !want_filtered)
+      return;
+    // ROS 1 publishes boost::shared_ptr (PCL 1.13's own Ptr is std::shared_ptr): a subscriber of
+    // this type in the same manager gets this very cloud, without serialisation.
+    boost::shared_ptr<Cloud> cloud = boost::make_shared<Cloud>();
+    pcl_conversions::toPCL(flow.header, cloud->header);
+    cloud->reserve(static_cast<size_t>(cam.width) * cam.height / 2);
+    for (int v = 0; v < cam.height; ++v)
+    {
+      const float* d = depth_.ptr<float>(v);
+      const float* dv = depth_var_.ptr<float>(v);
+      for (int u = 0; u < cam.width; ++u)
+      {
+        if (!std::isfinite(d[u]))
+          continue;
+        pcl::PointXYZI p;
+        p.z = d[u];
+        p.x = static_cast<float>((u - cam.cx) / cam.fx * d[u]);
+        p.y = static_cast<float>((v - cam.cy) / cam.fy * d[u]);
+        p.intensity = std::sqrt(dv[u]) / d[u];  // relative std of the depth
+        cloud->push_back(p);
+      }
+    }
+    cloud->width = static_cast<uint32_t>(cloud->size());
+    cloud->height = 1;
+    cloud->is_dense = true;
+    points_ = cloud->size();
+    if (want_filtered)
+    {
+      pcl::VoxelGrid<pcl::PointXYZI> grid;
+      grid.setInputCloud(Cloud::ConstPtr(new Cloud(*cloud)));
+      grid.setLeafSize(static_cast<float>(voxel_leaf_), static_cast<float>(voxel_leaf_), static_cast<float>(voxel_leaf_));
+      boost::shared_ptr<Cloud> filtered = boost::make_shared<Cloud>();
+      grid.filter(*filtered);
+      filtered->header = cloud->header;
+      filtered_pub_.publish(filtered);
+    }
+    if (cloud_pub_.getNumSubscribers() > 0)
+      cloud_pub_.publish(cloud);
+    rates_->out.tick();
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+  {
+    drops_.report(stat);
+    const double px = last_.pixels > 0 ? last_.pixels : 1;
+    stat.add("updates", updates_);
+    stat.add("resets", resets_);
+    stat.add("measured fraction", (last_.updated + last_.initialised + last_.restarted) / px);
+    stat.add("confident fraction", last_.confident / px);
+    stat.add("with depth fraction", last_.with_state / px);
+    stat.add("gated fraction", last_.gated / px);
+    stat.add("near focus of expansion fraction", last_.near_focus / px);
+    stat.add("cloud points", points_);
+    stat.add("ms per update (last)", ms_);
+    stat.add("ms per update (mean)", updates_ ? ms_sum_ / static_cast<double>(updates_) : 0.0);
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  DepthConfig config_;
+  double min_freq_ = 1.0, max_freq_ = 1000.0, voxel_leaf_ = 0.0;
+  std::unique_ptr<InverseDepthMap> map_;
+  bool have_map_ = false;
+  double map_stamp_ = 0.0;
+  cv::Mat depth_, depth_var_;
+  DepthCounts last_;
+  double ms_ = 0.0, ms_sum_ = 0.0;
+  uint64_t updates_ = 0, resets_ = 0, points_ = 0;
+  DropCounter drops_;
+  diagnostic_updater::Updater diag_;
+  std::unique_ptr<RateDiagnostics> rates_;
+  ros::Publisher depth_pub_, var_pub_, info_pub_, cloud_pub_, filtered_pub_;
+  message_filters::Subscriber<sensor_msgs::Image> flow_sub_;
+  message_filters::Subscriber<CameraMotion> motion_sub_;
+  message_filters::Subscriber<sensor_msgs::CameraInfo> info_sub_;
+  std::unique_ptr<Sync> sync_;
+  ros::SteadyTimer diag_timer_;
+};
+
+/// Translational flow to the depth map. Threading: single-threaded callback queue.
+class DepthMapNodelet : public nodelet::Nodelet
+{
+  void onInit() override
+  {
+    try
+    {
+      impl_.reset(new DepthMapRos(getNodeHandle(), getPrivateNodeHandle()));
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_FATAL_STREAM("DepthMapNodelet not started: " << e.what());
+    }
+  }
+  std::unique_ptr<DepthMapRos> impl_;
+};
+}  // namespace hfr_egomotion
+
+PLUGINLIB_EXPORT_CLASS(hfr_egomotion::DepthMapNodelet, nodelet::Nodelet)

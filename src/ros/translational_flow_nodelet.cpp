@@ -1,0 +1,190 @@
+// hfr_egomotion/TranslationalFlowNodelet: gradients + the egomotion's camera motion (exact-time
+// pairs) to the translational flow against a reference frame reference_gap estimates back.
+//
+// Threading: the synchronizer's callbacks and the diagnostics timer arrive on the nodelet's
+// single-threaded queue, so state needs no lock.
+#include <chrono>
+#include <memory>
+
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/time_synchronizer.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/image_encodings.h>
+
+#include "depth_common.h"
+#include "ros_common.h"
+
+namespace hfr_egomotion
+{
+class TranslationalFlowRos
+{
+public:
+  TranslationalFlowRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), drops_("translational flow")
+  {
+    const auto& T = translationalFlowNodeletParameters();
+    config_ = readDepthConfig(pnh_, T, "translational flow");
+    readChecked(pnh_, T, "expected_min_rate", min_freq_);
+    readChecked(pnh_, T, "expected_max_rate", max_freq_);
+    if (!(max_freq_ >= min_freq_))
+      throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
+    flow_.reset(new DenseFlow(config_));
+    diag_.setHardwareID("none");
+    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "translational flow"));
+    diag_.add("translational flow", this, &TranslationalFlowRos::diagnose);
+    flow_pub_ = nh_.advertise<sensor_msgs::Image>("flow/translational", 5);
+    colour_pub_ = nh_.advertise<sensor_msgs::Image>("flow/translational/image", 2);
+    motion_pub_ = nh_.advertise<CameraMotion>("flow/translational/motion", 5);
+    info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>("flow/camera_info", 5);
+    grad_sub_.subscribe(nh_, "gradients", 20);
+    motion_sub_.subscribe(nh_, "egomotion/camera_motion", 20);
+    sync_.reset(new message_filters::TimeSynchronizer<SpatioTemporalGradients, CameraMotion>(grad_sub_, motion_sub_, 20));
+    sync_->registerCallback(&TranslationalFlowRos::onPair, this);
+    diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+  }
+
+private:
+  void onPair(const SpatioTemporalGradients::ConstPtr& g, const CameraMotion::ConstPtr& m)
+  {
+    rates_->in.tick();
+    const int l = config_.level;
+    if (static_cast<int>(g->levels.size()) <= l)
+    {
+      drops_.drop("invalid input", "the gradient message has no pyramid level " + std::to_string(l) + " (~level)");
+      return;
+    }
+    const GradientLevel& lv = g->levels[static_cast<size_t>(l)];
+    const size_t n = static_cast<size_t>(lv.width) * lv.height;
+    if (n == 0 || lv.blurred.size() != n || lv.gx.size() != n || lv.gy.size() != n)
+    {
+      drops_.drop("invalid input", "pyramid level " + std::to_string(l) +
+                                       " carries no image and gradients (set the gradient nodelet's "
+                                       "~first_gradient_level to at most ~level)");
+      return;
+    }
+    PyramidLevel level;
+    const int W = static_cast<int>(lv.width), H = static_cast<int>(lv.height);
+    level.blurred = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.blurred.data()));
+    level.gx = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gx.data()));
+    level.gy = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gy.data()));
+    PinholeCamera cam;
+    cam.width = W;
+    cam.height = H;
+    cam.fx = lv.fx;
+    cam.fy = lv.fy;
+    cam.cx = lv.cx;
+    cam.cy = lv.cy;
+    try
+    {
+      toFlowImage(level.blurred, cur8_);
+      const double stamp = g->header.stamp.toSec();
+      if (g->frame_interval == 0.0 || !chain_.add(stamp, fromMessage(*m)) || chain_.reference().size() != cur8_.size())
+      {
+        if (chain_.started())
+          ++restarts_;
+        chain_.start(stamp, cur8_);
+        return;
+      }
+      if (!chain_.ready(config_.reference_gap))
+        return;
+      const auto t0 = std::chrono::steady_clock::now();
+      const RelativeMotion& motion = chain_.motion();
+      flow_->compute(cur8_, chain_.reference(), dense_);
+      sensor_msgs::ImagePtr out(new sensor_msgs::Image);
+      out->header = g->header;
+      out->encoding = sensor_msgs::image_encodings::TYPE_32FC2;
+      out->width = lv.width;
+      out->height = lv.height;
+      out->step = lv.width * 8;
+      out->data.resize(static_cast<size_t>(out->step) * lv.height);
+      cv::Mat trans(H, W, CV_32FC2, out->data.data());
+      last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans);
+      ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      ms_sum_ += ms_;
+      ++updates_;
+      CameraMotionPtr mm(new CameraMotion);
+      mm->header = g->header;
+      mm->dofs = m->dofs;
+      toMessage(motion, *mm);
+      info_pub_.publish(levelCameraInfo(g->header, cam));
+      motion_pub_.publish(mm);
+      if (colour_pub_.getNumSubscribers() > 0)
+      {
+        sensor_msgs::ImagePtr c(new sensor_msgs::Image);
+        cv::Mat bgr;
+        flowToColour(trans, 4.0, bgr);
+        c->header = g->header;
+        c->encoding = sensor_msgs::image_encodings::BGR8;
+        c->width = lv.width;
+        c->height = lv.height;
+        c->step = lv.width * 3;
+        c->data.assign(bgr.data, bgr.data + bgr.total() * 3);
+        colour_pub_.publish(c);
+      }
+      flow_pub_.publish(out);
+      rates_->out.tick();
+      chain_.start(stamp, cur8_);
+    }
+    catch (const std::exception& e)
+    {
+      drops_.drop("internal error", e.what());
+      chain_.clear();
+    }
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
+  {
+    drops_.report(stat);
+    const double px = last_.pixels > 0 ? last_.pixels : 1;
+    stat.add("updates", updates_);
+    stat.add("restarts", restarts_);
+    stat.add("reference gap (frames)", config_.reference_gap);
+    stat.add("measured fraction", last_.measured / px);
+    stat.add("textureless fraction", last_.textureless / px);
+    stat.add("off epipolar fraction", last_.off_epipolar / px);
+    stat.add("ms per update (last)", ms_);
+    stat.add("ms per update (mean)", updates_ ? ms_sum_ / static_cast<double>(updates_) : 0.0);
+  }
+
+  ros::NodeHandle nh_, pnh_;
+  DepthConfig config_;
+  double min_freq_ = 1.0, max_freq_ = 1000.0;
+  std::unique_ptr<DenseFlow> flow_;
+  ReferenceChain chain_;
+  cv::Mat cur8_, dense_;
+  FlowCounts last_;
+  double ms_ = 0.0, ms_sum_ = 0.0;
+  uint64_t updates_ = 0, restarts_ = 0;
+  DropCounter drops_;
+  diagnostic_updater::Updater diag_;
+  std::unique_ptr<RateDiagnostics> rates_;
+  ros::Publisher flow_pub_, colour_pub_, motion_pub_, info_pub_;
+  message_filters::Subscriber<SpatioTemporalGradients> grad_sub_;
+  message_filters::Subscriber<CameraMotion> motion_sub_;
+  std::unique_ptr<message_filters::TimeSynchronizer<SpatioTemporalGradients, CameraMotion>> sync_;
+  ros::SteadyTimer diag_timer_;
+};
+
+/// Gradients + camera motion to translational flow. Threading: single-threaded callback queue.
+class TranslationalFlowNodelet : public nodelet::Nodelet
+{
+  void onInit() override
+  {
+    try
+    {
+      impl_.reset(new TranslationalFlowRos(getNodeHandle(), getPrivateNodeHandle()));
+    }
+    catch (const std::exception& e)
+    {
+      NODELET_FATAL_STREAM("TranslationalFlowNodelet not started: " << e.what());
+    }
+  }
+  std::unique_ptr<TranslationalFlowRos> impl_;
+};
+}  // namespace hfr_egomotion
+
+PLUGINLIB_EXPORT_CLASS(hfr_egomotion::TranslationalFlowNodelet, nodelet::Nodelet)
