@@ -172,7 +172,8 @@ target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 
 add_executable(benchmark src/tools/benchmark.cpp)
-target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
+target_compile_definitions(benchmark PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 add_executable(parameter_table src/tools/parameter_table.cpp)
 target_include_directories(parameter_table SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})

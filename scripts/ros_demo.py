@@ -6,8 +6,12 @@ the published topics, with the CPU time and memory of the chain's processes (/pr
 replay; a second replay checks that the memory does not grow. A third replay loads the bag as a
 camera into the chain's own manager (hfr_egomotion/BagCameraNodelet), as a camera driver
 nodelet would be: the chain's CPU use without the TCP transport from another process (the
-camera nodelet's own CPU time, reading the bag, is subtracted). Usage: ros_demo.py BAG BASIS
-CONFIG SUMMARY_JSON (needs a running master)."""
+camera nodelet's own CPU time, reading the bag, is subtracted). With DEPTH_CONFIG and the
+sequence folder SEQUENCE (its rendered depth), a fourth replay in the manager runs the chain
+with the depth stages (egomotion.launch depth:=true) and adds a `depth` section: the published
+depth images every 0.5 s from 1 s on against the rendered depth, and the chain's CPU with them.
+Usage: ros_demo.py BAG BASIS CONFIG SUMMARY_JSON [DEPTH_CONFIG SEQUENCE] (needs a running
+master)."""
 import json
 import math
 import os
@@ -15,11 +19,13 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import rosbag
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
 
@@ -98,8 +104,104 @@ def replay_in_manager(bag, pids, twists):
     }
 
 
+def level_truth(depth_mm, factor=2):
+    """Rendered depth (mm, 0 none) at the depth level: 2x2 blocks of one surface (within 5%), and
+    the pixels within 3 px of a depth discontinuity (neighbours more than 10% apart)."""
+    z = depth_mm.astype(np.float64) / 1000.0
+    h, w = z.shape[0] // factor, z.shape[1] // factor
+    b = z[:h * factor, :w * factor].reshape(h, factor, w, factor)
+    lo, hi = b.min(axis=(1, 3)), b.max(axis=(1, 3))
+    g = np.where((lo > 0) & (hi <= 1.05 * lo), b.mean(axis=(1, 3)), 0.0)
+    edge = np.zeros(g.shape, bool)
+    for dy, dx in ((0, 1), (1, 0)):
+        a, c = g[:g.shape[0] - dy, :g.shape[1] - dx], g[dy:, dx:]
+        e = (a > 0) & ((c <= 0) | (np.maximum(a, c) > 1.1 * np.minimum(np.maximum(a, 1e-9), np.maximum(c, 1e-9))))
+        e2 = (c > 0) & ((a <= 0) | (np.maximum(a, c) > 1.1 * np.minimum(np.maximum(a, 1e-9), np.maximum(c, 1e-9))))
+        edge[:g.shape[0] - dy, :g.shape[1] - dx] |= e
+        edge[dy:, dx:] |= e2
+    near = np.zeros_like(edge)
+    for dy in range(-3, 4):
+        for dx in range(-3, 4):
+            near |= np.roll(np.roll(edge, dy, 0), dx, 1)
+    return g, near
+
+
+def depth_phase(bag, basis, config, depth_config, sequence):
+    """The chain with the depth stages, the bag played in the manager: depth images scored
+    against the sequence's rendered depth, the chain's CPU with them."""
+    import cv2  # python3-opencv: the 16-bit depth PNGs
+    images, diag = {}, {}
+    twists = []
+    subs = [rospy.Subscriber("/depth/image", Image, lambda m: images.__setitem__(m.header.stamp, m), queue_size=200),
+            rospy.Subscriber("/egomotion/twist", TwistStamped, lambda m: twists.append((time.monotonic(), m)),
+                             queue_size=2000)]
+
+    def on_diag(msg):
+        for st in msg.status:
+            diag[st.name] = {kv.key: kv.value for kv in st.values}
+    subs.append(rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50))
+    chain = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch", "config:=" + config,
+                              "basis_file:=" + basis, "depth:=true", "depth_config:=" + depth_config],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and not any(t == "/depth/image" for t, _ in rospy.get_published_topics()):
+            time.sleep(0.2)
+        time.sleep(2.0)
+        print("[demo] the chain with the depth stages (config %s), the bag played in its manager" % depth_config,
+              flush=True)
+        cpu = replay_in_manager(bag, nodelet_processes(), twists)
+        time.sleep(1.0)
+    finally:
+        chain.send_signal(2)
+        try:
+            chain.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            chain.kill()
+            chain.wait()
+        for sub in subs:
+            sub.unregister()
+    with rosbag.Bag(bag) as b:
+        stamps = [m.header.stamp for _, m, _ in b.read_messages(topics=["/camera/image_raw"])]
+    index = {st: k for k, st in enumerate(stamps)}
+    errors, fractions, edges = [], [], []
+    t0, due = stamps[0].to_sec(), 1.0
+    for st in sorted(images):
+        if st.to_sec() - t0 < due or st not in index:
+            continue
+        due = st.to_sec() - t0 + 0.5
+        m = images[st]
+        z = np.frombuffer(m.data, np.float32).reshape(m.height, m.width).astype(np.float64)
+        gt_mm = cv2.imread(os.path.join(sequence, "depth", "%06d.png" % index[st]), cv2.IMREAD_UNCHANGED)
+        g, near = level_truth(gt_mm, gt_mm.shape[1] // m.width)
+        valid = g > 0
+        ok = valid & np.isfinite(z)
+        if not ok.any():
+            continue
+        rel = np.abs(z[ok] - g[ok]) / g[ok]
+        errors.append(float(np.median(rel)))
+        fractions.append(float(ok.sum()) / float(valid.sum()))
+        e = ok & near
+        if e.any():
+            edges.append(float(np.median(np.abs(z[e] - g[e]) / g[e])))
+    flow = next((v for k, v in diag.items() if k.endswith("translational flow")), {})
+    dep = next((v for k, v in diag.items() if k.endswith("depth")), {})
+    med = lambda v: float(np.median(v)) if v else float("nan")
+    return {
+        "depth_images": len(images),
+        "depth_images_scored": len(errors),
+        "depth_rel_error_median": med(errors),
+        "confident_fraction": med(fractions),
+        "depth_rel_error_edges_median": med(edges),
+        "depth_ms_per_update_median": float(flow.get("ms per update (median)", "nan")) +
+        float(dep.get("ms per update (median)", "nan")),
+        "chain_cpu_percent_of_one_core_with_depth": cpu.get("chain_cpu_percent_of_one_core_in_manager", float("nan")),
+    }
+
+
 def main():
     bag, basis, config, summary_path = sys.argv[1:5]
+    depth_args = sys.argv[5:7]
     rospy.init_node("hfr_demo_collector", disable_signals=True)
     twists, truth, diag = [], {}, {}
     rospy.Subscriber("/egomotion/twist", TwistStamped, lambda m: twists.append((time.monotonic(), m)),
@@ -182,13 +284,18 @@ def main():
         "chain_peak_rss_mib": peak / 1024.0,
     }
     ros.update(in_manager)
+    depth = depth_phase(bag, basis, config, depth_args[0], depth_args[1]) if len(depth_args) == 2 else None
     with open(summary_path) as f:
         summary = json.load(f)
     summary["ros"] = ros
+    if depth is not None:
+        summary["depth"] = depth
     with open(summary_path, "w") as f:
         json.dump(summary, f, indent=2)
     for k, v in ros.items():
         print("  ros.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
+    for k, v in (depth or {}).items():
+        print("  depth.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
 
 
 if __name__ == "__main__":

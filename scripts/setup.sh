@@ -38,6 +38,7 @@ HFR_PACKAGES=(
   googletest libgtest-dev              # gtest for catkin_add_gtest
   python3-numpy python3-yaml           # Python readers of the basis and sequence files
   python3-matplotlib                   # plots of scripts/evaluate
+  python3-opencv                       # the demo's depth scores (16-bit depth images)
 )
 
 hfr_install_missing() {

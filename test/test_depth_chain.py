@@ -128,13 +128,15 @@ class DepthChain(unittest.TestCase):
         # The cloud: the confident pixels of a depth image of the same stamp, finite, in the
         # camera's optical frame.
         self.assertTrue(got["points"])
-        depth_by_stamp = {m.header.stamp: m for m in got["depth"]}
+        # PCL's header keeps microseconds: the cloud's stamp is the depth image's to within 1 us.
+        depth_by_us = {m.header.stamp.to_nsec() // 1000: m for m in got["depth"]}
         for c in got["points"][-3:]:
             self.assertEqual(c.header.frame_id, frame_id)
-            self.assertIn(c.header.stamp, depth_by_stamp)
+            self.assertEqual(c.header.stamp.to_nsec() % 1000, 0)
+            self.assertIn(c.header.stamp.to_nsec() // 1000, depth_by_us)
             pts = np.array(list(pc2.read_points(c, field_names=("x", "y", "z", "intensity"))))
             self.assertTrue(np.all(np.isfinite(pts)))
-            z = as_array(depth_by_stamp[c.header.stamp], np.float32)
+            z = as_array(depth_by_us[c.header.stamp.to_nsec() // 1000], np.float32)
             self.assertEqual(len(pts), int(np.isfinite(z).sum()))
             self.assertTrue(np.allclose(np.sort(pts[:, 2]), np.sort(z[np.isfinite(z)]), rtol=1e-6))
         names = {st.name for d in got["diag"] for st in d.status}

@@ -2,7 +2,11 @@
 // a gradient level as an image view, a level's camera_info, and the depth parameter reading.
 #pragma once
 
+#include <algorithm>
 #include <string>
+#include <vector>
+
+#include <diagnostic_updater/diagnostic_updater.h>
 
 #include <opencv2/core.hpp>
 #include <ros/node_handle.h>
@@ -18,6 +22,40 @@
 
 namespace hfr_egomotion
 {
+/// Time per update of a depth stage: the last, and the median and mean of the last 1024.
+class UpdateTimes
+{
+public:
+  void add(double ms)
+  {
+    last_ = ms;
+    if (window_.size() < 1024)
+      window_.push_back(ms);
+    else
+      window_[next_++ % window_.size()] = ms;
+  }
+  void report(diagnostic_updater::DiagnosticStatusWrapper& stat) const
+  {
+    std::vector<double> v = window_;
+    double mean = 0.0, median = 0.0;
+    for (double x : v)
+      mean += x / static_cast<double>(v.size());
+    if (!v.empty())
+    {
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      median = v[v.size() / 2];
+    }
+    stat.add("ms per update (last)", last_);
+    stat.add("ms per update (median)", median);
+    stat.add("ms per update (mean)", mean);
+  }
+
+private:
+  std::vector<double> window_;
+  size_t next_ = 0;
+  double last_ = 0.0;
+};
+
 inline RelativeMotion fromMessage(const CameraMotion& m)
 {
   RelativeMotion r;

@@ -99,8 +99,7 @@ private:
         last_ = map_->update(f, cam, motion.T, motion.covariance);
       else
         map_->predict(cam, motion.T);
-      ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      ms_sum_ += ms_;
+      times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
       have_map_ = true;
       map_stamp_ = flow->header.stamp.toSec();
@@ -191,8 +190,7 @@ private:
     stat.add("gated fraction", last_.gated / px);
     stat.add("near focus of expansion fraction", last_.near_focus / px);
     stat.add("cloud points", points_);
-    stat.add("ms per update (last)", ms_);
-    stat.add("ms per update (mean)", updates_ ? ms_sum_ / static_cast<double>(updates_) : 0.0);
+    times_.report(stat);
   }
 
   ros::NodeHandle nh_, pnh_;
@@ -203,7 +201,7 @@ private:
   double map_stamp_ = 0.0;
   cv::Mat depth_, depth_var_;
   DepthCounts last_;
-  double ms_ = 0.0, ms_sum_ = 0.0;
+  UpdateTimes times_;
   uint64_t updates_ = 0, resets_ = 0, points_ = 0;
   DropCounter drops_;
   diagnostic_updater::Updater diag_;

@@ -103,8 +103,7 @@ private:
       out->data.resize(static_cast<size_t>(out->step) * lv.height);
       cv::Mat trans(H, W, CV_32FC2, out->data.data());
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans);
-      ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      ms_sum_ += ms_;
+      times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
       CameraMotionPtr mm(new CameraMotion);
       mm->header = g->header;
@@ -146,8 +145,7 @@ private:
     stat.add("measured fraction", last_.measured / px);
     stat.add("textureless fraction", last_.textureless / px);
     stat.add("off epipolar fraction", last_.off_epipolar / px);
-    stat.add("ms per update (last)", ms_);
-    stat.add("ms per update (mean)", updates_ ? ms_sum_ / static_cast<double>(updates_) : 0.0);
+    times_.report(stat);
   }
 
   ros::NodeHandle nh_, pnh_;
@@ -157,7 +155,7 @@ private:
   ReferenceChain chain_;
   cv::Mat cur8_, dense_;
   FlowCounts last_;
-  double ms_ = 0.0, ms_sum_ = 0.0;
+  UpdateTimes times_;
   uint64_t updates_ = 0, restarts_ = 0;
   DropCounter drops_;
   diagnostic_updater::Updater diag_;

@@ -16,6 +16,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "cli.h"
+#include "hfr_egomotion/depth/depth_pipeline.h"
 #include "hfr_egomotion/evaluation/baselines.h"
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/evaluation/evaluation.h"
@@ -35,7 +36,7 @@ const char* const kUsage = R"(usage: benchmark [--json FILE] [--frames N] [--rep
 struct Figure
 {
   std::string key, what;
-  double median = 0.0, q1 = 0.0, q3 = 0.0;
+  double median = 0.0, q1 = 0.0, q3 = 0.0, mean = 0.0;
   int samples = 0;
 };
 
@@ -81,6 +82,8 @@ std::vector<Figure> measureInterleaved(const std::vector<Task>& tasks, int frame
     f.median = m[m.size() / 2];
     f.q1 = m[m.size() / 4];
     f.q3 = m[(3 * m.size()) / 4];
+    for (double x : m)
+      f.mean += x / static_cast<double>(m.size());
     std::cerr << "  " << std::left << std::setw(44) << f.key << std::right << std::fixed << std::setprecision(3)
               << f.median << " ms\n";
     out.push_back(f);
@@ -98,16 +101,17 @@ struct Frames
 {
   RenderConfig config;
   std::vector<cv::Mat> images;
+  std::vector<Eigen::Isometry3d> camera_poses;  ///< T_odom_camera (optical)
 };
 
-Frames render(int w, int h, double fps, int n)
+Frames render(int w, int h, double fps, int n, TrajectoryType trajectory = TrajectoryType::SixDof)
 {
   Frames f;
   f.config.width = w;
   f.config.height = h;
   f.config.fps = fps;
   f.config.frames = n;
-  f.config.trajectory = TrajectoryType::SixDof;
+  f.config.trajectory = trajectory;
   f.config.seed = 7;
   const SequenceRenderer r(f.config);
   RenderedFrame rf;
@@ -115,6 +119,7 @@ Frames render(int w, int h, double fps, int n)
   {
     r.render(k, rf, false);
     f.images.push_back(rf.image.clone());
+    f.camera_poses.push_back(rf.T_odom_base * r.baseToCamera());
   }
   return f;
 }
@@ -307,6 +312,79 @@ int main(int argc, char** argv)
                              }));
     }
 
+    // The depth stages at 512x512 (config/depth.yaml: level 1, 256x256), on a corridor drive with
+    // its true camera motion: each stage per update (once per reference_gap frames), and all of
+    // them per camera frame (mean over the frames: updates and the frames between them).
+    std::cerr << "depth stages (config/depth.yaml, 1 thread, 512x512 camera)\n";
+    const int depth_frames = std::max(n, 3 * 8 + 1);
+    const Frames fd = render(512, 512, 120.0, depth_frames, TrajectoryType::Pioneer);
+    const DepthConfig dcfg = loadDepthConfig(HFR_CONFIG_DIR "/depth.yaml");
+    {
+      const int gap = dcfg.reference_gap, l = dcfg.level;
+      const PinholeCamera lcam = fd.config.camera().atLevel(l);
+      std::vector<FramePyramid> pyr(fd.images.size());
+      std::vector<cv::Mat> img8(fd.images.size());
+      for (size_t k = 0; k < pyr.size(); ++k)
+      {
+        pyr[k].build(fd.images[k], l + 1, l, l);
+        toFlowImage(pyr[k].level(l).blurred, img8[k]);
+      }
+      auto T = [&](int a, int b) { return fd.camera_poses[static_cast<size_t>(a)].inverse() * fd.camera_poses[static_cast<size_t>(b)]; };
+      const int updates = (depth_frames - 1) / gap;
+      DenseFlow dis(dcfg);
+      std::vector<cv::Mat> dense(static_cast<size_t>(updates + 1)), trans(static_cast<size_t>(updates + 1));
+      for (int u = 1; u <= updates; ++u)
+      {
+        dis.compute(img8[static_cast<size_t>(u * gap)], img8[static_cast<size_t>((u - 1) * gap)], dense[static_cast<size_t>(u)]);
+        translationalFlow(dense[static_cast<size_t>(u)], pyr[static_cast<size_t>(u * gap)].level(l), lcam,
+                          T((u - 1) * gap, u * gap), dcfg, trans[static_cast<size_t>(u)]);
+      }
+      cv::Mat out;
+      InverseDepthMap map(dcfg);
+      const Matrix6d cov = Matrix6d::Identity() * 1e-8;
+      figs.push_back(measure("depth_flow_ms_median", "depth: dense flow (DIS " + dcfg.dis_preset + ", 256x256), per update",
+                             updates + 1, repeat, [&](int u) {
+                               dis.compute(img8[static_cast<size_t>(u * gap)], img8[static_cast<size_t>((u - 1) * gap)], out);
+                             }));
+      figs.push_back(measure("depth_subtract_ms_median", "depth: rotational flow subtracted, masks, per update",
+                             updates + 1, repeat, [&](int u) {
+                               translationalFlow(dense[static_cast<size_t>(u)], pyr[static_cast<size_t>(u * gap)].level(l),
+                                                 lcam, T((u - 1) * gap, u * gap), dcfg, out);
+                             }));
+      figs.push_back(measure("depth_filter_ms_median", "depth: measurement, move and update of the map, per update",
+                             updates + 1, repeat,
+                             [&](int u) { (void)map.update(trans[static_cast<size_t>(u)], lcam, T((u - 1) * gap, u * gap), cov); },
+                             [&]() { map.reset(); }));
+      figs.push_back(measure("depth_image_ms_median", "depth: depth and variance images of the map, per update",
+                             updates + 1, repeat, [&](int) {
+                               cv::Mat d, v;
+                               map.depthImage(d, &v);
+                             }));
+      // Everything per camera frame, as the nodelets run it (their 8-bit image, the reference
+      // chain, an update every gap frames).
+      DepthPipeline dp(dcfg);
+      Figure all = measure("depth_stages_per_camera_frame_ms_median",
+                           "depth: all stages per camera frame (median; the mean is the load)", depth_frames, repeat,
+                           [&](int k) {
+                             RelativeMotion m;
+                             m.T = T(k - 1, k);
+                             m.covariance = cov;
+                             m.dt = 1.0 / 120.0;
+                             m.frames = 1;
+                             (void)dp.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
+                           },
+                           [&]() {
+                             dp.reset();
+                             (void)dp.process(0.0, pyr[0].level(l), lcam, nullptr);
+                           });
+      figs.push_back(all);
+      Figure mean = all;
+      mean.key = "depth_stages_per_camera_frame_mean_ms_median";
+      mean.what = "depth: all stages per camera frame, mean (the CPU load at 120 Hz)";
+      mean.median = mean.q1 = mean.q3 = all.mean;
+      figs.push_back(mean);
+    }
+
     // The other alternatives, single-threaded, with the evaluation's parameters, at 512x512.
     std::cerr << "other alternatives (1 thread, 512x512)\n";
     for (const Task& t : { pairTask("dense_flow_fast_baseline_ms_median", "DIS FAST + least squares of the basis flows",
@@ -337,6 +415,12 @@ int main(int argc, char** argv)
                 << c / f.median << "x\n";
     }
     const double ratio_dense = get("dense_flow_baseline_ms_median") / c, ratio_orb = get("feature_baseline_ms_median") / c;
+    const double depth_mean = get("depth_stages_per_camera_frame_mean_ms_median"),
+                 chain_k3 = get("core_512_k3_1thread_ms_median");
+    std::cout << "\nchain with depth at 120 Hz, 512x512 (core K=3 + depth stages per camera frame): "
+              << std::setprecision(3) << chain_k3 << " + " << depth_mean << " ms = " << std::setprecision(1)
+              << 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0 << "% of one core (the core estimate and the depth "
+              << "stages only; the nodelets' own work is in scripts/demo's figure)\n";
     std::cout << "\ncore 512x512 K=6, one thread: " << std::setprecision(3) << c << " ms; "
               << std::setprecision(1) << ratio_dense << "x faster than DIS ULTRAFAST + fit, " << ratio_orb
               << "x faster than ORB + essential matrix, " << c / get("floor_ms_median") << "x the floor\n";
@@ -361,7 +445,8 @@ int main(int argc, char** argv)
           .set("hardware_threads", threads)
           .set("frames", n)
           .set("repeat", repeat)
-          .set("schedule_120hz", formatSchedule(hz120.schedule));
+          .set("schedule_120hz", formatSchedule(hz120.schedule))
+          .set("chain_with_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0);
       std::ofstream js(args.str("json"));
       j.write(js);
       js << "\n";

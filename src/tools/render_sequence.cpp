@@ -27,6 +27,7 @@ const char* const kUsage = R"(usage: render_sequence --out DIR [options]
                                  (default 0.15,0,0.4,0)
   --rig-height M                 base height for 6dof/rotation trajectories (default 0.6)
   --no-depth                     do not write ground-truth depth (folder and bag)
+  --no-bag-depth                 ground-truth depth in the folder only, not in the bag
   --bag FILE                     also write a rosbag (image, camera_info, depth, ground truth)
 )";
 }
@@ -38,7 +39,7 @@ int main(int argc, char** argv)
     const cli::Args args(argc, argv,
                          { "out", "scene", "trajectory", "frames", "fps", "width", "height", "hfov", "seed", "noise",
                            "jitter", "supersample", "mount", "rig-height", "bag" },
-                         { "no-depth" });
+                         { "no-depth", "no-bag-depth" });
     if (args.help() || !args.has("out"))
     {
       std::cout << kUsage;
@@ -96,7 +97,7 @@ int main(int argc, char** argv)
       const SequenceFrame sf = groundTruth(f);
       writer.add(sf, f.image, f.depth);
       if (bag)
-        bag->write(sf, f.image, f.depth, k > 0 ? 1.0 / c.fps : 0.0);
+        bag->write(sf, f.image, args.has("no-bag-depth") ? cv::Mat() : f.depth, k > 0 ? 1.0 / c.fps : 0.0);
       progress.update(k + 1);
     }
     writer.finish();
