@@ -51,8 +51,13 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
                           false, "DIS variational refinement iterations (-1: the preset's)"));
   integer(&DepthConfig::reference_gap,
           numberParameter("reference_gap", T::Integer, d.reference_gap, "frames", 1, 60, false, false,
-                          "frames between the reference frame and the current one; the map is updated once "
-                          "per gap, against the frame that many estimates back"));
+                          "frames between the reference frame and the current one (the most, with "
+                          "target_parallax_px): the map is updated against the frame that many estimates back"));
+  real(&DepthConfig::target_parallax_px,
+       numberParameter("target_parallax_px", T::Real, d.target_parallax_px, "px", 0, kInf, false, false,
+                       "update as soon as the median translational flow is predicted to reach this (from the "
+                       "last update's flow per metre of translation), at the latest every reference_gap frames; "
+                       "0: every reference_gap frames"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
   real(&DepthConfig::min_gradient,

@@ -12,13 +12,14 @@ double msSince(std::chrono::steady_clock::time_point t0)
 }
 }  // namespace
 
-DepthPipeline::DepthPipeline(DepthConfig config) : config_(config), flow_(config), map_(config)
+DepthPipeline::DepthPipeline(DepthConfig config) : config_(config), flow_(config), policy_(config), map_(config)
 {
 }
 
 void DepthPipeline::reset()
 {
   chain_.clear();
+  policy_.reset();
   map_.reset();
 }
 
@@ -30,11 +31,12 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
   if (!motion || !chain_.add(stamp, *motion) || chain_.reference().size() != cur8_.size())
   {
     chain_.start(stamp, cur8_);
+    policy_.reset();
     map_.reset();
     r.restarted = true;
     return r;
   }
-  if (!chain_.ready(config_.reference_gap))
+  if (!policy_.due(chain_))
     return r;
   const RelativeMotion& m = chain_.motion();
   r.updated = true;
@@ -46,6 +48,7 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
     t0 = std::chrono::steady_clock::now();
     r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_);
     r.ms_subtract = msSince(t0);
+    policy_.measured(r.flow.median_px, m);
     t0 = std::chrono::steady_clock::now();
     r.depth = map_.update(translational_, cam, m.T, m.covariance);
     r.ms_filter = msSince(t0);

@@ -31,28 +31,29 @@ inline bool measureFromDirection(const PinholeCamera& cam, const Eigen::Vector3d
   const double px = q1 * iq3 + flow_x, py = q2 * iq3 + flow_y;  // observed reference pixel
   const double ax = m.x() - px * m.z(), ay = m.y() - py * m.z();
   const double bx = px * q3 - q1, by = py * q3 - q2;
-  const double aa = ax * ax + ay * ay;
+  const double aa = ax * ax + ay * ay, ab = ax * bx + ay * by;
   if (!(aa > 0.0))
     return false;
-  const double rho = (ax * bx + ay * by) / aa;
+  const double inv_aa = 1.0 / aa;
+  const double rho = ab * inv_aa;
   out.rho = rho;
   const double s = q3 + rho * m.z();  // Z_ref / Z_cur
   if (!(s > 0.0) || !(rho > 0.0))
     return false;
   // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
   const double is = 1.0 / s;
-  const double jx = ax * is, jy = ay * is, jj = jx * jx + jy * jy;
-  out.flow_variance = sigma_flow_px * sigma_flow_px / jj;
-  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) / std::sqrt(aa);
+  const double jx = ax * is, jy = ay * is, inv_jj = s * s * inv_aa;
+  out.flow_variance = sigma_flow_px * sigma_flow_px * inv_jj;
+  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) * std::sqrt(inv_aa);
   // Motion: the point X_ref = R x̄ / ρ + t moves with a perturbation δ = (δv, δω) by
   // δv + δω × X_ref; its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|².
-  const Eigen::Vector3d X = Rx / rho + t;
+  const Eigen::Vector3d X = Rx * (aa / ab) + t;
   const double iz = 1.0 / X.z();
   const Eigen::Vector3d w(cam.fx * iz * jx, cam.fy * iz * jy, -(cam.fx * X.x() * jx + cam.fy * X.y() * jy) * iz * iz);
   Vector6d g;
   g.head<3>() = w;
   g.tail<3>() = X.cross(w);
-  g /= jj;
+  g *= inv_jj;
   out.variance = out.flow_variance + g.dot(covariance * g);
   return true;
 }

@@ -1,6 +1,8 @@
 #include "hfr_egomotion/depth/translational_flow.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <limits>
 #include <stdexcept>
 
@@ -35,6 +37,21 @@ bool ReferenceChain::add(double stamp, const RelativeMotion& frame_motion)
   composeMotion(motion_, frame_motion);
   last_stamp_ = stamp;
   return true;
+}
+
+bool ReferencePolicy::due(const ReferenceChain& chain) const
+{
+  if (!chain.started() || chain.motion().frames < 1)
+    return false;
+  if (chain.motion().frames >= gap_)
+    return true;
+  return target_ > 0.0 && px_per_m_ > 0.0 && px_per_m_ * chain.motion().T.translation().norm() >= target_;
+}
+
+void ReferencePolicy::measured(double median_px, const RelativeMotion& motion)
+{
+  const double t = motion.T.translation().norm();
+  px_per_m_ = t > 0.0 && median_px > 0.0 ? median_px / t : 0.0;
 }
 
 DenseFlow::DenseFlow(const DepthConfig& c)
@@ -123,6 +140,8 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
   }
   const cv::Mat& f = flow_in;
   const double min_g = config.min_gradient, max_perp = config.max_epipolar_px;
+  std::vector<float> lengths;
+  lengths.reserve(static_cast<size_t>(n.pixels / 16 + 1));
   for (int v = 0; v < H; ++v)
   {
     const cv::Vec2f* fr = f.ptr<cv::Vec2f>(v);
@@ -146,7 +165,14 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
       }
       o[u] = cv::Vec2f(static_cast<float>(tx), static_cast<float>(ty));
       ++n.measured;
+      if ((u & 3) == 0 && (v & 3) == 0)
+        lengths.push_back(static_cast<float>(std::sqrt(tx * tx + ty * ty)));
     }
+  }
+  if (!lengths.empty())
+  {
+    std::nth_element(lengths.begin(), lengths.begin() + static_cast<long>(lengths.size() / 2), lengths.end());
+    n.median_px = lengths[lengths.size() / 2];
   }
   return n;
 }

@@ -33,6 +33,7 @@ public:
     if (!(max_freq_ >= min_freq_))
       throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
     flow_.reset(new DenseFlow(config_));
+    policy_.reset(new ReferencePolicy(config_));
     diag_.setHardwareID("none");
     rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "translational flow"));
     diag_.add("translational flow", this, &TranslationalFlowRos::diagnose);
@@ -87,12 +88,14 @@ private:
         if (chain_.started())
           ++restarts_;
         chain_.start(stamp, cur8_);
+        policy_->reset();
         return;
       }
-      if (!chain_.ready(config_.reference_gap))
+      if (!policy_->due(chain_))
         return;
       const auto t0 = std::chrono::steady_clock::now();
       const RelativeMotion& motion = chain_.motion();
+      last_gap_ = motion.frames;
       flow_->compute(cur8_, chain_.reference(), dense_);
       sensor_msgs::ImagePtr out(new sensor_msgs::Image);
       out->header = g->header;
@@ -103,6 +106,7 @@ private:
       out->data.resize(static_cast<size_t>(out->step) * lv.height);
       cv::Mat trans(H, W, CV_32FC2, out->data.data());
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans);
+      policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
       CameraMotionPtr mm(new CameraMotion);
@@ -141,7 +145,8 @@ private:
     const double px = last_.pixels > 0 ? last_.pixels : 1;
     stat.add("updates", updates_);
     stat.add("restarts", restarts_);
-    stat.add("reference gap (frames)", config_.reference_gap);
+    stat.add("reference gap (frames, last)", last_gap_);
+    stat.add("translational flow median (px, last)", last_.median_px);
     stat.add("measured fraction", last_.measured / px);
     stat.add("textureless fraction", last_.textureless / px);
     stat.add("off epipolar fraction", last_.off_epipolar / px);
@@ -153,10 +158,12 @@ private:
   double min_freq_ = 1.0, max_freq_ = 1000.0;
   std::unique_ptr<DenseFlow> flow_;
   ReferenceChain chain_;
+  std::unique_ptr<ReferencePolicy> policy_;
   cv::Mat cur8_, dense_;
   FlowCounts last_;
   UpdateTimes times_;
   uint64_t updates_ = 0, restarts_ = 0;
+  int last_gap_ = 0;
   DropCounter drops_;
   diagnostic_updater::Updater diag_;
   std::unique_ptr<RateDiagnostics> rates_;

@@ -67,6 +67,15 @@ DepthRun runDepth(const RenderConfig& rc, const std::vector<RenderedFrame>& fram
   run.gt = depthAtLevel(frames[last].depth, 1 << dc.level);
   run.score = scoreDepth(run.depth, run.gt, dp.map().inverseDepth(), dp.map().variance());
   const DepthScore& s = run.score;
+  double median_px = 0;
+  int measured = 0;
+  for (const auto& res : run.results)
+    if (res.measured)
+    {
+      median_px += res.flow.median_px;
+      ++measured;
+    }
+  std::printf("[ depth    ] %d updates, mean translational flow median %.2f px\n", measured, measured ? median_px / measured : 0.0);
   std::printf("[ depth    ] rel err median %.4f, confident %.3f, within 10%% %.3f, edges %.4f (%d px), NEES %.2f "
               "(%d px)\n",
               s.rel_error_median, s.confident_fraction, s.within_10pct, s.rel_error_edges_median, s.edge_pixels,
@@ -112,15 +121,15 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 }
 
 /// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
-// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1, every 4th frame)
-// does not reach yet are held at today's figure, so they cannot get worse; each says both. The
-// figures: doc/depth.md.
+// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1; updates at
+// 1.2 px of translational flow, every 4th frame at most) does not reach yet are held at today's
+// figure, so they cannot get worse; each says both. The figures: doc/depth.md.
 constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.03;  // measured 0.0243
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.06;          // measured 0.0489
-constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.95;        // measured 0.968
-constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.15;                // measured 0.116
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 40.0;                   // measured 30.4
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.20;                      // measured 0.157
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.035;         // measured 0.0275
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;        // measured 0.993: met
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.16;                // measured 0.143
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 8.0;                    // measured 6.33
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.20;                      // measured 0.178
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
@@ -138,7 +147,8 @@ TEST(DepthMap, CorridorTrueMotion)
   EXPECT_GE(run.score.confident_fraction, 0.90);
   EXPECT_GE(run.score.nees_mean, 0.5);
   EXPECT_LE(run.score.nees_mean, 3.0);
-  // Updated once per reference gap, the first frame a start.
+  // Here the flow stays under target_parallax_px for a whole reference gap: one update per gap;
+  // the first frame is a start.
   EXPECT_EQ(run.updates, 120 / shippedDepth().reference_gap);
   EXPECT_TRUE(run.results.front().restarted);
 }

@@ -22,6 +22,7 @@ struct DepthConfig
   int dis_patch_size = -1;          ///< DIS patch size in pixels (-1: the preset's)
   int dis_patch_stride = -1;        ///< DIS patch stride in pixels (-1: the preset's)
   int dis_refinement_iterations = -1;  ///< DIS variational refinement iterations (-1: the preset's)
+  double target_parallax_px = 0.0;  ///< update once the translational flow reaches this (0: every reference_gap)
   int reference_gap = 4;            ///< frames between the reference frame and the current one
   double flow_sigma_px = 0.1;       ///< std of a dense-flow component
   double min_gradient = 0.02;       ///< |∇I·ê| below which a pixel has no texture along its epipolar line

@@ -44,6 +44,7 @@ private:
   DepthConfig config_;
   DenseFlow flow_;
   ReferenceChain chain_;
+  ReferencePolicy policy_;
   InverseDepthMap map_;
   cv::Mat cur8_, dense_, translational_;
 };

@@ -33,8 +33,8 @@ struct RelativeMotion
 /// Appends `next` (T_a_b) to `m` (T_r_a): T_r_b = T_r_a T_a_b, Σ_rb = Σ_ra + Ad(T_r_a) Σ_ab Ad(T_r_a)ᵀ.
 void composeMotion(RelativeMotion& m, const RelativeMotion& next);
 
-/// The reference-frame policy: a reference image and the motion since. Every `gap` frames
-/// (ready()), the current frame is measured against the reference and becomes the next one.
+/// The reference frame: its image and the motion since. When an update is due (ReferencePolicy),
+/// the current frame is measured against the reference and becomes the next one.
 class ReferenceChain
 {
 public:
@@ -44,7 +44,6 @@ public:
   /// (stamp − dt) is not the previous frame's stamp: a frame's estimate is missing, restart.
   bool add(double stamp, const RelativeMotion& frame_motion);
   bool started() const { return started_; }
-  bool ready(int gap) const { return started_ && motion_.frames >= gap; }
   const cv::Mat& reference() const { return reference_; }
   double referenceStamp() const { return reference_stamp_; }
   double lastStamp() const { return last_stamp_; }
@@ -57,6 +56,26 @@ private:
   cv::Mat reference_;
   double reference_stamp_ = 0.0, last_stamp_ = 0.0;
   RelativeMotion motion_;
+};
+
+/// When the next update is due: after `reference_gap` frames, or earlier, with
+/// `target_parallax_px` > 0, once the translational flow is predicted to reach that length (the
+/// last update's median length, scaled by the translation since the reference against the
+/// translation of that update). The gap then follows the speed, the scene's depth and the frame
+/// rate, with reference_gap as the longest.
+class ReferencePolicy
+{
+public:
+  explicit ReferencePolicy(const DepthConfig& config) : gap_(config.reference_gap), target_(config.target_parallax_px) {}
+  bool due(const ReferenceChain& chain) const;
+  /// After an update: its translational flow's median length and its translation.
+  void measured(double median_px, const RelativeMotion& motion);
+  void reset() { px_per_m_ = 0.0; }
+
+private:
+  int gap_;
+  double target_;
+  double px_per_m_ = 0.0;  ///< median translational flow per metre of translation, last update
 };
 
 /// Dense flow of every pixel of `cur` to `ref` (cur(x) ≈ ref(x + f(x))): DIS with the
@@ -84,6 +103,7 @@ struct FlowCounts
   int textureless = 0;   ///< |∇I·ê| < min_gradient: no texture along the epipolar line
   int off_epipolar = 0;  ///< the flow lies further than max_epipolar_px from its epipolar line
   int no_translation = 0;  ///< the motion has no translation: nothing to measure
+  double median_px = 0.0;  ///< median length of the measured translational flows (every 4th row and column)
 };
 
 /// The translational flow of each pixel of the current frame: its dense flow to the reference
