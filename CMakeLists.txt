@@ -171,6 +171,9 @@ add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
 target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 
+add_executable(evaluate_depth src/tools/evaluate_depth.cpp)
+target_link_libraries(evaluate_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
+
 add_executable(benchmark src/tools/benchmark.cpp)
 target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
 target_compile_definitions(benchmark PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
@@ -188,7 +191,7 @@ install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_lea
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS benchmark egomotion_node evaluate gradient_node learn_basis make_basis parameter_table render_sequence
+install(TARGETS benchmark egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
     run_sequence sequence_to_bag
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -82,6 +83,9 @@ DepthScore scoreDepth(const cv::Mat& depth, const cv::Mat& gt, const cv::Mat& rh
 {
   DepthScore s;
   s.scale = scale;
+  // An empty estimate (a map that has just started again) has no pixel.
+  if ((!depth.empty() && depth.size() != gt.size()) || (!rho.empty() && (rho.size() != gt.size() || rho_var.size() != gt.size())))
+    throw std::invalid_argument("depth scores need the estimate and the ground truth at one size");
   const cv::Mat edges = depthEdges(gt, 3);
   std::vector<double> err, edge_err;
   double within = 0, nees = 0;
@@ -92,13 +96,13 @@ DepthScore scoreDepth(const cv::Mat& depth, const cv::Mat& gt, const cv::Mat& rh
       if (!has(zg))
         continue;
       ++s.valid;
-      if (!rho.empty() && has(rho.at<float>(v, u)) && std::isfinite(rho_var.at<float>(v, u)))
+      if (!rho.empty() && !rho_var.empty() && has(rho.at<float>(v, u)) && std::isfinite(rho_var.at<float>(v, u)))
       {
         const double d = rho.at<float>(v, u) / scale - 1.0 / zg;
         nees += d * d * scale * scale / rho_var.at<float>(v, u);
         ++s.nees_pixels;
       }
-      const float z = depth.at<float>(v, u);
+      const float z = depth.empty() ? 0.0f : depth.at<float>(v, u);
       if (!has(z))
         continue;
       ++s.confident;

@@ -32,7 +32,8 @@ struct DepthScore
 
 /// Scores `depth` (CV_32F m, NaN: no estimate) against `ground_truth` of the same size
 /// (depthAtLevel). With `inverse_depth` and `inverse_variance` (CV_32F, NaN: no state) also the
-/// NEES. The estimate is multiplied by `scale` first (a scale alignment; 1: none).
+/// NEES. The estimate is multiplied by `scale` first (a scale alignment; 1: none). An empty
+/// estimate has no confident pixel; estimates of another size throw std::invalid_argument.
 DepthScore scoreDepth(const cv::Mat& depth, const cv::Mat& ground_truth, const cv::Mat& inverse_depth = cv::Mat(),
                       const cv::Mat& inverse_variance = cv::Mat(), double scale = 1.0);
 
