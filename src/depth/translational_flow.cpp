@@ -113,7 +113,12 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
   K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
   const Eigen::Matrix3d KRKinv = K * T_ref_cur.linear() * K.inverse();
   const Eigen::Vector3d m = K * t;
-  cv::Mat rot(H, W, CV_32FC2), dir(H, W, CV_32FC2), J(H, W, CV_32F);  // per pixel: ρ = 0 position, ê, ∇I·ê
+  // Per pixel: the ρ = 0 position, ê, ∇I·ê; kept from call to call (fresh pages cost more than
+  // the loop that fills them).
+  thread_local cv::Mat rot, dir, J;
+  rot.create(H, W, CV_32FC2);
+  dir.create(H, W, CV_32FC2);
+  J.create(H, W, CV_32F);
   for (int v = 0; v < H; ++v)
   {
     const float* gxr = cur.gx.ptr<float>(v);
