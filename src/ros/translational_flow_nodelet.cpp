@@ -14,6 +14,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/image_encodings.h>
+#include <opencv2/core/utility.hpp>
 
 #include "depth_common.h"
 #include "ros_common.h"
@@ -32,6 +33,10 @@ public:
     readChecked(pnh_, T, "expected_max_rate", max_freq_);
     if (!(max_freq_ >= min_freq_))
       throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
+    // The dense flow runs on the nodelet's thread alone: OpenCV's worker pool (DIS's parallel
+    // loops) spins between frames and costs more CPU than it saves at 256x256. Process-wide, so
+    // every OpenCV call of the manager is single-threaded from here on.
+    cv::setNumThreads(1);
     flow_.reset(new DenseFlow(config_));
     policy_.reset(new ReferencePolicy(config_));
     diag_.setHardwareID("none");

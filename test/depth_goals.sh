@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# evaluate_depth on a rendered room (its JSON, a map that is right, and its refusals), then the
+# dense depth figures on 7-Scenes RedKitchen, four 100-frame segments from frames 0, 100, 200
+# and 300, with config/depth_30hz.yaml (doc/depth.md):
+#   with the dataset's poses: median <= 0.06 is issue 18's goal, not reached: today's 0.101 is
+#     held (<= 0.11), worst segment <= 0.12, confident >= 0.40;
+#   with the package's own estimates, scale-aligned: median <= 0.12, confident >= 0.35.
+# The 7-Scenes part needs the dataset folder: $HFR_DATASETS, or ../shared/datasets next to the
+# repository; without it that case is written as skipped, and says so.
+# Usage: depth_goals.sh REPO_ROOT BIN_DIR RESULT_DIR
+set -uo pipefail
+root="$1"
+bin="$2"
+results="$3"
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/junit.sh"
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+
+log="$tmp/tool.txt"
+(
+  set -e
+  "$bin/render_sequence" --out "$tmp/room" --scene room --fps 30 --frames 31 > /dev/null 2>&1
+  "$bin/evaluate_depth" "$tmp/room" --depth-config "$root/config/depth.yaml" --frames 31 --json "$tmp/room.json"
+  /usr/bin/python3 - "$tmp/room.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+s = j["segments"]["0"]
+for k in ("depth_rel_error_median", "confident_fraction", "within_10pct", "depth_rel_error_edges_median",
+          "inverse_depth_nees_mean"):
+    assert k in s, k
+assert j["motion"] == "truth"
+assert s["depth_rel_error_median"] < 0.05, s  # test_depth's room figure is 0.0275 (without the pillar)
+assert s["confident_fraction"] > 0.9, s
+print("rendered room: median %.4f, confident %.3f" % (s["depth_rel_error_median"], s["confident_fraction"]))
+PY
+  if "$bin/evaluate_depth" "$tmp/room" --depth-config "$root/config/depth.yaml" --frames 99 > "$tmp/refused.txt" 2>&1; then
+    echo "a segment past the sequence's end was not refused"; exit 1
+  fi
+  grep -q "runs past" "$tmp/refused.txt"
+) > "$log" 2>&1
+status=$?
+cat "$log"
+write_junit depth evaluate_depth_tool "$status" "$log" "$results/depth-tool.xml"
+overall=$status
+
+data="${HFR_DATASETS:-$root/../shared/datasets}/7scenes-redkitchen-000-499"
+if [ ! -f "$data/camera-intrinsics.txt" ]; then
+  echo "skipped: no dataset at $data (set HFR_DATASETS to the folder that holds 7scenes-redkitchen-000-499)"
+  write_junit depth redkitchen_depth_goals skip "" "$results/depth-dataset.xml" "no dataset at $data"
+  exit "$overall"
+fi
+log="$tmp/dataset.txt"
+(
+  set -e
+  common=(--format 7scenes --depth-config "$root/config/depth_30hz.yaml" --segments 0,100,200,300 --frames 100
+          --focal 525 --register-7scenes)
+  "$bin/evaluate_depth" "$data" "${common[@]}" --motion truth --json "$tmp/truth.json"
+  "$bin/evaluate_depth" "$data" "${common[@]}" --motion estimates --json "$tmp/estimates.json"
+  /usr/bin/python3 - "$tmp/truth.json" "$tmp/estimates.json" <<'PY'
+import json, sys
+t, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+print("7-Scenes depth, dataset poses: median %.4f (worst %.4f), confident %.3f"
+      % (t["depth_rel_error_median"], t["depth_rel_error_worst_segment"], t["confident_fraction"]))
+print("7-Scenes depth, own estimates: %.4f unaligned; scale-aligned %.4f (worst %.4f), confident %.3f"
+      % (e["depth_rel_error_median"], e["scale_aligned_depth_rel_error_median"],
+         e["scale_aligned_depth_rel_error_worst_segment"], e["scale_aligned_confident_fraction"]))
+assert t["depth_rel_error_median"] <= max(0.06, 0.11), t       # goal 0.06; today's 0.101 held
+assert t["depth_rel_error_worst_segment"] <= 0.12, t
+assert t["confident_fraction"] >= 0.40, t
+assert e["scale_aligned_depth_rel_error_median"] <= 0.12, e
+assert e["scale_aligned_confident_fraction"] >= 0.35, e
+PY
+) > "$log" 2>&1
+status=$?
+cat "$log"
+write_junit depth redkitchen_depth_goals "$status" "$log" "$results/depth-dataset.xml"
+[ "$status" -eq 0 ] && exit "$overall"
+exit "$status"
