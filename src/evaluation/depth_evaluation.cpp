@@ -7,19 +7,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "hfr_egomotion/evaluation/evaluation.h"
+
 namespace hfr_egomotion
 {
 namespace
 {
-double median(std::vector<double>& v)
-{
-  if (v.empty())
-    return std::nan("");
-  const size_t h = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(h), v.end());
-  return v[h];
-}
-
 bool has(float z)
 {
   return std::isfinite(z) && z > 0.0f;
@@ -115,8 +108,8 @@ DepthScore scoreDepth(const cv::Mat& depth, const cv::Mat& gt, const cv::Mat& rh
   s.confident_fraction = s.valid ? static_cast<double>(s.confident) / s.valid : 0.0;
   s.within_10pct = err.empty() ? 0.0 : within / static_cast<double>(err.size());
   s.edge_pixels = static_cast<int>(edge_err.size());
-  s.rel_error_median = median(err);
-  s.rel_error_edges_median = median(edge_err);
+  s.rel_error_median = medianOf(err, std::nan(""));
+  s.rel_error_edges_median = medianOf(edge_err, std::nan(""));
   s.nees_mean = s.nees_pixels ? nees / s.nees_pixels : std::nan("");
   return s;
 }
@@ -128,6 +121,6 @@ double medianScale(const cv::Mat& depth, const cv::Mat& gt)
     for (int u = 0; u < gt.cols; ++u)
       if (has(gt.at<float>(v, u)) && has(depth.at<float>(v, u)))
         r.push_back(gt.at<float>(v, u) / depth.at<float>(v, u));
-  return r.empty() ? 1.0 : median(r);
+  return medianOf(r, 1.0);
 }
 }  // namespace hfr_egomotion

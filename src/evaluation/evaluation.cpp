@@ -286,16 +286,13 @@ JsonObject toJson(const Summary& s, const std::vector<Dof>& dofs)
   return j;
 }
 
-namespace
-{
-double median(std::vector<double> v)
+double medianOf(std::vector<double> v, double empty)
 {
   if (v.empty())
-    return -1.0;
+    return empty;
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
   return v[v.size() / 2];
 }
-}  // namespace
 
 double rotationErrorDeg(const Eigen::Matrix3d& R_est, const Eigen::Matrix3d& R_gt)
 {
@@ -343,16 +340,16 @@ PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eige
   metric = metric || (answered > 0 && metric_answers == answered);
   if (s.frames > 0)
   {
-    s.rotation_error_deg_median = median(rot);
+    s.rotation_error_deg_median = medianOf(rot, -1.0);
     s.rotation_error_deg_mean /= s.frames;
     s.rotation_error_deg_rmse = std::sqrt(rot2 / s.frames);
     s.rotation_fail_fraction /= s.frames;
     if (!dir.empty())
-      s.translation_direction_deg_median = median(dir);
+      s.translation_direction_deg_median = medianOf(dir, -1.0);
     if (metric)
       s.translation_rmse_mm = 1e3 * std::sqrt(trans2 / s.frames);
   }
-  s.ms_per_frame_median = ms.empty() ? 0.0 : median(ms);
+  s.ms_per_frame_median = medianOf(ms, 0.0);
   return s;
 }
 

@@ -75,12 +75,9 @@ JsonObject toJson(const DepthScore& s)
   return j;
 }
 
-double medianOf(std::vector<double> v)
+double medianOf(const std::vector<double>& v)
 {
-  if (v.empty())
-    return std::nan("");
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+  return hfr_egomotion::medianOf(v, std::nan(""));
 }
 }  // namespace
 

@@ -111,6 +111,9 @@ private:
   std::vector<std::pair<std::string, std::string>> items_;  // key, serialised value
 };
 
+/// The median of `v` (the upper one of an even count), or `empty` when `v` has no element.
+double medianOf(std::vector<double> v, double empty);
+
 /// Summary as JSON with the documented keys.
 JsonObject toJson(const Summary& s, const std::vector<Dof>& dofs);
 JsonObject toJson(const PairScores& s);
