@@ -279,24 +279,6 @@ bool InverseDepthMap::confident(int row, int col) const
   return r > 0.0f && var_.at<float>(row, col) <= c * c * r * r;
 }
 
-int InverseDepthMap::withState() const
-{
-  int n = 0;
-  for (int v = 0; v < rho_.rows; ++v)
-    for (int u = 0; u < rho_.cols; ++u)
-      n += rho_.at<float>(v, u) > 0.0f ? 1 : 0;
-  return n;
-}
-
-int InverseDepthMap::confidentPixels() const
-{
-  int n = 0;
-  for (int v = 0; v < rho_.rows; ++v)
-    for (int u = 0; u < rho_.cols; ++u)
-      n += confident(v, u) ? 1 : 0;
-  return n;
-}
-
 void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
 {
   depth.create(rho_.size(), CV_32F);

@@ -1,5 +1,5 @@
-// Shared by the depth nodelets: CameraMotion messages to and from the depth stages' motion,
-// a gradient level as an image view, a level's camera_info, and the depth parameter reading.
+// Shared by the depth nodelets: their update times, CameraMotion messages to and from the depth
+// stages' motion, a level's camera_info, and the depth parameter reading.
 #pragma once
 
 #include <algorithm>

@@ -76,9 +76,6 @@ public:
   /// (m², optional) of every pixel with a state, NaN elsewhere.
   void depthImage(cv::Mat& depth, cv::Mat* depth_variance = nullptr) const;
   bool confident(int row, int col) const;
-  /// Pixels with a state and the confident ones (counts of the last update or predict).
-  int withState() const;
-  int confidentPixels() const;
 
 private:
   void move(const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur);
