@@ -145,7 +145,7 @@ add_library(${PROJECT_NAME}_replay_nodelets src/ros/bag_camera_nodelet.cpp)
 target_include_directories(${PROJECT_NAME}_replay_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(${PROJECT_NAME}_replay_nodelets ${catkin_LIBRARIES})
 
-foreach(node gradient_node egomotion_node)
+foreach(node gradient_node egomotion_node translational_flow_node depth_map_node)
   add_executable(${node} src/ros/nodes/${node}.cpp)
   target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(${node} ${catkin_LIBRARIES})
@@ -191,8 +191,8 @@ install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_lea
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS benchmark egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
-    run_sequence sequence_to_bag
+install(TARGETS benchmark depth_map_node egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
+    run_sequence sequence_to_bag translational_flow_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/

@@ -50,6 +50,12 @@
     <node pkg="hfr_egomotion" type="egomotion_node" name="egomotion" output="screen">
       <param name="basis_file" value="$(arg basis_file)"/>
     </node>
+    <node if="$(arg depth)" pkg="hfr_egomotion" type="translational_flow_node" name="translational_flow" output="screen">
+      <param name="depth_config" value="$(arg depth_config)"/>
+    </node>
+    <node if="$(arg depth)" pkg="hfr_egomotion" type="depth_map_node" name="depth" output="screen">
+      <param name="depth_config" value="$(arg depth_config)"/>
+    </node>
   </group>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find hfr_egomotion)/rviz/egomotion.rviz"/>

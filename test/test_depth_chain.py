@@ -49,7 +49,9 @@ class DepthChain(unittest.TestCase):
     def tearDownClass(cls):
         shutil.rmtree(cls.tmp, ignore_errors=True)
 
-    def test_depth_chain_on_a_rendered_bag(self):
+    def run_chain(self, extra):
+        """The bag through egomotion.launch depth:=true (plus `extra`); what the test's
+        subscribers received."""
         got = {k: [] for k in ("image", "depth", "var", "info", "points", "flow", "diag", "gt", "odom")}
         subs = [rospy.Subscriber(t, c, lambda m, k=k: got[k].append(m), queue_size=500) for t, c, k in (
             ("/camera/image_raw", Image, "image"), ("/depth/image", Image, "depth"),
@@ -60,7 +62,7 @@ class DepthChain(unittest.TestCase):
             ("/camera/depth/image", Image, "gt"), ("/ground_truth/odom", Odometry, "odom"))]
         here = os.path.dirname(__file__)
         chain = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch", "depth:=true",
-                                  "config:=" + os.path.join(here, "..", "config", "pioneer.yaml")],
+                                  "config:=" + os.path.join(here, "..", "config", "pioneer.yaml")] + extra,
                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         try:
             deadline = time.time() + 60
@@ -79,6 +81,22 @@ class DepthChain(unittest.TestCase):
                 os.killpg(chain.pid, signal.SIGKILL)
             for s in subs:
                 s.unregister()
+        return got
+
+    def test_standalone_nodes(self):
+        # standalone:=true runs the same classes as four nodes (no manager): the depth stages
+        # publish the same topics, one map per reference gap, with the image's frame.
+        got = self.run_chain(["standalone:=true"])
+        self.assertEqual(len(got["image"]), FRAMES)
+        self.assertGreaterEqual(len(got["depth"]), (FRAMES - 2) // 4 - 1)
+        stamps = set(m.header.stamp for m in got["image"])
+        for m in got["depth"]:
+            self.assertIn(m.header.stamp, stamps)
+            self.assertEqual((m.encoding, m.header.frame_id), ("32FC1", got["image"][0].header.frame_id))
+        self.assertTrue(np.isfinite(as_array(got["depth"][-1], np.float32)).any())
+
+    def test_depth_chain_on_a_rendered_bag(self):
+        got = self.run_chain([])
         self.assertEqual(len(got["image"]), FRAMES)
         frame_id = got["image"][0].header.frame_id
         stamps = [m.header.stamp for m in got["image"]]
