@@ -69,6 +69,16 @@ def memory_kib(pids, key):
     return total
 
 
+def stop(chain):
+    """Stops a roslaunch of the chain (SIGINT, then SIGKILL after 30 s)."""
+    chain.send_signal(2)
+    try:
+        chain.wait(timeout=30)
+    except subprocess.TimeoutExpired:
+        chain.kill()
+        chain.wait()
+
+
 def replay_in_manager(bag, pids, twists):
     """The bag played by BagCameraNodelet in the chain's manager: the chain's CPU per second of
     output, less the camera nodelet's own CPU time."""
@@ -153,12 +163,7 @@ def depth_phase(bag, basis, config, depth_config, sequence):
         cpu = replay_in_manager(bag, nodelet_processes(), twists)
         time.sleep(1.0)
     finally:
-        chain.send_signal(2)
-        try:
-            chain.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            chain.kill()
-            chain.wait()
+        stop(chain)
         for sub in subs:
             sub.unregister()
     with rosbag.Bag(bag) as b:
@@ -239,12 +244,7 @@ def main():
         peak = memory_kib(pids, "VmHWM")
         in_manager = replay_in_manager(bag, pids, twists)
     finally:
-        chain.send_signal(2)
-        try:
-            chain.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            chain.kill()
-            chain.wait()
+        stop(chain)
 
     del twists[first:]
     grad = next((v for k, v in diag_first.items() if k.endswith("gradients")), {})

@@ -26,6 +26,7 @@
 #include "depth_common.h"
 #include "hfr_egomotion/depth/inverse_depth_map.h"
 #include "ros_common.h"
+#include "glue_nodelet.h"
 
 namespace hfr_egomotion
 {
@@ -215,20 +216,10 @@ private:
 };
 
 /// Translational flow to the depth map. Threading: single-threaded callback queue.
-class DepthMapNodelet : public nodelet::Nodelet
+class DepthMapNodelet : public GlueNodelet<DepthMapRos>
 {
-  void onInit() override
-  {
-    try
-    {
-      impl_.reset(new DepthMapRos(getNodeHandle(), getPrivateNodeHandle()));
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_FATAL_STREAM("DepthMapNodelet not started: " << e.what());
-    }
-  }
-  std::unique_ptr<DepthMapRos> impl_;
+public:
+  DepthMapNodelet() : GlueNodelet("DepthMapNodelet") {}
 };
 }  // namespace hfr_egomotion
 

@@ -1,27 +1,15 @@
-#include <memory>
-
-#include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "egomotion_ros.h"
+#include "glue_nodelet.h"
 
 namespace hfr_egomotion
 {
 /// Gradients to twist, odometry, tf and path. Threading: single-threaded callback queue.
-class EgomotionNodelet : public nodelet::Nodelet
+class EgomotionNodelet : public GlueNodelet<EgomotionRos>
 {
-  void onInit() override
-  {
-    try
-    {
-      impl_.reset(new EgomotionRos(getNodeHandle(), getPrivateNodeHandle()));
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_FATAL_STREAM("EgomotionNodelet not started: " << e.what());
-    }
-  }
-  std::unique_ptr<EgomotionRos> impl_;
+public:
+  EgomotionNodelet() : GlueNodelet("EgomotionNodelet") {}
 };
 }  // namespace hfr_egomotion
 

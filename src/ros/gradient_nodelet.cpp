@@ -1,27 +1,15 @@
-#include <memory>
-
-#include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
 
+#include "glue_nodelet.h"
 #include "gradient_ros.h"
 
 namespace hfr_egomotion
 {
 /// Camera image to spatio-temporal gradients. Threading: single-threaded callback queue.
-class GradientNodelet : public nodelet::Nodelet
+class GradientNodelet : public GlueNodelet<GradientRos>
 {
-  void onInit() override
-  {
-    try
-    {
-      impl_.reset(new GradientRos(getNodeHandle(), getPrivateNodeHandle()));
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_FATAL_STREAM("GradientNodelet not started: " << e.what());
-    }
-  }
-  std::unique_ptr<GradientRos> impl_;
+public:
+  GradientNodelet() : GlueNodelet("GradientNodelet") {}
 };
 }  // namespace hfr_egomotion
 

@@ -18,6 +18,7 @@
 
 #include "depth_common.h"
 #include "ros_common.h"
+#include "glue_nodelet.h"
 
 namespace hfr_egomotion
 {
@@ -180,20 +181,10 @@ private:
 };
 
 /// Gradients + camera motion to translational flow. Threading: single-threaded callback queue.
-class TranslationalFlowNodelet : public nodelet::Nodelet
+class TranslationalFlowNodelet : public GlueNodelet<TranslationalFlowRos>
 {
-  void onInit() override
-  {
-    try
-    {
-      impl_.reset(new TranslationalFlowRos(getNodeHandle(), getPrivateNodeHandle()));
-    }
-    catch (const std::exception& e)
-    {
-      NODELET_FATAL_STREAM("TranslationalFlowNodelet not started: " << e.what());
-    }
-  }
-  std::unique_ptr<TranslationalFlowRos> impl_;
+public:
+  TranslationalFlowNodelet() : GlueNodelet("TranslationalFlowNodelet") {}
 };
 }  // namespace hfr_egomotion
 
