@@ -154,15 +154,7 @@ DepthConfig loadDepthConfig(const std::string& path)
 {
   DepthConfig c;
   cv::FileStorage fs;
-  try
-  {
-    if (!fs.open(path, cv::FileStorage::READ))
-      throw std::invalid_argument("cannot read depth parameters '" + path + "'");
-  }
-  catch (const cv::Exception& e)
-  {
-    throw std::invalid_argument("depth parameters '" + path + "' are malformed: " + e.msg);
-  }
+  openParameterFile(fs, path, "depth");
   const auto fields = depthFields(DepthConfig());
   for (const auto& n : fs.root())
   {

@@ -1,8 +1,7 @@
-// Shared by the depth nodelets: their update times, CameraMotion messages to and from the depth
+// Shared by the depth nodelets: their update times' report, CameraMotion messages to and from the depth
 // stages' motion, a level's camera_info, and the depth parameter reading.
 #pragma once
 
-#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -19,42 +18,17 @@
 #include "hfr_egomotion/ros/conversions.h"
 #include "hfr_egomotion/ros/parameter_tables.h"
 #include "parameters.h"
+#include "ros_common.h"
 
 namespace hfr_egomotion
 {
-/// Time per update of a depth stage: the last, and the median and mean of the last 1024.
-class UpdateTimes
+/// A depth stage's times per update (the last 1024) in its diagnostics.
+inline void reportUpdateTimes(const RecentValues& ms, diagnostic_updater::DiagnosticStatusWrapper& stat)
 {
-public:
-  void add(double ms)
-  {
-    last_ = ms;
-    if (window_.size() < 1024)
-      window_.push_back(ms);
-    else
-      window_[next_++ % window_.size()] = ms;
-  }
-  void report(diagnostic_updater::DiagnosticStatusWrapper& stat) const
-  {
-    std::vector<double> v = window_;
-    double mean = 0.0, median = 0.0;
-    for (double x : v)
-      mean += x / static_cast<double>(v.size());
-    if (!v.empty())
-    {
-      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-      median = v[v.size() / 2];
-    }
-    stat.add("ms per update (last)", last_);
-    stat.add("ms per update (median)", median);
-    stat.add("ms per update (mean)", mean);
-  }
-
-private:
-  std::vector<double> window_;
-  size_t next_ = 0;
-  double last_ = 0.0;
-};
+  stat.add("ms per update (last)", ms.last());
+  stat.add("ms per update (median)", ms.median());
+  stat.add("ms per update (mean)", ms.mean());
+}
 
 inline RelativeMotion fromMessage(const CameraMotion& m)
 {

@@ -191,7 +191,7 @@ private:
     stat.add("gated fraction", last_.gated / px);
     stat.add("near focus of expansion fraction", last_.near_focus / px);
     stat.add("cloud points", points_);
-    times_.report(stat);
+    reportUpdateTimes(times_, stat);
   }
 
   ros::NodeHandle nh_, pnh_;
@@ -202,7 +202,7 @@ private:
   double map_stamp_ = 0.0;
   cv::Mat depth_, depth_var_;
   DepthCounts last_;
-  UpdateTimes times_;
+  RecentValues times_{ 1024 };
   uint64_t updates_ = 0, resets_ = 0, points_ = 0;
   DropCounter drops_;
   diagnostic_updater::Updater diag_;

@@ -132,7 +132,6 @@ bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&
   pipeline_->reset();  // previous frame, motion prior, depth feedback and odometry
   path_.clear();
   latencies_ms_.clear();
-  latency_next_ = 0;
   ROS_INFO("hfr_egomotion egomotion: reset: the estimator restarts, the integration at the identity");
   return true;
 }
@@ -390,13 +389,7 @@ void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineRes
   twist_cov_pub_.publish(twc);
   odom_pub_.publish(odom);
   camera_motion_pub_.publish(cm);
-  const double latency = (static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6;
-  last_latency_ms_ = latency;
-  if (latencies_ms_.size() < kLatencyWindow)
-    latencies_ms_.push_back(latency);
-  else
-    latencies_ms_[latency_next_] = latency;
-  latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+  latencies_ms_.add((static_cast<double>(steadyNs()) - static_cast<double>(msg.receipt_steady_ns)) * 1e-6);
   rates_->out.tick();
 
   if (publish_tf_)
@@ -474,10 +467,8 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   }
   if (!latencies_ms_.empty())
   {
-    std::vector<double> l = latencies_ms_;
-    std::nth_element(l.begin(), l.begin() + static_cast<long>(l.size() / 2), l.end());
-    stat.add("latency from image arrival, median of last 4096 (ms)", l[l.size() / 2]);
-    stat.add("latency from image arrival, last (ms)", last_latency_ms_);
+    stat.add("latency from image arrival, median of last 4096 (ms)", latencies_ms_.median());
+    stat.add("latency from image arrival, last (ms)", latencies_ms_.last());
   }
 }
 }  // namespace hfr_egomotion

@@ -81,9 +81,7 @@ private:
 
   // Statistics for diagnostics.
   DropCounter drops_{ "egomotion" };
-  double last_ms_ = 0.0, last_latency_ms_ = 0.0;
-  std::vector<double> latencies_ms_;  ///< ring of the last kLatencyWindow latencies
-  size_t latency_next_ = 0;
-  static constexpr size_t kLatencyWindow = 4096;
+  double last_ms_ = 0.0;
+  RecentValues latencies_ms_{ 4096 };  ///< the last 4096 latencies
 };
 }  // namespace hfr_egomotion

@@ -2,10 +2,12 @@
 // per-instance accounting of dropped frames for warnings and diagnostics.
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -70,6 +72,53 @@ bool readParam(const ros::NodeHandle& pnh, const std::string& name, T& out)
   }
   return true;
 }
+
+/// The last value and a window of the most recent ones (a ring of `capacity`): latencies and
+/// update times for the diagnostics.
+class RecentValues
+{
+public:
+  explicit RecentValues(size_t capacity) : capacity_(capacity) {}
+  void add(double v)
+  {
+    last_ = v;
+    if (values_.size() < capacity_)
+      values_.push_back(v);
+    else
+      values_[next_] = v;
+    next_ = (next_ + 1) % capacity_;
+  }
+  /// Empties the window (the last value stays).
+  void clear()
+  {
+    values_.clear();
+    next_ = 0;
+  }
+  bool empty() const { return values_.empty(); }
+  double last() const { return last_; }
+  /// Median (the upper one of an even count) and mean of the window; 0 when it is empty.
+  double median() const
+  {
+    if (values_.empty())
+      return 0.0;
+    std::vector<double> v = values_;
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  }
+  double mean() const
+  {
+    double m = 0.0;
+    for (double x : values_)
+      m += x / static_cast<double>(values_.size());
+    return m;
+  }
+
+private:
+  size_t capacity_;
+  std::vector<double> values_;
+  size_t next_ = 0;
+  double last_ = 0.0;
+};
 
 /// Input and output rate statuses of a stage, expected within [min, max] Hz, named after the
 /// stage ("gradients input rate"): two stages in one manager are told apart.

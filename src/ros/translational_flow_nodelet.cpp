@@ -156,7 +156,7 @@ private:
     stat.add("measured fraction", last_.measured / px);
     stat.add("textureless fraction", last_.textureless / px);
     stat.add("off epipolar fraction", last_.off_epipolar / px);
-    times_.report(stat);
+    reportUpdateTimes(times_, stat);
   }
 
   ros::NodeHandle nh_, pnh_;
@@ -167,7 +167,7 @@ private:
   std::unique_ptr<ReferencePolicy> policy_;
   cv::Mat cur8_, dense_;
   FlowCounts last_;
-  UpdateTimes times_;
+  RecentValues times_{ 1024 };
   uint64_t updates_ = 0, restarts_ = 0;
   int last_gap_ = 0;
   DropCounter drops_;

@@ -1,6 +1,7 @@
 #include "hfr_egomotion/runtime/estimator.h"
 
 #include "hfr_egomotion/runtime/depth_filter.h"
+#include "hfr_egomotion/runtime/parameters.h"
 
 #include <algorithm>
 #include <cmath>
@@ -930,15 +931,7 @@ EstimatorConfig loadEstimatorConfig(const std::string& path)
 {
   EstimatorConfig c;
   cv::FileStorage fs;
-  try
-  {
-    if (!fs.open(path, cv::FileStorage::READ))
-      throw std::invalid_argument("cannot read estimator parameters '" + path + "'");
-  }
-  catch (const cv::Exception& e)
-  {
-    throw std::invalid_argument("estimator parameters '" + path + "' are malformed: " + e.msg);
-  }
+  openParameterFile(fs, path, "estimator");
   const cv::FileNode root = fs.root();
   for (const auto& n : root)
   {

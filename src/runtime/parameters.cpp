@@ -3,6 +3,9 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
+
+#include <opencv2/core/persistence.hpp>
 
 namespace hfr_egomotion
 {
@@ -190,5 +193,17 @@ const ParameterSpec* findParameter(const std::vector<ParameterSpec>& table, cons
     if (p.name == name)
       return &p;
   return nullptr;
+}
+void openParameterFile(cv::FileStorage& fs, const std::string& path, const std::string& what)
+{
+  try
+  {
+    if (!fs.open(path, cv::FileStorage::READ))
+      throw std::invalid_argument("cannot read " + what + " parameters '" + path + "'");
+  }
+  catch (const cv::Exception& e)
+  {
+    throw std::invalid_argument(what + " parameters '" + path + "' are malformed: " + e.msg);
+  }
 }
 }  // namespace hfr_egomotion

@@ -10,6 +10,11 @@
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/pipeline.h"
 
+namespace cv
+{
+class FileStorage;
+}
+
 namespace hfr_egomotion
 {
 enum class ParameterType
@@ -63,6 +68,10 @@ std::vector<ParameterSpec> pipelineParameters();
 /// The motion bounds of the scene and the robot that later stages plan with (largest image
 /// motion, depth range): maximum speed and yaw rate, minimum scene depth.
 std::vector<ParameterSpec> motionBoundParameters();
+/// Opens a parameter file (YAML, OpenCV's FileStorage) for reading; throws std::invalid_argument
+/// "cannot read WHAT parameters 'PATH'", or "WHAT parameters 'PATH' are malformed: …".
+void openParameterFile(cv::FileStorage& fs, const std::string& path, const std::string& what);
+
 /// The entry named `name`, or null.
 const ParameterSpec* findParameter(const std::vector<ParameterSpec>& table, const std::string& name);
 }  // namespace hfr_egomotion
