@@ -105,13 +105,13 @@ add_library(${PROJECT_NAME}_evaluation src/evaluation/baselines.cpp src/evaluati
 target_link_libraries(${PROJECT_NAME}_evaluation PUBLIC ${PROJECT_NAME}_runtime opencv_calib3d opencv_features2d
   opencv_video)
 
-# depth: the dense depth stages (translational flow by DIS or TV-L1, the per-pixel inverse-depth
-# filter), ROS-free; the egomotion chain does not link it (it needs OpenCV's video module).
+# depth: the dense depth stages (translational flow by DIS or TV-L1, or the direct measurement;
+# the per-pixel inverse-depth filter), ROS-free; the egomotion chain does not link it (it needs OpenCV's video module).
 add_library(${PROJECT_NAME}_depth src/depth/depth_config.cpp src/depth/depth_pipeline.cpp
-  src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp)
+  src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp)
 target_link_libraries(${PROJECT_NAME}_depth PUBLIC ${PROJECT_NAME}_runtime opencv_video opencv_optflow)
-set_source_files_properties(src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp
-  PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp
+  src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 
 # ros: the chain's nodelets (thin glue around the runtime), and the replay-only nodelets in a
 # library of their own; the same classes as nodes.

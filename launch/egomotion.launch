@@ -11,6 +11,7 @@
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="depth" default="false" doc="also run the depth stages (TranslationalFlowNodelet, DepthMapNodelet): depth/image, depth/points"/>
   <arg name="depth_config" default="$(find hfr_egomotion)/config/depth.yaml" doc="the depth stages' parameter file"/>
+  <arg name="depth_measurement" default="flow" doc="flow (dense flow: TranslationalFlowNodelet, then DepthMapNodelet) or direct (DepthMapNodelet alone, from the gradients); overrides the file's"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
   <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
   <arg name="standalone" default="false" doc="run the same classes as two separate nodes instead of nodelets"/>
@@ -35,11 +36,12 @@
     </node>
   </group>
   <group if="$(eval depth and not standalone)">
-    <node pkg="nodelet" type="nodelet" name="translational_flow" args="load hfr_egomotion/TranslationalFlowNodelet $(arg mgr)" output="screen">
+    <node if="$(eval depth_measurement == 'flow')" pkg="nodelet" type="nodelet" name="translational_flow" args="load hfr_egomotion/TranslationalFlowNodelet $(arg mgr)" output="screen">
       <param name="depth_config" value="$(arg depth_config)"/>
     </node>
     <node pkg="nodelet" type="nodelet" name="depth" args="load hfr_egomotion/DepthMapNodelet $(arg mgr)" output="screen">
       <param name="depth_config" value="$(arg depth_config)"/>
+      <param name="measurement" value="$(arg depth_measurement)"/>
     </node>
   </group>
   <group if="$(arg standalone)">
@@ -50,11 +52,12 @@
     <node pkg="hfr_egomotion" type="egomotion_node" name="egomotion" output="screen">
       <param name="basis_file" value="$(arg basis_file)"/>
     </node>
-    <node if="$(arg depth)" pkg="hfr_egomotion" type="translational_flow_node" name="translational_flow" output="screen">
+    <node if="$(eval depth and depth_measurement == 'flow')" pkg="hfr_egomotion" type="translational_flow_node" name="translational_flow" output="screen">
       <param name="depth_config" value="$(arg depth_config)"/>
     </node>
     <node if="$(arg depth)" pkg="hfr_egomotion" type="depth_map_node" name="depth" output="screen">
       <param name="depth_config" value="$(arg depth_config)"/>
+      <param name="measurement" value="$(arg depth_measurement)"/>
     </node>
   </group>
 

@@ -95,6 +95,48 @@ class DepthChain(unittest.TestCase):
             self.assertEqual((m.encoding, m.header.frame_id), ("32FC1", got["image"][0].header.frame_id))
         self.assertTrue(np.isfinite(as_array(got["depth"][-1], np.float32)).any())
 
+    def test_direct_measurement(self):
+        # depth_measurement:=direct: DepthMapNodelet alone, from the gradients and the egomotion's
+        # camera motion (no translational flow published); the same outputs.
+        got = self.run_chain(["depth_measurement:=direct"])
+        self.assertEqual(len(got["image"]), FRAMES)
+        self.assertEqual(got["flow"], [])
+        self.assertGreaterEqual(len(got["depth"]), (FRAMES - 2) // 4 - 1)
+        stamps = [m.header.stamp for m in got["image"]]
+        err, err_aligned, frac, maps = self.accuracy(got, stamps)
+        print("[ measured ] direct: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f over %d "
+              "maps" % (err, err_aligned, frac, maps))
+        # Measured 0.193 (the same basis's estimates as the flow's 0.157 below), 0.711 confident;
+        # held, not a goal.
+        self.assertLess(err, 0.25)
+        self.assertLess(err_aligned, 0.25)
+        self.assertGreater(frac, 0.5)
+        self.assertTrue(got["points"])
+        names = {st.name for d in got["diag"] for st in d.status}
+        self.assertTrue(any("depth" in n and "rate" not in n for n in names), names)
+
+    def accuracy(self, got, stamps):
+        """Median over the maps after the first second of the median relative error against the
+        rendered depth (2x2 blocks of one surface), of the same after a median scale alignment,
+        and of the confident fraction of the valid pixels."""
+        errors, aligned, fractions = [], [], []
+        for m in got["depth"]:
+            if (m.header.stamp - stamps[0]).to_sec() < 1.0:
+                continue
+            gt = self.truth[m.header.stamp].reshape(256, 2, 256, 2)
+            lo, hi = gt.min(axis=(1, 3)), gt.max(axis=(1, 3))
+            valid = (lo > 0) & (hi <= 1.05 * lo)
+            g = gt.mean(axis=(1, 3))
+            z = as_array(m, np.float32)
+            ok = valid & np.isfinite(z)
+            errors.append(np.median(np.abs(z[ok] - g[ok]) / g[ok]))
+            # A monocular map's scale is the basis's translation scale: aligned by the median ratio.
+            k = np.median(g[ok] / z[ok])
+            aligned.append(np.median(np.abs(k * z[ok] - g[ok]) / g[ok]))
+            fractions.append(ok.sum() / valid.sum())
+        self.assertTrue(errors)
+        return float(np.median(errors)), float(np.median(aligned)), float(np.median(fractions)), len(errors)
+
     def test_depth_chain_on_a_rendered_bag(self):
         got = self.run_chain([])
         self.assertEqual(len(got["image"]), FRAMES)
@@ -117,26 +159,10 @@ class DepthChain(unittest.TestCase):
         info = got["info"][-1]
         self.assertEqual((info.width, info.height, info.header.frame_id), (256, 256, frame_id))
         self.assertAlmostEqual(info.K[0], 128.0, delta=1e-6)  # 90 degrees over 256 px
-        # Accuracy after the first second, against the rendered depth (2x2 blocks of one surface).
-        errors, aligned, fractions = [], [], []
-        for m in got["depth"]:
-            if (m.header.stamp - stamps[0]).to_sec() < 1.0:
-                continue
-            gt = self.truth[m.header.stamp].reshape(256, 2, 256, 2)
-            lo, hi = gt.min(axis=(1, 3)), gt.max(axis=(1, 3))
-            valid = (lo > 0) & (hi <= 1.05 * lo)
-            g = gt.mean(axis=(1, 3))
-            z = as_array(m, np.float32)
-            ok = valid & np.isfinite(z)
-            errors.append(np.median(np.abs(z[ok] - g[ok]) / g[ok]))
-            # A monocular map's scale is the basis's translation scale: aligned by the median ratio.
-            k = np.median(g[ok] / z[ok])
-            aligned.append(np.median(np.abs(k * z[ok] - g[ok]) / g[ok]))
-            fractions.append(ok.sum() / valid.sum())
-        self.assertTrue(errors)
-        err, err_aligned, frac = float(np.median(errors)), float(np.median(aligned)), float(np.median(fractions))
+        # Accuracy after the first second, against the rendered depth.
+        err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] depth chain: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f "
-              "over %d maps" % (err, err_aligned, frac, len(errors)))
+              "over %d maps" % (err, err_aligned, frac, maps))
         # Measured 0.157 (scale-aligned 0.156), 0.848 confident, on the estimates of the analytic
         # ground-plane basis of pioneer.yaml; the core test on a mean-depth basis reaches 0.023
         # (test_depth, CorridorOwnEstimates). The chain's figure is held here, not a goal.

@@ -33,6 +33,11 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
           numberParameter("level", T::Integer, d.level, "", 0, 6, false, false,
                           "pyramid level of the gradient message the depth map is computed at (it must carry "
                           "its blurred image and gradients); depth/camera_info is scaled to it"));
+  text(&DepthConfig::measurement,
+       textParameter("measurement", d.measurement, { "flow", "direct" },
+                     "how a pixel's inverse depth is measured: flow (dense flow minus the rotational flow, "
+                     "TranslationalFlowNodelet) or direct (its brightness searched along its epipolar line in "
+                     "the reference frame, from its predicted depth; DepthMapNodelet reads the gradients itself)"));
   text(&DepthConfig::flow_method,
        textParameter("flow_method", d.flow_method, { "dis", "tvl1" },
                      "dense flow: dis (OpenCV DIS, real time) or tvl1 (TV-L1, about a second a frame: offline)"));
@@ -84,6 +89,21 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
        numberParameter("confident_rel_std", T::Real, d.confident_rel_std, "", 0, kInf, true, false,
                        "a pixel whose inverse depth is known to this relative std is confident: published "
                        "in depth/image and depth/points"));
+  real(&DepthConfig::direct_sigma_intensity,
+       numberParameter("direct_sigma_intensity", T::Real, d.direct_sigma_intensity, "", 0, kInf, true, false,
+                       "direct: std of one blurred intensity (in [0, 1]) of either frame; sets each "
+                       "measurement's variance with the image gradient along the epipolar line"));
+  real(&DepthConfig::direct_search_px,
+       numberParameter("direct_search_px", T::Real, d.direct_search_px, "px", 0, 64, true, false,
+                       "direct: a pixel without a depth (or whose predicted depth does not match) is "
+                       "searched along its epipolar line up to this far from its rotational position"));
+  integer(&DepthConfig::direct_iterations,
+          numberParameter("direct_iterations", T::Integer, d.direct_iterations, "", 1, 20, false, false,
+                          "direct: Gauss-Newton steps along the epipolar line per measurement"));
+  real(&DepthConfig::direct_max_residual,
+       numberParameter("direct_max_residual", T::Real, d.direct_max_residual, "", 0, kInf, true, false,
+                       "direct: rms photometric residual (intensity in [0, 1], mean removed) above which a "
+                       "pixel has no match: an occlusion, a specularity; not measured, counted"));
   real(&DepthConfig::min_depth, numberParameter("min_depth", T::Real, d.min_depth, "m", 0, kInf, true, false,
                                                 "measurements nearer than this are refused"));
   real(&DepthConfig::max_depth, numberParameter("max_depth", T::Real, d.max_depth, "m", 0, kInf, true, false,

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "hfr_egomotion/depth/direct_measurement.h"
+
 namespace hfr_egomotion
 {
 namespace
@@ -12,8 +14,10 @@ double msSince(std::chrono::steady_clock::time_point t0)
 }
 }  // namespace
 
-DepthPipeline::DepthPipeline(DepthConfig config) : config_(config), flow_(config), policy_(config), map_(config)
+DepthPipeline::DepthPipeline(DepthConfig config) : config_(config), policy_(config), map_(config)
 {
+  if (config_.measurement != "direct")
+    flow_.reset(new DenseFlow(config_));
 }
 
 void DepthPipeline::reset()
@@ -27,7 +31,12 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
                                         const RelativeMotion* motion)
 {
   DepthFrameResult r;
-  toFlowImage(level.blurred, cur8_);
+  const bool direct = config_.measurement == "direct";
+  // The reference frame's image: 8 bits for the dense flow; the blurred level itself, direct.
+  if (direct)
+    level.blurred.copyTo(cur8_);
+  else
+    toFlowImage(level.blurred, cur8_);
   if (!motion || !chain_.add(stamp, *motion) || chain_.reference().size() != cur8_.size())
   {
     chain_.start(stamp, cur8_);
@@ -40,10 +49,25 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
     return r;
   const RelativeMotion& m = chain_.motion();
   r.updated = true;
-  if (m.valid)
+  if (m.valid && direct)
   {
     auto t0 = std::chrono::steady_clock::now();
-    flow_.compute(cur8_, chain_.reference(), dense_);
+    map_.predict(cam, m.T);
+    r.ms_filter = msSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    r.flow = directTranslationalFlow(chain_.reference(), level, cam, m.T, map_.inverseDepth(), config_,
+                                     translational_, sigma_);
+    r.ms_flow = msSince(t0);
+    policy_.measured(r.flow.median_px, m);
+    t0 = std::chrono::steady_clock::now();
+    r.depth = map_.fuse(translational_, cam, m.T, m.covariance, sigma_);
+    r.ms_filter += msSince(t0);
+    r.measured = true;
+  }
+  else if (m.valid)
+  {
+    auto t0 = std::chrono::steady_clock::now();
+    flow_->compute(cur8_, chain_.reference(), dense_);
     r.ms_flow = msSince(t0);
     t0 = std::chrono::steady_clock::now();
     r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_);

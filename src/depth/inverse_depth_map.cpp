@@ -202,11 +202,23 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
 }
 
 DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
-                                    const Matrix6d& covariance)
+                                    const Matrix6d& covariance, const cv::Mat& sigma_px)
 {
   if (flow.type() != CV_32FC2 || flow.cols != cam.width || flow.rows != cam.height)
     throw std::invalid_argument("translational flow must be CV_32FC2 of the camera's size");
   move(cam, T_ref_cur);
+  return fuse(flow, cam, T_ref_cur, covariance, sigma_px);
+}
+
+DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
+                                  const Matrix6d& covariance, const cv::Mat& sigma_px)
+{
+  if (flow.type() != CV_32FC2 || flow.cols != cam.width || flow.rows != cam.height)
+    throw std::invalid_argument("translational flow must be CV_32FC2 of the camera's size");
+  if (!sigma_px.empty() && (sigma_px.type() != CV_32F || sigma_px.size() != flow.size()))
+    throw std::invalid_argument("the flow's std must be CV_32F of the flow's size");
+  if (rho_.empty() || rho_.size() != flow.size())
+    move(cam, T_ref_cur);  // no map in this frame yet: an empty one
   DepthCounts n;
   n.pixels = cam.width * cam.height;
   const double rho_min = 1.0 / config_.max_depth, rho_max = 1.0 / config_.min_depth;
@@ -219,6 +231,7 @@ DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& ca
   for (int v = 0; v < cam.height; ++v)
   {
     const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
+    const float* sp = sigma_px.empty() ? nullptr : sigma_px.ptr<float>(v);
     float* r = rho_.ptr<float>(v);
     float* s = var_.ptr<float>(v);
     uint8_t* mi = misses_.ptr<uint8_t>(v);
@@ -228,7 +241,7 @@ DepthCounts InverseDepthMap::update(const cv::Mat& flow, const PinholeCamera& ca
       {
         ++n.measurements;
         const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
-        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, config_.flow_sigma_px, z) ||
+        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, sp ? sp[u] : config_.flow_sigma_px, z) ||
             z.rho < rho_min || z.rho > rho_max || !std::isfinite(z.variance))
           ++n.out_of_range;
         else if (z.variance > max_rel2 * z.rho * z.rho)

@@ -55,6 +55,38 @@ inline void toMessage(const RelativeMotion& r, CameraMotion& m)
   m.valid = r.valid;
 }
 
+/// Views (no copy) of pyramid level `l` of a gradient message and that level's intrinsics;
+/// false, with the reason in `why`, when the message does not carry that level's image and
+/// gradients.
+inline bool levelOfMessage(const SpatioTemporalGradients& g, int l, PyramidLevel& level, PinholeCamera& cam,
+                           std::string& why)
+{
+  if (static_cast<int>(g.levels.size()) <= l)
+  {
+    why = "the gradient message has no pyramid level " + std::to_string(l) + " (~level)";
+    return false;
+  }
+  const GradientLevel& lv = g.levels[static_cast<size_t>(l)];
+  const size_t n = static_cast<size_t>(lv.width) * lv.height;
+  if (n == 0 || lv.blurred.size() != n || lv.gx.size() != n || lv.gy.size() != n)
+  {
+    why = "pyramid level " + std::to_string(l) +
+          " carries no image and gradients (set the gradient nodelet's ~first_gradient_level to at most ~level)";
+    return false;
+  }
+  const int W = static_cast<int>(lv.width), H = static_cast<int>(lv.height);
+  level.blurred = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.blurred.data()));
+  level.gx = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gx.data()));
+  level.gy = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gy.data()));
+  cam.width = W;
+  cam.height = H;
+  cam.fx = lv.fx;
+  cam.fy = lv.fy;
+  cam.cx = lv.cx;
+  cam.cy = lv.cy;
+  return true;
+}
+
 /// The level's pinhole camera_info (no distortion: the gradients are of a rectified image).
 inline sensor_msgs::CameraInfo levelCameraInfo(const std_msgs::Header& header, const PinholeCamera& c)
 {

@@ -1,6 +1,7 @@
 // hfr_egomotion/DepthMapNodelet: translational flow + its reference motion + the level's
-// camera_info (exact-time triples from TranslationalFlowNodelet) to the per-pixel inverse-depth
-// map: depth/image (32FC1 m, NaN unknown, REP 118), depth/variance (32FC1 m²), depth/camera_info,
+// camera_info (exact-time triples from TranslationalFlowNodelet), or, with ~measurement direct,
+// gradients + the egomotion's camera motion (exact-time pairs, measured directly), to the
+// per-pixel inverse-depth map: depth/image (32FC1 m, NaN unknown, REP 118), depth/variance (32FC1 m²), depth/camera_info,
 // and the confident pixels as a PCL cloud on depth/points (lazy), optionally voxel-filtered.
 // The only translation unit of the package that includes PCL.
 //
@@ -24,6 +25,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "depth_common.h"
+#include "hfr_egomotion/depth/depth_pipeline.h"
 #include "hfr_egomotion/depth/inverse_depth_map.h"
 #include "ros_common.h"
 #include "glue_nodelet.h"
@@ -44,7 +46,11 @@ public:
     readChecked(pnh_, T, "voxel_leaf_size", voxel_leaf_);
     if (!(max_freq_ >= min_freq_))
       throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
-    map_.reset(new InverseDepthMap(config_));
+    direct_ = config_.measurement == "direct";
+    if (direct_)
+      pipeline_.reset(new DepthPipeline(config_));
+    else
+      map_.reset(new InverseDepthMap(config_));
     diag_.setHardwareID("none");
     rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "depth"));
     diag_.add("depth", this, &DepthMapRos::diagnose);
@@ -54,16 +60,68 @@ public:
     cloud_pub_ = nh_.advertise<Cloud>("depth/points", 2);
     if (voxel_leaf_ > 0.0)
       filtered_pub_ = nh_.advertise<Cloud>("depth/points_filtered", 2);
-    flow_sub_.subscribe(nh_, "flow/translational", 10);
-    motion_sub_.subscribe(nh_, "flow/translational/motion", 10);
-    info_sub_.subscribe(nh_, "flow/camera_info", 10);
-    sync_.reset(new Sync(flow_sub_, motion_sub_, info_sub_, 10));
-    sync_->registerCallback(&DepthMapRos::onTriple, this);
+    if (direct_)
+    {
+      grad_sub_.subscribe(nh_, "gradients", 20);
+      frame_motion_sub_.subscribe(nh_, "egomotion/camera_motion", 20);
+      direct_sync_.reset(new DirectSync(grad_sub_, frame_motion_sub_, 20));
+      direct_sync_->registerCallback(&DepthMapRos::onPair, this);
+    }
+    else
+    {
+      flow_sub_.subscribe(nh_, "flow/translational", 10);
+      motion_sub_.subscribe(nh_, "flow/translational/motion", 10);
+      info_sub_.subscribe(nh_, "flow/camera_info", 10);
+      sync_.reset(new Sync(flow_sub_, motion_sub_, info_sub_, 10));
+      sync_->registerCallback(&DepthMapRos::onTriple, this);
+    }
     diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
   }
 
 private:
   using Sync = message_filters::TimeSynchronizer<sensor_msgs::Image, CameraMotion, sensor_msgs::CameraInfo>;
+  using DirectSync = message_filters::TimeSynchronizer<SpatioTemporalGradients, CameraMotion>;
+
+  const InverseDepthMap& map() const { return direct_ ? pipeline_->map() : *map_; }
+
+  /// measurement direct: the frame's gradients and its motion from the previous frame.
+  void onPair(const SpatioTemporalGradients::ConstPtr& g, const CameraMotion::ConstPtr& m)
+  {
+    rates_->in.tick();
+    PyramidLevel level;
+    PinholeCamera cam;
+    std::string why;
+    if (!levelOfMessage(*g, config_.level, level, cam, why))
+    {
+      drops_.drop("invalid input", why);
+      return;
+    }
+    try
+    {
+      const RelativeMotion motion = fromMessage(*m);
+      const auto t0 = std::chrono::steady_clock::now();
+      // A first frame (frame_interval 0) has no motion: the map starts there.
+      const DepthFrameResult r = pipeline_->process(g->header.stamp.toSec(), level, cam,
+                                                    g->frame_interval == 0.0 ? nullptr : &motion);
+      if (r.restarted && have_map_)
+        ++resets_;
+      if (!r.updated)
+        return;
+      times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      if (r.measured)
+        last_ = r.depth;
+      last_flow_ = r.flow;
+      ++updates_;
+      have_map_ = true;
+      publish(g->header, levelCameraInfo(g->header, cam), cam);
+    }
+    catch (const std::exception& e)
+    {
+      drops_.drop("internal error", e.what());
+      pipeline_->reset();
+      have_map_ = false;
+    }
+  }
 
   void onTriple(const sensor_msgs::Image::ConstPtr& flow, const CameraMotion::ConstPtr& m,
                 const sensor_msgs::CameraInfo::ConstPtr& info)
@@ -104,7 +162,7 @@ private:
       ++updates_;
       have_map_ = true;
       map_stamp_ = flow->header.stamp.toSec();
-      publish(*flow, *info, cam);
+      publish(flow->header, *info, cam);
     }
     catch (const std::exception& e)
     {
@@ -128,13 +186,13 @@ private:
     return out;
   }
 
-  void publish(const sensor_msgs::Image& flow, const sensor_msgs::CameraInfo& info, const PinholeCamera& cam)
+  void publish(const std_msgs::Header& header, const sensor_msgs::CameraInfo& info, const PinholeCamera& cam)
   {
-    map_->depthImage(depth_, &depth_var_);
-    depth_pub_.publish(floatImage(flow.header, depth_));
-    var_pub_.publish(floatImage(flow.header, depth_var_));
+    map().depthImage(depth_, &depth_var_);
+    depth_pub_.publish(floatImage(header, depth_));
+    var_pub_.publish(floatImage(header, depth_var_));
     sensor_msgs::CameraInfoPtr ci(new sensor_msgs::CameraInfo(info));
-    ci->header = flow.header;
+    ci->header = header;
     info_pub_.publish(ci);
     const bool want_filtered = voxel_leaf_ > 0.0 && filtered_pub_.getNumSubscribers() > 0;
     if (cloud_pub_.getNumSubscribers() == 0 && !want_filtered)
@@ -142,7 +200,7 @@ private:
     // ROS 1 publishes boost::shared_ptr (PCL 1.13's own Ptr is std::shared_ptr): a subscriber of
     // this type in the same manager gets this very cloud, without serialisation.
     boost::shared_ptr<Cloud> cloud = boost::make_shared<Cloud>();
-    pcl_conversions::toPCL(flow.header, cloud->header);
+    pcl_conversions::toPCL(header, cloud->header);
     cloud->reserve(static_cast<size_t>(cam.width) * cam.height / 2);
     for (int v = 0; v < cam.height; ++v)
     {
@@ -183,8 +241,15 @@ private:
   {
     drops_.report(stat);
     const double px = last_.pixels > 0 ? last_.pixels : 1;
+    stat.add("measurement", config_.measurement);
     stat.add("updates", updates_);
     stat.add("resets", resets_);
+    if (direct_)
+    {
+      const double fpx = last_flow_.pixels > 0 ? last_flow_.pixels : 1;
+      stat.add("textureless fraction", last_flow_.textureless / fpx);
+      stat.add("no photometric match fraction", last_flow_.no_match / fpx);
+    }
     stat.add("measured fraction", (last_.updated + last_.initialised + last_.restarted) / px);
     stat.add("confident fraction", last_.confident / px);
     stat.add("with depth fraction", last_.with_state / px);
@@ -197,7 +262,10 @@ private:
   ros::NodeHandle nh_, pnh_;
   DepthConfig config_;
   double min_freq_ = 1.0, max_freq_ = 1000.0, voxel_leaf_ = 0.0;
-  std::unique_ptr<InverseDepthMap> map_;
+  bool direct_ = false;
+  std::unique_ptr<InverseDepthMap> map_;       ///< measurement flow
+  std::unique_ptr<DepthPipeline> pipeline_;    ///< measurement direct: reference chain, policy and map
+  FlowCounts last_flow_;
   bool have_map_ = false;
   double map_stamp_ = 0.0;
   cv::Mat depth_, depth_var_;
@@ -212,6 +280,9 @@ private:
   message_filters::Subscriber<CameraMotion> motion_sub_;
   message_filters::Subscriber<sensor_msgs::CameraInfo> info_sub_;
   std::unique_ptr<Sync> sync_;
+  message_filters::Subscriber<SpatioTemporalGradients> grad_sub_;
+  message_filters::Subscriber<CameraMotion> frame_motion_sub_;
+  std::unique_ptr<DirectSync> direct_sync_;
   ros::SteadyTimer diag_timer_;
 };
 

@@ -38,9 +38,16 @@ public:
     // loops) spins between frames and costs more CPU than it saves at 256x256. Process-wide, so
     // every OpenCV call of the manager is single-threaded from here on.
     cv::setNumThreads(1);
+    diag_.setHardwareID("none");
+    if (config_.measurement == "direct")
+    {
+      // The direct measurement needs no dense flow: DepthMapNodelet reads the gradients itself.
+      ROS_WARN("translational flow: ~measurement is direct, so this nodelet has nothing to do and subscribes to "
+               "nothing (DepthMapNodelet measures from the gradients itself)");
+      return;
+    }
     flow_.reset(new DenseFlow(config_));
     policy_.reset(new ReferencePolicy(config_));
-    diag_.setHardwareID("none");
     rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "translational flow"));
     diag_.add("translational flow", this, &TranslationalFlowRos::diagnose);
     flow_pub_ = nh_.advertise<sensor_msgs::Image>("flow/translational", 5);
@@ -58,33 +65,15 @@ private:
   void onPair(const SpatioTemporalGradients::ConstPtr& g, const CameraMotion::ConstPtr& m)
   {
     rates_->in.tick();
-    const int l = config_.level;
-    if (static_cast<int>(g->levels.size()) <= l)
-    {
-      drops_.drop("invalid input", "the gradient message has no pyramid level " + std::to_string(l) + " (~level)");
-      return;
-    }
-    const GradientLevel& lv = g->levels[static_cast<size_t>(l)];
-    const size_t n = static_cast<size_t>(lv.width) * lv.height;
-    if (n == 0 || lv.blurred.size() != n || lv.gx.size() != n || lv.gy.size() != n)
-    {
-      drops_.drop("invalid input", "pyramid level " + std::to_string(l) +
-                                       " carries no image and gradients (set the gradient nodelet's "
-                                       "~first_gradient_level to at most ~level)");
-      return;
-    }
     PyramidLevel level;
-    const int W = static_cast<int>(lv.width), H = static_cast<int>(lv.height);
-    level.blurred = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.blurred.data()));
-    level.gx = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gx.data()));
-    level.gy = cv::Mat(H, W, CV_32F, const_cast<float*>(lv.gy.data()));
     PinholeCamera cam;
-    cam.width = W;
-    cam.height = H;
-    cam.fx = lv.fx;
-    cam.fy = lv.fy;
-    cam.cx = lv.cx;
-    cam.cy = lv.cy;
+    std::string why;
+    if (!levelOfMessage(*g, config_.level, level, cam, why))
+    {
+      drops_.drop("invalid input", why);
+      return;
+    }
+    const int W = cam.width, H = cam.height;
     try
     {
       toFlowImage(level.blurred, cur8_);
@@ -106,10 +95,10 @@ private:
       sensor_msgs::ImagePtr out(new sensor_msgs::Image);
       out->header = g->header;
       out->encoding = sensor_msgs::image_encodings::TYPE_32FC2;
-      out->width = lv.width;
-      out->height = lv.height;
-      out->step = lv.width * 8;
-      out->data.resize(static_cast<size_t>(out->step) * lv.height);
+      out->width = static_cast<uint32_t>(W);
+      out->height = static_cast<uint32_t>(H);
+      out->step = out->width * 8;
+      out->data.resize(static_cast<size_t>(out->step) * out->height);
       cv::Mat trans(H, W, CV_32FC2, out->data.data());
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans);
       policy_->measured(last_.median_px, motion);
@@ -128,9 +117,9 @@ private:
         flowToColour(trans, 4.0, bgr);
         c->header = g->header;
         c->encoding = sensor_msgs::image_encodings::BGR8;
-        c->width = lv.width;
-        c->height = lv.height;
-        c->step = lv.width * 3;
+        c->width = static_cast<uint32_t>(W);
+        c->height = static_cast<uint32_t>(H);
+        c->step = c->width * 3;
         c->data.assign(bgr.data, bgr.data + bgr.total() * 3);
         colour_pub_.publish(c);
       }

@@ -11,6 +11,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <numeric>
 #include <thread>
 
 #include <opencv2/core/utility.hpp>
@@ -383,6 +384,47 @@ int main(int argc, char** argv)
       mean.what = "depth: all stages per camera frame, mean (the CPU load at 120 Hz)";
       mean.median = mean.q1 = mean.q3 = all.mean;
       figs.push_back(mean);
+      // The same with measurement: direct (no dense flow; each pixel matched along its epipolar
+      // line from its predicted depth), and its measurement alone per update.
+      DepthConfig direct_cfg = dcfg;
+      direct_cfg.measurement = "direct";
+      DepthPipeline direct(direct_cfg);
+      std::vector<double> direct_ms;
+      Figure direct_all = measure("depth_direct_stages_per_camera_frame_ms_median",
+                                  "depth, direct: all stages per camera frame (median)", depth_frames, repeat,
+                                  [&](int k) {
+                                    RelativeMotion m;
+                                    m.T = T(k - 1, k);
+                                    m.covariance = cov;
+                                    m.dt = 1.0 / 120.0;
+                                    m.frames = 1;
+                                    const DepthFrameResult r =
+                                        direct.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
+                                    if (r.measured && r.depth.updated > 0)
+                                      direct_ms.push_back(r.ms_flow);
+                                  },
+                                  [&]() {
+                                    direct.reset();
+                                    (void)direct.process(0.0, pyr[0].level(l), lcam, nullptr);
+                                  });
+      figs.push_back(direct_all);
+      Figure direct_mean = direct_all;
+      direct_mean.key = "depth_direct_stages_per_camera_frame_mean_ms_median";
+      direct_mean.what = "depth, direct: all stages per camera frame, mean (the CPU load at 120 Hz)";
+      direct_mean.median = direct_mean.q1 = direct_mean.q3 = direct_all.mean;
+      figs.push_back(direct_mean);
+      if (!direct_ms.empty())
+      {
+        Figure m = direct_all;
+        std::sort(direct_ms.begin(), direct_ms.end());
+        m.key = "depth_direct_measurement_ms_median";
+        m.what = "depth, direct: the measurement of a map with depths, per update";
+        m.median = direct_ms[direct_ms.size() / 2];
+        m.q1 = direct_ms[direct_ms.size() / 4];
+        m.q3 = direct_ms[direct_ms.size() * 3 / 4];
+        m.mean = std::accumulate(direct_ms.begin(), direct_ms.end(), 0.0) / static_cast<double>(direct_ms.size());
+        figs.push_back(m);
+      }
     }
 
     // The other alternatives, single-threaded, with the evaluation's parameters, at 512x512.
@@ -421,6 +463,10 @@ int main(int argc, char** argv)
               << std::setprecision(3) << chain_k3 << " + " << depth_mean << " ms = " << std::setprecision(1)
               << 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0 << "% of one core (the core estimate and the depth "
               << "stages only; the nodelets' own work is in scripts/demo's figure)\n";
+    const double direct_mean = get("depth_direct_stages_per_camera_frame_mean_ms_median");
+    std::cout << "the same with measurement direct: " << std::setprecision(3) << chain_k3 << " + " << direct_mean
+              << " ms = " << std::setprecision(1) << 100.0 * (chain_k3 + direct_mean) * 120.0 / 1000.0
+              << "% of one core\n";
     std::cout << "\ncore 512x512 K=6, one thread: " << std::setprecision(3) << c << " ms; "
               << std::setprecision(1) << ratio_dense << "x faster than DIS ULTRAFAST + fit, " << ratio_orb
               << "x faster than ORB + essential matrix, " << c / get("floor_ms_median") << "x the floor\n";
@@ -446,7 +492,8 @@ int main(int argc, char** argv)
           .set("frames", n)
           .set("repeat", repeat)
           .set("schedule_120hz", formatSchedule(hz120.schedule))
-          .set("chain_with_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0);
+          .set("chain_with_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0)
+          .set("chain_with_direct_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + direct_mean) * 120.0 / 1000.0);
       std::ofstream js(args.str("json"));
       j.write(js);
       js << "\n";

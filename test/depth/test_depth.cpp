@@ -3,12 +3,14 @@
 // reference-frame policy.
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <algorithm>
 #include <functional>
 
 #include <gtest/gtest.h>
 
 #include "hfr_egomotion/depth/depth_pipeline.h"
+#include "hfr_egomotion/depth/direct_measurement.h"
 #include "hfr_egomotion/evaluation/depth_evaluation.h"
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/pipeline.h"
@@ -201,10 +203,16 @@ TEST(DepthMap, CorridorOwnEstimates)
 
 // Room, 30 Hz, with a pillar 20 level pixels wide 1 m in front of the wall the camera faces
 // after 1 s: the map is per pixel, so it resolves the pillar and the edges around it.
-TEST(DepthMap, RoomTrueMotionResolvesAPillar)
+struct PillarRun
+{
+  DepthRun run;
+  float centre = 0.0f, gt = 0.0f;
+  double pillar_depth = 0.0;
+};
+
+PillarRun roomWithPillar(const DepthConfig& dc)
 {
   RenderConfig rc = config512(SceneType::Room, 30.0, 31);
-  const DepthConfig dc = shippedDepth();
   const PinholeCamera lc = rc.camera().atLevel(dc.level);
   Eigen::Vector3d P;
   double pillar_depth = 0;
@@ -213,7 +221,7 @@ TEST(DepthMap, RoomTrueMotionResolvesAPillar)
     RenderedFrame f;
     r0.render(30, f, true);
     const double wall = f.depth.at<float>(rc.height / 2, rc.width / 2);
-    ASSERT_GT(wall, 2.0);
+    EXPECT_GT(wall, 2.0);
     pillar_depth = wall - 1.0;
     P = cameraPose(r0, f) * Eigen::Vector3d(0, 0, pillar_depth);
     const double half = 0.5 * 20.0 / lc.fx * pillar_depth;
@@ -222,21 +230,166 @@ TEST(DepthMap, RoomTrueMotionResolvesAPillar)
   }
   const SequenceRenderer r(rc);
   const auto frames = test::render(rc, true);
-  const auto run = runDepth(rc, frames, dc, 30, [&](int k) { return trueMotion(r, frames, k); });
+  PillarRun out;
+  out.run = runDepth(rc, frames, dc, 30, [&](int k) { return trueMotion(r, frames, k); });
+  out.pillar_depth = pillar_depth;
+  // The pillar's centre: the level pixel the image centre falls in, against the ground truth
+  // there (its near face, about 1 m nearer than the wall; the face is flat, not the wall).
+  const int cu = static_cast<int>(std::lround(lc.cx)), cv_ = static_cast<int>(std::lround(lc.cy));
+  out.gt = out.run.gt.at<float>(cv_, cu);
+  out.centre = out.run.depth.at<float>(cv_, cu);
+  std::printf("[ depth    ] pillar centre: %.3f m, ground truth %.3f m\n", out.centre, out.gt);
+  return out;
+}
+
+TEST(DepthMap, RoomTrueMotionResolvesAPillar)
+{
+  const PillarRun p = roomWithPillar(shippedDepth());
+  const DepthRun& run = p.run;
   EXPECT_LE(run.score.rel_error_median, std::max(kRoomRelErrorGoal, kRoomRelErrorToday));
   EXPECT_GE(run.score.confident_fraction, std::min(kRoomConfidentGoal, kRoomConfidentToday));
   EXPECT_LE(run.score.rel_error_edges_median, std::max(kRoomEdgesGoal, kRoomEdgesToday));
   EXPECT_GE(run.score.nees_mean, 0.5);
   EXPECT_LE(run.score.nees_mean, std::max(kRoomNeesGoal, kRoomNeesToday));
-  // The pillar's centre: the level pixel the image centre falls in, against the ground truth
-  // there (its near face, about 1 m nearer than the wall; the face is flat, not the wall).
-  const int cu = static_cast<int>(std::lround(lc.cx)), cv_ = static_cast<int>(std::lround(lc.cy));
-  const float gt = run.gt.at<float>(cv_, cu);
-  ASSERT_GT(gt, 0.0f);
-  EXPECT_LT(gt, pillar_depth + 0.1);
-  const float z = run.depth.at<float>(cv_, cu);
-  std::printf("[ depth    ] pillar centre: %.3f m, ground truth %.3f m\n", z, gt);
-  EXPECT_NEAR(z, gt, std::max(kPillarGoal, kPillarToday) * gt);
+  ASSERT_GT(p.gt, 0.0f);
+  EXPECT_LT(p.gt, p.pillar_depth + 0.1);
+  EXPECT_NEAR(p.centre, p.gt, std::max(kPillarGoal, kPillarToday) * p.gt);
+}
+
+// The direct measurement (measurement: direct, the shipped file's other parameters): no dense
+// flow, each pixel's brightness matched along its epipolar line. Figures today (doc/depth.md):
+// corridor 0.0277 median, 0.655 confident, NEES 0.86; room edges 0.059 (the goal, 0.10, met),
+// median 0.029, 0.71 confident. Held at those figures; the goals are the shipped config's.
+constexpr double kDirectCorridorRelErrorToday = 0.032, kDirectCorridorConfidentToday = 0.6;
+constexpr double kDirectRoomRelErrorToday = 0.035, kDirectRoomConfidentToday = 0.65;
+
+DepthConfig directDepth()
+{
+  DepthConfig c = shippedDepth();
+  c.measurement = "direct";
+  return c;
+}
+
+TEST(DirectDepthMap, CorridorTrueMotion)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const auto run = runDepth(rc, frames, directDepth(), 120, [&](int k) { return trueMotion(r, frames, k); });
+  EXPECT_LE(run.score.rel_error_median, kDirectCorridorRelErrorToday);
+  EXPECT_GE(run.score.confident_fraction, kDirectCorridorConfidentToday);
+  EXPECT_GE(run.score.nees_mean, 0.5);
+  EXPECT_LE(run.score.nees_mean, 3.0);
+  EXPECT_EQ(run.updates, 120 / shippedDepth().reference_gap);
+  for (const auto& x : run.results)
+    if (x.measured)
+    {
+      EXPECT_EQ(x.ms_subtract, 0.0);  // no dense flow to subtract the rotation from
+      EXPECT_GT(x.flow.measured, x.flow.pixels / 2);
+    }
+}
+
+TEST(DirectDepthMap, CorridorWrongMotionFails)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(15.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const auto run = runDepth(rc, frames, directDepth(), 120, [&](int k) {
+    RelativeMotion m = trueMotion(r, frames, k);
+    m.T.translation() = turn * m.T.translation();
+    return m;
+  });
+  EXPECT_GT(run.score.rel_error_median, 0.10);
+}
+
+// Per pixel, with no flow field's smoothing across a depth edge: the edges of the room's boxes
+// and pillar within the goal the dense flow misses.
+TEST(DirectDepthMap, RoomTrueMotionEdges)
+{
+  const PillarRun p = roomWithPillar(directDepth());
+  EXPECT_LE(p.run.score.rel_error_median, kDirectRoomRelErrorToday);
+  EXPECT_GE(p.run.score.confident_fraction, kDirectRoomConfidentToday);
+  EXPECT_LE(p.run.score.rel_error_edges_median, kRoomEdgesGoal);
+}
+
+/// Median and robust std (1.4826 MAD) of `x`.
+std::pair<double, double> medianAndRobustSigma(std::vector<double> x)
+{
+  std::sort(x.begin(), x.end());
+  const double med = x[x.size() / 2];
+  std::vector<double> ad;
+  for (double e : x)
+    ad.push_back(std::abs(e - med));
+  std::sort(ad.begin(), ad.end());
+  return { med, 1.4826 * ad[ad.size() / 2] };
+}
+
+// One corridor pair 4 frames apart with the true motion: the direct translational flow's error
+// along the epipolar line against the rendered depth's, from the true inverse depth, from one
+// 10% off and from none (the search); the dense flow's (DIS, the shipped config) beside it.
+TEST(DirectMeasurement, UnbiasedFromAnyStart)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const DepthConfig dc = directDepth();
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  const int a = 40, b = 44;
+  FramePyramid pa, pb;
+  pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
+  pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
+  const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+  const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
+  // Error along the true translational flow (px), at pixels whose flow is 0.2 px or more.
+  auto errors = [&](const cv::Mat& F) {
+    std::vector<double> err;
+    for (int v = 0; v < gt.rows; ++v)
+      for (int u = 0; u < gt.cols; ++u)
+      {
+        const float z = gt.at<float>(v, u);
+        const cv::Vec2f f = F.at<cv::Vec2f>(v, u);
+        if (!(z > 0) || !std::isfinite(f[0]))
+          continue;
+        const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
+        const Eigen::Vector3d Xr = T * X, Rx = T.linear() * X;
+        const double tu = cam.fx * (Xr.x() / Xr.z() - Rx.x() / Rx.z());
+        const double tv = cam.fy * (Xr.y() / Xr.z() - Rx.y() / Rx.z());
+        const double n = std::hypot(tu, tv);
+        if (n >= 0.2)
+          err.push_back(((f[0] - tu) * tu + (f[1] - tv) * tv) / n);
+      }
+    return err;
+  };
+  for (const float off : { 1.0f, 1.1f, 0.0f })
+  {
+    cv::Mat prior(gt.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    if (off > 0.0f)
+      for (int v = 0; v < gt.rows; ++v)
+        for (int u = 0; u < gt.cols; ++u)
+          if (gt.at<float>(v, u) > 0)
+            prior.at<float>(v, u) = off / gt.at<float>(v, u);
+    cv::Mat flow, sigma;
+    const FlowCounts n = directTranslationalFlow(pa.level(dc.level).blurred, pb.level(dc.level), cam, T, prior, dc,
+                                                 flow, sigma);
+    const auto e = errors(flow);
+    const auto ms = medianAndRobustSigma(e);
+    std::printf("[ direct   ] prior x%.1f: %zu px, error median %.4f px, robust std %.4f px, no match %d\n", off,
+                e.size(), ms.first, ms.second, n.no_match);
+    EXPECT_GT(e.size(), static_cast<size_t>(gt.total() / 2));
+    // From a prior: measured 0.0036 and 0.0033 px. From the search: 0.015 px (a pixel's first
+    // measurement; it is refined from its prior after). Robust std 0.11 to 0.13 px.
+    EXPECT_LT(std::abs(ms.first), off > 0.0f ? 0.01 : 0.02);
+    EXPECT_LT(ms.second, 0.15);
+  }
+  cv::Mat a8, b8, dense, tflow;
+  toFlowImage(pa.level(dc.level).blurred, a8);
+  toFlowImage(pb.level(dc.level).blurred, b8);
+  DenseFlow(shippedDepth()).compute(b8, a8, dense);
+  translationalFlow(dense, pb.level(dc.level), cam, T, shippedDepth(), tflow);
+  const auto ms = medianAndRobustSigma(errors(tflow));
+  std::printf("[ direct   ] dense flow (DIS) beside it: error median %.4f px, robust std %.4f px\n", ms.first,
+              ms.second);
 }
 
 // The shipped configuration reads, and a bad one is refused by name.

@@ -16,6 +16,7 @@ namespace hfr_egomotion
 struct DepthConfig
 {
   int level = 1;                    ///< pyramid level of the gradient message the map is computed at
+  std::string measurement = "flow"; ///< "flow" (dense flow minus rotation) or "direct" (brightness along the epipolar line)
   std::string flow_method = "dis";  ///< dense flow: "dis" (OpenCV DIS) or "tvl1" (offline)
   std::string dis_preset = "fast";  ///< DIS preset: ultrafast, fast, medium
   int dis_finest_scale = -1;        ///< DIS finest scale (-1: the preset's)
@@ -32,6 +33,10 @@ struct DepthConfig
   double gate_sigma = 3.0;          ///< Mahalanobis gate on the innovation, in standard deviations
   int max_rejections = 3;           ///< consecutive gated-out measurements before a pixel starts again
   double confident_rel_std = 0.1;   ///< inverse depth known to this relative std: a confident pixel
+  double direct_sigma_intensity = 0.0025;  ///< direct: std of a blurred intensity (in [0, 1])
+  double direct_search_px = 4.0;    ///< direct: a pixel without depth is searched along its epipolar line this far
+  int direct_iterations = 2;        ///< direct: Gauss-Newton steps from the pixel's predicted depth
+  double direct_max_residual = 0.02;  ///< direct: rms photometric residual above which a pixel has no match
   double min_depth = 0.1;           ///< m; measurements nearer are refused
   double max_depth = 100.0;         ///< m; measurements further are refused
 

@@ -3,6 +3,8 @@
 /// (TranslationalFlowNodelet, then DepthMapNodelet): for the tools, the tests and the benchmark.
 #pragma once
 
+#include <memory>
+
 #include "hfr_egomotion/depth/depth_config.h"
 #include "hfr_egomotion/depth/inverse_depth_map.h"
 #include "hfr_egomotion/depth/translational_flow.h"
@@ -18,12 +20,13 @@ struct DepthFrameResult
   bool measured = false;    ///< the update measured (false: a flagged motion only moved the map)
   FlowCounts flow;
   DepthCounts depth;
-  double ms_flow = 0.0;      ///< dense flow
-  double ms_subtract = 0.0;  ///< rotational flow subtracted, pixels masked
+  double ms_flow = 0.0;      ///< dense flow (direct: the direct measurement)
+  double ms_subtract = 0.0;  ///< rotational flow subtracted, pixels masked (direct: 0)
   double ms_filter = 0.0;    ///< measurement, move and update of the map
 };
 
-/// Reference-frame policy, translational flow and per-pixel filter. Not thread-safe.
+/// Reference-frame policy, translational flow (dense flow, or direct: direct_measurement.h)
+/// and per-pixel filter. Not thread-safe.
 class DepthPipeline
 {
 public:
@@ -42,10 +45,10 @@ public:
 
 private:
   DepthConfig config_;
-  DenseFlow flow_;
+  std::unique_ptr<DenseFlow> flow_;  ///< measurement: flow only
   ReferenceChain chain_;
   ReferencePolicy policy_;
   InverseDepthMap map_;
-  cv::Mat cur8_, dense_, translational_;
+  cv::Mat cur8_, dense_, translational_, sigma_;
 };
 }  // namespace hfr_egomotion

@@ -103,6 +103,7 @@ struct FlowCounts
   int textureless = 0;   ///< |∇I·ê| < min_gradient: no texture along the epipolar line
   int off_epipolar = 0;  ///< the flow lies further than max_epipolar_px from its epipolar line
   int no_translation = 0;  ///< the motion has no translation: nothing to measure
+  int no_match = 0;      ///< direct: no photometric match (outside the image, residual too large)
   double median_px = 0.0;  ///< median length of the measured translational flows (every 4th row and column)
 };
 
