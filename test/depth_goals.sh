@@ -4,7 +4,8 @@
 # and 300, with config/depth_30hz.yaml (doc/depth.md):
 #   with the dataset's poses: median <= 0.06 is issue 18's goal, not reached: today's 0.101 is
 #     held (<= 0.11), worst segment <= 0.12, confident >= 0.40;
-#   with the package's own estimates, scale-aligned: median <= 0.12, confident >= 0.35.
+#   with the package's own estimates, scale-aligned: median <= 0.12, confident >= 0.35;
+#   the direct measurement (config/depth_30hz_direct.yaml) with the poses: today's figures held.
 # The 7-Scenes part needs the dataset folder: $HFR_DATASETS, or ../shared/datasets next to the
 # repository; without it that case is written as skipped, and says so.
 # Usage: depth_goals.sh REPO_ROOT BIN_DIR RESULT_DIR
@@ -57,9 +58,11 @@ log="$tmp/dataset.txt"
           --focal 525 --register-7scenes)
   "$bin/evaluate_depth" "$data" "${common[@]}" --motion truth --json "$tmp/truth.json"
   "$bin/evaluate_depth" "$data" "${common[@]}" --motion estimates --json "$tmp/estimates.json"
-  /usr/bin/python3 - "$tmp/truth.json" "$tmp/estimates.json" <<'PY'
+  common[3]="$root/config/depth_30hz_direct.yaml"  # the --depth-config value
+  "$bin/evaluate_depth" "$data" "${common[@]}" --motion truth --json "$tmp/direct.json"
+  /usr/bin/python3 - "$tmp/truth.json" "$tmp/estimates.json" "$tmp/direct.json" <<'PY'
 import json, sys
-t, e = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+t, e, d = (json.load(open(f)) for f in sys.argv[1:4])
 print("7-Scenes depth, dataset poses: median %.4f (worst %.4f), confident %.3f"
       % (t["depth_rel_error_median"], t["depth_rel_error_worst_segment"], t["confident_fraction"]))
 print("7-Scenes depth, own estimates: %.4f unaligned; scale-aligned %.4f (worst %.4f), confident %.3f"
@@ -70,6 +73,13 @@ assert t["depth_rel_error_worst_segment"] <= 0.12, t
 assert t["confident_fraction"] >= 0.40, t
 assert e["scale_aligned_depth_rel_error_median"] <= 0.12, e
 assert e["scale_aligned_confident_fraction"] >= 0.35, e
+# The direct measurement (config/depth_30hz_direct.yaml), with the poses: today's 0.096 (worst
+# 0.105), 0.62 confident, held.
+print("7-Scenes depth, direct, dataset poses: median %.4f (worst %.4f), confident %.3f"
+      % (d["depth_rel_error_median"], d["depth_rel_error_worst_segment"], d["confident_fraction"]))
+assert d["depth_rel_error_median"] <= 0.11, d
+assert d["depth_rel_error_worst_segment"] <= 0.12, d
+assert d["confident_fraction"] >= 0.40, d
 PY
 ) > "$log" 2>&1
 status=$?
