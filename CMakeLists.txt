@@ -113,6 +113,32 @@ target_link_libraries(${PROJECT_NAME}_depth PUBLIC ${PROJECT_NAME}_runtime openc
 set_source_files_properties(src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp
   src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3")
 
+# dds: the Fast DDS link to ROS 2 (doc/dds.md), ROS-free. The ROS 2 message types of idl/ are
+# compiled by fastddsgen at build time (-typeros2: ROS 2's type names); the participant is
+# loopback-only by default, built in code (participant.h).
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+set(HFR_IDL_NAMES ros2_builtin_interfaces ros2_std_msgs ros2_geometry_msgs ros2_nav_msgs ros2_tf2_msgs
+  ros2_sensor_msgs)
+set(HFR_DDS_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/dds_types)
+set(HFR_IDL_FILES)
+set(HFR_DDS_GEN_SOURCES)
+foreach(n ${HFR_IDL_NAMES})
+  list(APPEND HFR_IDL_FILES ${PROJECT_SOURCE_DIR}/idl/${n}.idl)
+  list(APPEND HFR_DDS_GEN_SOURCES ${HFR_DDS_GEN_DIR}/${n}.cxx ${HFR_DDS_GEN_DIR}/${n}PubSubTypes.cxx)
+endforeach()
+add_custom_command(OUTPUT ${HFR_DDS_GEN_SOURCES}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${HFR_DDS_GEN_DIR}
+  COMMAND ${FASTDDSGEN} -replace -typeros2 -cs -d ${HFR_DDS_GEN_DIR} -I ${PROJECT_SOURCE_DIR}/idl ${HFR_IDL_FILES}
+    > ${HFR_DDS_GEN_DIR}.log
+  DEPENDS ${HFR_IDL_FILES}
+  COMMENT "fastddsgen: the ROS 2 message types of idl/")
+set_source_files_properties(${HFR_DDS_GEN_SOURCES} PROPERTIES GENERATED TRUE COMPILE_OPTIONS "-w")
+add_library(${PROJECT_NAME}_dds ${HFR_DDS_GEN_SOURCES} src/dds/dds_config.cpp src/dds/participant.cpp)
+target_include_directories(${PROJECT_NAME}_dds SYSTEM PUBLIC ${HFR_DDS_GEN_DIR})
+target_link_libraries(${PROJECT_NAME}_dds PUBLIC ${PROJECT_NAME}_runtime fastrtps fastcdr)
+
 # ros: the chain's nodelets (thin glue around the runtime), and the replay-only nodelets in a
 # library of their own; the same classes as nodes.
 add_library(${PROJECT_NAME}_nodelets
@@ -230,6 +256,8 @@ if(CATKIN_ENABLE_TESTING)
   )
   target_link_libraries(test_data ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
 
+  catkin_add_gtest(test_dds test/dds/test_dds.cpp test/test_main.cpp)
+  target_link_libraries(test_dds ${PROJECT_NAME}_dds)
   catkin_add_gtest(test_depth test/depth/test_depth.cpp test/test_main.cpp)
   target_link_libraries(test_depth ${PROJECT_NAME}_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
   target_compile_definitions(test_depth PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -1,0 +1,296 @@
+// The Fast DDS link without ROS: the CDR bytes of the generated ROS 2 types decoded field by
+// field by a hand-written decoder (the layout a ROS 2 node reads; no fastddsgen code in the
+// decoder), the loopback-only participant (a sample goes through, and no socket of this process
+// is bound to anything but 127.0.0.1), and the refusals of a bad or unsafe configuration.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
+#include "hfr_egomotion/dds/endpoints.h"
+#include "hfr_egomotion/dds/participant.h"
+#include "ros2_geometry_msgsPubSubTypes.h"
+#include "ros2_nav_msgsPubSubTypes.h"
+#include "ros2_sensor_msgsPubSubTypes.h"
+#include "dds_test_support.h"
+
+namespace hfr_egomotion
+{
+namespace
+{
+/// Reads CDR (little-endian, XCDR1 alignment: each primitive aligned to its size, counted
+/// from the end of the 4-byte encapsulation header), as a ROS 2 node's type support does.
+class CdrReader
+{
+public:
+  CdrReader(const uint8_t* data, size_t size) : d_(data), n_(size)
+  {
+    EXPECT_GE(n_, 4u);
+    EXPECT_EQ(d_[0], 0x00);  // CDR_LE: 0x0001
+    EXPECT_EQ(d_[1], 0x01);
+    pos_ = 4;
+  }
+  template <class T>
+  T get()
+  {
+    const size_t a = sizeof(T);
+    pos_ = 4 + ((pos_ - 4 + a - 1) / a) * a;
+    T v{};
+    if (pos_ + a > n_)
+    {
+      ADD_FAILURE() << "read past the end at " << pos_;
+      return v;
+    }
+    std::memcpy(&v, d_ + pos_, a);  // the test runs on a little-endian host
+    pos_ += a;
+    return v;
+  }
+  std::string string()
+  {
+    const uint32_t len = get<uint32_t>();  // including the terminating NUL
+    if (len == 0 || pos_ + len > n_)
+    {
+      ADD_FAILURE() << "bad string length " << len;
+      return "";
+    }
+    std::string s(reinterpret_cast<const char*>(d_ + pos_), len - 1);
+    EXPECT_EQ(d_[pos_ + len - 1], 0);
+    pos_ += len;
+    return s;
+  }
+  size_t offset() const { return pos_; }
+
+private:
+  const uint8_t* d_;
+  size_t n_, pos_ = 0;
+};
+
+template <class PubSubType, class Sample>
+std::vector<uint8_t> serialize(Sample& s)
+{
+  PubSubType t;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(t.getSerializedSizeProvider(&s)());
+  EXPECT_TRUE(t.serialize(&s, &payload));
+  return std::vector<uint8_t>(payload.data, payload.data + payload.length);
+}
+
+TEST(Ros2Cdr, TwistWithCovarianceStampedFieldByField)
+{
+  geometry_msgs::msg::TwistWithCovarianceStamped m;
+  m.header().stamp().sec(1700000000);
+  m.header().stamp().nanosec(123456789u);
+  m.header().frame_id("base_link");  // 9 chars + NUL: the doubles after it need padding
+  m.twist().twist().linear().x(0.5);
+  m.twist().twist().linear().y(-0.25);
+  m.twist().twist().linear().z(0.125);
+  m.twist().twist().angular().x(0.01);
+  m.twist().twist().angular().y(-0.02);
+  m.twist().twist().angular().z(0.3);
+  for (int i = 0; i < 36; ++i)
+    m.twist().covariance()[static_cast<size_t>(i)] = 0.001 * i - 0.01;
+  using T = geometry_msgs::msg::TwistWithCovarianceStampedPubSubType;
+  EXPECT_EQ(T().getName(), std::string("geometry_msgs::msg::dds_::TwistWithCovarianceStamped_"));
+  const std::vector<uint8_t> b = serialize<T>(m);
+  CdrReader r(b.data(), b.size());
+  EXPECT_EQ(r.get<int32_t>(), 1700000000);
+  EXPECT_EQ(r.get<uint32_t>(), 123456789u);
+  EXPECT_EQ(r.string(), "base_link");
+  EXPECT_EQ(r.offset(), 4u + 8 + 4 + 10);
+  const double lin[] = { 0.5, -0.25, 0.125 }, ang[] = { 0.01, -0.02, 0.3 };
+  for (double v : lin)
+    EXPECT_EQ(r.get<double>(), v);
+  EXPECT_EQ(r.offset(), 4u + 24 + 24);  // the first double at 24 (22 rounded up to 8)
+  for (double v : ang)
+    EXPECT_EQ(r.get<double>(), v);
+  for (int i = 0; i < 36; ++i)
+    EXPECT_EQ(r.get<double>(), 0.001 * i - 0.01) << i;
+  EXPECT_EQ(r.offset(), 4u + 24 + 6 * 8 + 36 * 8);
+  EXPECT_EQ(b.size(), r.offset());
+}
+
+TEST(Ros2Cdr, OdometryFieldByField)
+{
+  nav_msgs::msg::Odometry m;
+  m.header().stamp().sec(-3);  // int32: a negative second survives
+  m.header().stamp().nanosec(999999999u);
+  m.header().frame_id("odom");
+  m.child_frame_id("base_link");
+  m.pose().pose().position().x(1.0);
+  m.pose().pose().position().y(2.0);
+  m.pose().pose().position().z(3.0);
+  m.pose().pose().orientation().x(0.0);
+  m.pose().pose().orientation().y(0.0);
+  m.pose().pose().orientation().z(0.6);
+  m.pose().pose().orientation().w(0.8);
+  m.pose().covariance()[7] = 4.0;
+  m.twist().twist().linear().x(0.7);
+  m.twist().covariance()[35] = 9.0;
+  using T = nav_msgs::msg::OdometryPubSubType;
+  EXPECT_EQ(T().getName(), std::string("nav_msgs::msg::dds_::Odometry_"));
+  const std::vector<uint8_t> b = serialize<T>(m);
+  CdrReader r(b.data(), b.size());
+  EXPECT_EQ(r.get<int32_t>(), -3);
+  EXPECT_EQ(r.get<uint32_t>(), 999999999u);
+  EXPECT_EQ(r.string(), "odom");
+  EXPECT_EQ(r.string(), "base_link");
+  const double pose[] = { 1, 2, 3, 0, 0, 0.6, 0.8 };
+  for (double v : pose)
+    EXPECT_EQ(r.get<double>(), v);
+  for (int i = 0; i < 36; ++i)
+    EXPECT_EQ(r.get<double>(), i == 7 ? 4.0 : 0.0);
+  EXPECT_EQ(r.get<double>(), 0.7);
+  for (int i = 0; i < 5; ++i)
+    EXPECT_EQ(r.get<double>(), 0.0);
+  for (int i = 0; i < 36; ++i)
+    EXPECT_EQ(r.get<double>(), i == 35 ? 9.0 : 0.0);
+  EXPECT_EQ(b.size(), r.offset());
+}
+
+TEST(Ros2Cdr, ImageFieldByField)
+{
+  sensor_msgs::msg::Image m;
+  m.header().stamp().sec(5);
+  m.header().frame_id("camera");
+  m.height(2);
+  m.width(3);
+  m.encoding("mono8");
+  m.is_bigendian(1);
+  m.step(3);
+  m.data({ 1, 2, 3, 4, 5, 6 });
+  using T = sensor_msgs::msg::ImagePubSubType;
+  EXPECT_EQ(T().getName(), std::string("sensor_msgs::msg::dds_::Image_"));
+  const std::vector<uint8_t> b = serialize<T>(m);
+  CdrReader r(b.data(), b.size());
+  EXPECT_EQ(r.get<int32_t>(), 5);
+  EXPECT_EQ(r.get<uint32_t>(), 0u);
+  EXPECT_EQ(r.string(), "camera");
+  EXPECT_EQ(r.get<uint32_t>(), 2u);
+  EXPECT_EQ(r.get<uint32_t>(), 3u);
+  EXPECT_EQ(r.string(), "mono8");
+  EXPECT_EQ(r.get<uint8_t>(), 1);
+  EXPECT_EQ(r.get<uint32_t>(), 3u);  // aligned to 4 after the byte
+  EXPECT_EQ(r.get<uint32_t>(), 6u);  // the sequence's length
+  for (uint8_t v = 1; v <= 6; ++v)
+    EXPECT_EQ(r.get<uint8_t>(), v);
+  EXPECT_EQ(b.size(), r.offset());
+}
+
+TEST(DdsConfig, RefusesWhatIsNotSafeOrNotValid)
+{
+  DdsConfig c;
+  EXPECT_TRUE(c.validate().empty());
+  EXPECT_EQ(c.interfaces, std::vector<std::string>{ "127.0.0.1" });
+  EXPECT_EQ(c.topic("egomotion/odom"), "rt/egomotion/odom");
+  c.topic_namespace = "robot1";
+  EXPECT_EQ(c.topic("egomotion/odom"), "rt/robot1/egomotion/odom");
+  DdsConfig bad = c;
+  bad.interfaces = { "lo" };  // a name, not an address
+  EXPECT_NE(bad.validate().find("interfaces"), std::string::npos);
+  bad = c;
+  bad.domain_id = 233;
+  EXPECT_NE(bad.validate().find("domain_id"), std::string::npos);
+  bad = c;
+  bad.security_governance = "/tmp/governance.p7s";  // one file of six
+  EXPECT_NE(bad.validate().find("six"), std::string::npos);
+  EXPECT_THROW(participantQos(bad, "x"), std::invalid_argument);
+  EXPECT_EQ(splitList(" 127.0.0.1, 10.0.0.2 ,,"), (std::vector<std::string>{ "127.0.0.1", "10.0.0.2" }));
+}
+
+TEST(DdsParticipant, QosIsLoopbackOnlyAndNeverTheDefaults)
+{
+  DdsConfig c;
+  const auto q = participantQos(c, "test");
+  EXPECT_FALSE(q.transport().use_builtin_transports);
+  ASSERT_EQ(q.transport().user_transports.size(), 1u);
+  const auto& b = q.wire_protocol().builtin;
+  EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(q.wire_protocol().default_multicast_locator_list.empty());
+  ASSERT_EQ(b.metatrafficUnicastLocatorList.size(), 1u);
+  ASSERT_EQ(b.initialPeersList.size(), 1u);
+  EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::ip_to_string(*b.initialPeersList.begin()), "127.0.0.1");
+  EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::ip_to_string(*b.metatrafficUnicastLocatorList.begin()), "127.0.0.1");
+}
+
+TEST(DdsParticipant, RefusesToStartWithADiscoveryServer)
+{
+  setenv("ROS_DISCOVERY_SERVER", "10.1.2.3:11811", 1);
+  EXPECT_THROW(createParticipant(DdsConfig(), "test"), std::runtime_error);
+  unsetenv("ROS_DISCOVERY_SERVER");
+}
+
+// Two participants of this process on a random domain, Fast DDS's intraprocess shortcut off so
+// that the samples go through the UDP transport: every sample written reaches the reader, and
+// every socket the process holds is bound to 127.0.0.1.
+TEST(DdsParticipant, LoopbackSamplesArriveAndNoSocketLeavesTheHost)
+{
+  eprosima::fastrtps::LibrarySettingsAttributes library;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  DdsConfig c;
+  c.domain_id = test::randomDomainId();
+  auto pub = createParticipant(c, "test_pub");
+  auto sub = createParticipant(c, "test_sub");
+  DdsTopicQos qos;
+  qos.history_depth = 0;  // keep all: reliable, nothing lost
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<double> got;
+  using TwistT = geometry_msgs::msg::TwistWithCovarianceStamped;
+  DdsReader<geometry_msgs::msg::TwistWithCovarianceStampedPubSubType, TwistT> reader(
+      sub, c.topic("egomotion/twist_with_covariance"), qos, [&](const TwistT& s) {
+        std::lock_guard<std::mutex> l(m);
+        got.push_back(s.twist().twist().linear().x());
+        cv.notify_all();
+      });
+  DdsWriter<geometry_msgs::msg::TwistWithCovarianceStampedPubSubType, TwistT> writer(
+      pub, c.topic("egomotion/twist_with_covariance"), qos);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((writer.matched() < 1 || reader.matched() < 1) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_GE(writer.matched(), 1) << "no match on domain " << c.domain_id;
+  for (int i = 0; i < 50; ++i)
+  {
+    TwistT s;
+    s.twist().twist().linear().x(0.01 * i);
+    ASSERT_TRUE(writer.write(s));
+  }
+  {
+    std::unique_lock<std::mutex> l(m);
+    cv.wait_until(l, deadline, [&] { return got.size() >= 50; });
+    ASSERT_EQ(got.size(), 50u);
+    for (int i = 0; i < 50; ++i)
+      EXPECT_EQ(got[static_cast<size_t>(i)], 0.01 * i);
+  }
+  const test::SocketReport sockets = test::socketsOf(getpid());
+  std::printf("[ sockets  ] %d bound to 127.0.0.1, %d elsewhere\n", sockets.loopback, sockets.other);
+  EXPECT_GT(sockets.loopback, 0);
+  EXPECT_EQ(sockets.other, 0) << sockets.others;
+}
+// The socket check can fail: a socket bound to 0.0.0.0 (nothing is sent) is reported.
+TEST(DdsTestSupport, SocketCheckSeesAWildcardBind)
+{
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_ANY);
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)), 0);
+  const test::SocketReport r = test::socketsOf(getpid());
+  close(fd);
+  EXPECT_GE(r.other, 1);
+  EXPECT_NE(r.others.find("udp 00000000:"), std::string::npos) << r.others;
+}
+}  // namespace
+}  // namespace hfr_egomotion
