@@ -46,7 +46,8 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES
     ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
-    ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_replay_nodelets
+    ${PROJECT_NAME}_depth ${PROJECT_NAME}_dds ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets
+    ${PROJECT_NAME}_dds_nodelets ${PROJECT_NAME}_replay_nodelets
   CATKIN_DEPENDS
     cv_bridge diagnostic_updater dynamic_reconfigure geometry_msgs image_transport message_filters message_runtime
     nav_msgs nodelet
@@ -136,6 +137,8 @@ add_custom_command(OUTPUT ${HFR_DDS_GEN_SOURCES}
   COMMENT "fastddsgen: the ROS 2 message types of idl/")
 set_source_files_properties(${HFR_DDS_GEN_SOURCES} PROPERTIES GENERATED TRUE COMPILE_OPTIONS "-w")
 add_library(${PROJECT_NAME}_dds ${HFR_DDS_GEN_SOURCES} src/dds/dds_config.cpp src/dds/participant.cpp)
+# The generated headers live in the build tree (made by the command above).
+#catkin_lint: ignore_once missing_directory external_interface_path
 target_include_directories(${PROJECT_NAME}_dds SYSTEM PUBLIC ${HFR_DDS_GEN_DIR})
 target_link_libraries(${PROJECT_NAME}_dds PUBLIC ${PROJECT_NAME}_runtime fastrtps fastcdr)
 
@@ -167,11 +170,16 @@ set_source_files_properties(src/ros/depth_map_nodelet.cpp PROPERTIES INCLUDE_DIR
 target_link_libraries(${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_depth ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES}
   ${pcl_ros_LIBRARIES})
 
+# The DDS bridge's nodelet in a library of its own (it links Fast DDS; the chain's does not).
+add_library(${PROJECT_NAME}_dds_nodelets src/ros/dds_bridge_nodelet.cpp)
+target_include_directories(${PROJECT_NAME}_dds_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(${PROJECT_NAME}_dds_nodelets ${PROJECT_NAME}_dds ${PROJECT_NAME}_nodelets ${catkin_LIBRARIES})
+
 add_library(${PROJECT_NAME}_replay_nodelets src/ros/bag_camera_nodelet.cpp)
 target_include_directories(${PROJECT_NAME}_replay_nodelets SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(${PROJECT_NAME}_replay_nodelets ${catkin_LIBRARIES})
 
-foreach(node gradient_node egomotion_node translational_flow_node depth_map_node)
+foreach(node gradient_node egomotion_node translational_flow_node depth_map_node dds_bridge_node)
   add_executable(${node} src/ros/nodes/${node}.cpp)
   target_include_directories(${node} SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(${node} ${catkin_LIBRARIES})
@@ -197,6 +205,9 @@ add_executable(learn_basis src/tools/learn_basis.cpp src/tools/learn_source.cpp)
 target_include_directories(learn_basis SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 
+add_executable(dds_echo src/tools/dds_echo.cpp)
+target_link_libraries(dds_echo ${PROJECT_NAME}_dds)
+
 add_executable(evaluate_depth src/tools/evaluate_depth.cpp)
 target_link_libraries(evaluate_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
 
@@ -206,18 +217,18 @@ target_compile_definitions(benchmark PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DI
 
 add_executable(parameter_table src/tools/parameter_table.cpp)
 target_include_directories(parameter_table SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(parameter_table ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
+target_link_libraries(parameter_table ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_dds_nodelets ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_evaluation ${catkin_LIBRARIES})
 
 add_executable(evaluate src/tools/evaluate.cpp)
 target_link_libraries(evaluate ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation)
 
 install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_learning ${PROJECT_NAME}_evaluation
-    ${PROJECT_NAME}_depth
-    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_replay_nodelets
+    ${PROJECT_NAME}_depth ${PROJECT_NAME}_dds
+    ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets ${PROJECT_NAME}_dds_nodelets ${PROJECT_NAME}_replay_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS benchmark depth_map_node egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
+install(TARGETS benchmark dds_bridge_node dds_echo depth_map_node egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
     run_sequence sequence_to_bag translational_flow_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -288,5 +299,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_input.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_input_30hz.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/bad_params.test DEPENDENCIES egomotion_node ${PROJECT_NAME}_nodelets)
+  add_rostest(test/dds_bridge.test DEPENDENCIES render_sequence dds_echo ${PROJECT_NAME}_nodelets
+    ${PROJECT_NAME}_dds_nodelets)
   add_rostest(test/depth_chain.test DEPENDENCIES render_sequence ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets)
 endif()

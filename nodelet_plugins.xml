@@ -15,6 +15,11 @@
     <description>Translational flow to a per-pixel inverse-depth Kalman map: depth image, variance, camera_info and a PCL cloud.</description>
   </class>
 </library>
+<library path="lib/libhfr_egomotion_dds_nodelets">
+  <class name="hfr_egomotion/DdsBridgeNodelet" type="hfr_egomotion::DdsBridgeNodelet" base_class_type="nodelet::Nodelet">
+    <description>The chain's twist, odometry and tf on Fast DDS under ROS 2's topic names and types (loopback-only by default).</description>
+  </class>
+</library>
 <library path="lib/libhfr_egomotion_replay_nodelets">
   <class name="hfr_egomotion/BagCameraNodelet" type="hfr_egomotion::BagCameraNodelet" base_class_type="nodelet::Nodelet">
     <description>A camera from a bag inside the manager: its image and camera_info at their recorded spacing, zero-copy to the chain (replays and the demo's CPU figure).</description>

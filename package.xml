@@ -21,6 +21,8 @@
   <depend>diagnostic_updater</depend>
   <depend>dynamic_reconfigure</depend>
   <depend>eigen</depend>
+  <depend>fastrtps</depend>
+  <build_depend>fastddsgen</build_depend>
   <depend>geometry_msgs</depend>
   <depend>image_transport</depend>
   <depend>libopencv-dev</depend>

@@ -11,6 +11,8 @@
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="depth" default="false" doc="also run the depth stages (TranslationalFlowNodelet, DepthMapNodelet): depth/image, depth/points"/>
   <arg name="depth_config" default="$(find hfr_egomotion)/config/depth.yaml" doc="the depth stages' parameter file"/>
+  <arg name="dds" default="false" doc="also bridge the twist, odometry and tf to Fast DDS under ROS 2's names (DdsBridgeNodelet; loopback only)"/>
+  <arg name="dds_domain" default="0" doc="the DDS domain of the bridge (ROS 2's ROS_DOMAIN_ID)"/>
   <arg name="depth_measurement" default="flow" doc="flow (dense flow: TranslationalFlowNodelet, then DepthMapNodelet) or direct (DepthMapNodelet alone, from the gradients); overrides the file's"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
   <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
@@ -44,6 +46,12 @@
       <param name="measurement" value="$(arg depth_measurement)"/>
     </node>
   </group>
+  <node if="$(eval dds and not standalone)" pkg="nodelet" type="nodelet" name="dds_bridge" args="load hfr_egomotion/DdsBridgeNodelet $(arg mgr)" output="screen">
+    <param name="domain_id" value="$(arg dds_domain)"/>
+  </node>
+  <node if="$(eval dds and standalone)" pkg="hfr_egomotion" type="dds_bridge_node" name="dds_bridge" output="screen">
+    <param name="domain_id" value="$(arg dds_domain)"/>
+  </node>
   <group if="$(arg standalone)">
     <node pkg="hfr_egomotion" type="gradient_node" name="gradients" output="screen">
       <remap from="image_raw" to="$(arg image_topic)"/>

@@ -39,6 +39,7 @@ HFR_PACKAGES=(
   python3-numpy python3-yaml           # Python readers of the basis and sequence files
   python3-matplotlib                   # plots of scripts/evaluate
   python3-opencv                       # the demo's depth scores (16-bit depth images)
+  libfastrtps-dev libfastcdr-dev fastddsgen  # the Fast DDS link to ROS 2 (fastddsgen compiles idl/)
 )
 
 hfr_install_missing() {

@@ -14,7 +14,7 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: parameter_table [--markdown TABLE]
-  TABLE: egomotion, gradients, translational_flow, depth, estimator_file or depth_file
+  TABLE: egomotion, gradients, translational_flow, depth, dds_bridge, estimator_file or depth_file
   without options: every table as JSON {"egomotion": {NAME: {...}}, "gradients": ...,
   "estimator_file": ..., "depth_file": ...} (estimator_file: the keys of
   config/estimator_*.yaml; depth_file: those of config/depth.yaml)
@@ -75,13 +75,15 @@ int main(int argc, char** argv)
         markdown(translationalFlowNodeletParameters());
       else if (which == "depth")
         markdown(depthMapNodeletParameters());
+      else if (which == "dds_bridge")
+        markdown(ddsBridgeNodeletParameters());
       else if (which == "estimator_file")
         markdown(file);
       else if (which == "depth_file")
         markdown(depthParameters());
       else
-        throw std::invalid_argument("--markdown takes egomotion, gradients, translational_flow, depth, estimator_file "
-                                    "or depth_file");
+        throw std::invalid_argument("--markdown takes egomotion, gradients, translational_flow, depth, dds_bridge, "
+                                    "estimator_file or depth_file");
       return 0;
     }
     JsonObject root;
@@ -89,6 +91,7 @@ int main(int argc, char** argv)
         .set("gradients", json(gradientNodeletParameters()))
         .set("translational_flow", json(translationalFlowNodeletParameters()))
         .set("depth", json(depthMapNodeletParameters()))
+        .set("dds_bridge", json(ddsBridgeNodeletParameters()))
         .set("estimator_file", json(file))
         .set("depth_file", json(depthParameters()));
     root.write(std::cout);

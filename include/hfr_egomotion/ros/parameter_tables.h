@@ -18,4 +18,7 @@ const std::vector<ParameterSpec>& gradientNodeletParameters();
 /// libhfr_egomotion_depth_nodelets, which links the depth library.
 const std::vector<ParameterSpec>& translationalFlowNodeletParameters();
 const std::vector<ParameterSpec>& depthMapNodeletParameters();
+/// Every parameter of hfr_egomotion/DdsBridgeNodelet (the DDS link's table, dds_config.h, and
+/// its own); defined in libhfr_egomotion_dds_nodelets, which links Fast DDS.
+const std::vector<ParameterSpec>& ddsBridgeNodeletParameters();
 }  // namespace hfr_egomotion
