@@ -17,10 +17,14 @@
 #include <gtest/gtest.h>
 
 #include <fastdds/rtps/common/SerializedPayload.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/attributes/ParticipantAttributes.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "hfr_egomotion/dds/endpoints.h"
 #include "hfr_egomotion/dds/participant.h"
+#include "hfr_egomotion/dds/sample_queue.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
 #include "ros2_nav_msgsPubSubTypes.h"
 #include "ros2_sensor_msgsPubSubTypes.h"
@@ -278,6 +282,59 @@ TEST(DdsParticipant, LoopbackSamplesArriveAndNoSocketLeavesTheHost)
   EXPECT_GT(sockets.loopback, 0);
   EXPECT_EQ(sockets.other, 0) << sockets.others;
 }
+// config/fastdds_loopback.xml, the profile for a ROS 2 node or a tool on the other side of the
+// link, reads as the same loopback-only participant.
+TEST(DdsParticipant, ShippedLoopbackProfileIsLoopbackOnly)
+{
+  namespace x = eprosima::fastrtps::xmlparser;
+  ASSERT_EQ(x::XMLProfileManager::loadXMLFile(HFR_CONFIG_DIR "/fastdds_loopback.xml"), x::XMLP_ret::XML_OK);
+  eprosima::fastrtps::ParticipantAttributes a;
+  ASSERT_EQ(x::XMLProfileManager::fillParticipantAttributes("hfr_loopback", a), x::XMLP_ret::XML_OK);
+  EXPECT_FALSE(a.rtps.useBuiltinTransports);
+  ASSERT_EQ(a.rtps.userTransports.size(), 1u);
+  const auto* udp = dynamic_cast<const eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(a.rtps.userTransports[0].get());
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->interfaceWhiteList, std::vector<std::string>{ "127.0.0.1" });
+  EXPECT_GE(udp->maxInitialPeersRange, 16u);
+  const auto& b = a.rtps.builtin;
+  EXPECT_TRUE(b.metatrafficMulticastLocatorList.empty());
+  EXPECT_TRUE(a.rtps.defaultMulticastLocatorList.empty());
+  auto onlyLoopback = [](const auto& list) {
+    ASSERT_EQ(list.size(), 1u);
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::ip_to_string(*list.begin()), "127.0.0.1");
+  };
+  onlyLoopback(b.metatrafficUnicastLocatorList);
+  onlyLoopback(b.initialPeersList);
+  onlyLoopback(a.rtps.defaultUnicastLocatorList);
+}
+
+// The bridge's queue: bounded, oldest first, a full queue drops (and counts) the new message,
+// and stop() ends a waiting consumer.
+TEST(SampleQueue, BoundedOldestFirstDropsWhenFull)
+{
+  SampleQueue<std::string> q(4);
+  for (int i = 0; i < 6; ++i)
+    q.push([i](std::string& s) { s.assign(std::to_string(i)); });
+  EXPECT_EQ(q.size(), 4u);
+  EXPECT_EQ(q.dropped(), 2u);
+  EXPECT_EQ(q.pushed(), 4u);
+  std::vector<std::string> got;
+  std::thread consumer([&] {
+    while (q.pop([&](std::string& s) { got.push_back(s); }))
+    {
+    }
+  });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (q.size() > 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  q.push([](std::string& s) { s.assign("6"); });
+  while (q.size() > 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  q.stop();
+  consumer.join();
+  EXPECT_EQ(got, (std::vector<std::string>{ "0", "1", "2", "3", "6" }));
+}
+
 // The socket check can fail: a socket bound to 0.0.0.0 (nothing is sent) is reported.
 TEST(DdsTestSupport, SocketCheckSeesAWildcardBind)
 {
