@@ -2,7 +2,7 @@
 # The layers' dependencies point one way (doc/design.md, "Layers"): each folder's files include
 # only the package headers of the layers below it, the runtime only OpenCV core and imgproc,
 # and the chain's nodelet library (devel and install space) links none of OpenCV's optflow,
-# features2d, calib3d, video or dnn. Writes a JUnit result for catkin_test_results.
+# features2d, calib3d, video or dnn, nor Fast DDS. Writes a JUnit result for catkin_test_results.
 # Usage: layers.sh REPO_ROOT DEVEL_LIB INSTALL_LIB RESULT_XML
 set -uo pipefail
 root="$1"
@@ -25,7 +25,7 @@ check() {
   files="$(find "$root/src/$layer" "$root/include/hfr_egomotion/$layer" -type f 2>/dev/null)"
   [ -n "$files" ] || { echo "no files in layer $layer"; return 1; }
   # shellcheck disable=SC2086
-  if grep -Hn '#include "hfr_egomotion/\(runtime\|data\|learning\|evaluation\|depth\|ros\)/' $files |
+  if grep -Hn '#include "hfr_egomotion/\(runtime\|data\|learning\|evaluation\|depth\|dds\|ros\)/' $files |
       grep -vE "hfr_egomotion/($allowed)/"; then
     echo "layer $layer includes a header of a layer it must not depend on (above)"
     return 1
@@ -39,7 +39,8 @@ status=0
   check learning data || status=1
   check evaluation || status=1
   check depth || status=1
-  check ros depth || status=1
+  check dds || status=1
+  check ros depth dds || status=1
   # The runtime: no ROS, no message headers, OpenCV core and imgproc only.
   if grep -rHn '#include <\(ros\|sensor_msgs\|geometry_msgs\|nav_msgs\|std_msgs\)/\|#include "hfr_egomotion/[A-Z]' \
       "$root/src/runtime" "$root/include/hfr_egomotion/runtime"; then
@@ -58,6 +59,9 @@ status=0
     echo "$lib: $linked"
     if echo "$linked" | grep -qE 'libopencv_(optflow|features2d|calib3d|video|dnn)\b'; then
       echo "$lib links a module the chain must not load"; status=1
+    fi
+    if ldd "$lib" | grep -qE 'libfastrtps|libfastcdr'; then
+      echo "$lib links Fast DDS (only the dds libraries may)"; status=1
     fi
   done
 } > "$log" 2>&1
