@@ -207,6 +207,11 @@ target_link_libraries(learn_basis ${PROJECT_NAME}_learning ${catkin_LIBRARIES})
 
 add_executable(dds_echo src/tools/dds_echo.cpp)
 target_link_libraries(dds_echo ${PROJECT_NAME}_dds)
+add_executable(dds_play src/tools/dds_play.cpp)
+target_include_directories(dds_play SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(dds_play ${PROJECT_NAME}_dds ${catkin_LIBRARIES})
+add_executable(egomotion_dds src/tools/egomotion_dds.cpp)
+target_link_libraries(egomotion_dds ${PROJECT_NAME}_dds)
 add_executable(dds_bridge_latency src/tools/dds_bridge_latency.cpp)
 target_include_directories(dds_bridge_latency SYSTEM PRIVATE ${catkin_INCLUDE_DIRS})
 target_link_libraries(dds_bridge_latency ${PROJECT_NAME}_dds ${catkin_LIBRARIES})
@@ -231,7 +236,7 @@ install(TARGETS ${PROJECT_NAME}_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_lea
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_GLOBAL_BIN_DESTINATION})
-install(TARGETS benchmark dds_bridge_latency dds_bridge_node dds_echo depth_map_node egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
+install(TARGETS benchmark dds_bridge_latency dds_bridge_node dds_echo dds_play egomotion_dds depth_map_node egomotion_node evaluate evaluate_depth gradient_node learn_basis make_basis parameter_table render_sequence
     run_sequence sequence_to_bag translational_flow_node
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

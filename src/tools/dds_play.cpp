@@ -1,0 +1,138 @@
+// dds_play: a bag's camera images and camera_infos published as ROS 2 samples on DDS
+// (rt/<camera>/image_raw and rt/<camera>/camera_info, sensor_msgs Image and CameraInfo), at the
+// recorded spacing: for the native front end's tests, the demo, and users without a ROS 2
+// camera driver at hand. Reads the bag file itself (no ROS master); its participant is the
+// package's loopback-only one (participant.h). Each camera_info goes out before its image.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <thread>
+
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "cli.h"
+#include "hfr_egomotion/dds/endpoints.h"
+#include "ros2_sensor_msgsPubSubTypes.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+const char* const kUsage = R"(usage: dds_play BAG [--domain D] [--camera NAME] [--namespace NS]
+                [--image-topic T] [--info-topic T] [--rate R] [--wait-readers N] [--wait S]
+Publishes BAG's images (T, default /camera/image_raw) and camera_infos (default
+/camera/camera_info) on rt/[NS/]NAME/image_raw and rt/[NS/]NAME/camera_info (NAME default
+camera), reliable keep-all, at the recorded spacing divided by R (default 1; 0: as fast as
+the readers take them), after N readers (default 1) have matched both topics (at most S s,
+default 30).
+)";
+
+void header(const std_msgs::Header& in, std_msgs::msg::Header& out)
+{
+  out.stamp().sec(static_cast<int32_t>(in.stamp.sec));
+  out.stamp().nanosec(in.stamp.nsec);
+  out.frame_id(in.frame_id);
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    const cli::Args args(argc, argv,
+                         { "domain", "camera", "namespace", "image-topic", "info-topic", "rate", "wait-readers", "wait" },
+                         {});
+    if (args.help() || args.positional().size() != 1)
+    {
+      std::cout << kUsage;
+      return args.help() ? 0 : 2;
+    }
+    DdsConfig c;
+    c.domain_id = args.integer("domain", 0);
+    c.topic_namespace = args.str("namespace");
+    const std::string camera = args.str("camera", "camera");
+    const std::string image_topic = args.str("image-topic", "/camera/image_raw");
+    const std::string info_topic = args.str("info-topic", "/camera/camera_info");
+    const double rate = args.num("rate", 1.0);
+    auto participant = createParticipant(c, "hfr_egomotion_dds_play");
+    DdsTopicQos q;
+    q.history_depth = 0;
+    DdsWriter<sensor_msgs::msg::ImagePubSubType, sensor_msgs::msg::Image> image_writer(
+        participant, c.topic(camera + "/image_raw"), q);
+    DdsWriter<sensor_msgs::msg::CameraInfoPubSubType, sensor_msgs::msg::CameraInfo> info_writer(
+        participant, c.topic(camera + "/camera_info"), q);
+    const int readers = args.integer("wait-readers", 1);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.num("wait", 30.0));
+    while ((image_writer.matched() < readers || info_writer.matched() < readers) &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (image_writer.matched() < readers || info_writer.matched() < readers)
+      throw std::runtime_error("no reader matched " + c.topic(camera + "/image_raw") + " on domain " +
+                               std::to_string(c.domain_id));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+
+    rosbag::Bag bag(args.positional()[0], rosbag::bagmode::Read);
+    rosbag::View view(bag, rosbag::TopicQuery({ image_topic, info_topic }));
+    sensor_msgs::msg::Image img;
+    sensor_msgs::msg::CameraInfo info;
+    int images = 0, infos = 0;
+    bool started = false;
+    ros::Time first_bag;
+    auto first_wall = std::chrono::steady_clock::now();
+    for (const rosbag::MessageInstance& m : view)
+    {
+      if (!started)
+      {
+        first_bag = m.getTime();
+        first_wall = std::chrono::steady_clock::now();
+        started = true;
+      }
+      if (rate > 0.0)
+        std::this_thread::sleep_until(first_wall + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                       std::chrono::duration<double>((m.getTime() - first_bag).toSec() / rate)));
+      if (auto i = m.instantiate<sensor_msgs::CameraInfo>())
+      {
+        header(i->header, info.header());
+        info.height(i->height);
+        info.width(i->width);
+        info.distortion_model(i->distortion_model);
+        info.d(i->D);
+        std::copy(i->K.begin(), i->K.end(), info.k().begin());
+        std::copy(i->R.begin(), i->R.end(), info.r().begin());
+        std::copy(i->P.begin(), i->P.end(), info.p().begin());
+        info.binning_x(i->binning_x);
+        info.binning_y(i->binning_y);
+        info.roi().x_offset(i->roi.x_offset);
+        info.roi().y_offset(i->roi.y_offset);
+        info.roi().height(i->roi.height);
+        info.roi().width(i->roi.width);
+        info.roi().do_rectify(i->roi.do_rectify);
+        info_writer.write(info);
+        ++infos;
+      }
+      else if (auto im = m.instantiate<sensor_msgs::Image>())
+      {
+        header(im->header, img.header());
+        img.height(im->height);
+        img.width(im->width);
+        img.encoding(im->encoding);
+        img.is_bigendian(im->is_bigendian);
+        img.step(im->step);
+        img.data(im->data);
+        image_writer.write(img);
+        ++images;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the reliable writers' last samples
+    std::printf("dds_play: %d images, %d camera_infos on %s\n", images, infos, c.topic(camera + "/image_raw").c_str());
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "dds_play: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,315 @@
+// egomotion_dds: the estimator as a native DDS node, with no ROS 1 master and no roscpp: ROS 2
+// camera topics in (rt/<camera>/image_raw and rt/<camera>/camera_info, sensor_msgs Image and
+// CameraInfo paired by exact stamp), the twist, odometry and tf out (rt/egomotion/
+// twist_with_covariance, rt/egomotion/odom, rt/tf), through the same runtime and per-frame
+// pipeline as the nodelets and run_sequence (EgomotionPipeline), the same input validation
+// (checkCameraInput), and the package's loopback-only participant (participant.h).
+//
+// Threading: Fast DDS's listener threads only pair an image with its camera_info and queue the
+// pair (sample_queue.h; a full queue drops the frame and counts it); one thread estimates.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <opencv2/core.hpp>
+
+#include "cli.h"
+#include "hfr_egomotion/dds/endpoints.h"
+#include "hfr_egomotion/dds/sample_queue.h"
+#include "hfr_egomotion/runtime/camera_input.h"
+#include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/pipeline.h"
+#include "ros2_geometry_msgsPubSubTypes.h"
+#include "ros2_nav_msgsPubSubTypes.h"
+#include "ros2_sensor_msgsPubSubTypes.h"
+#include "ros2_tf2_msgsPubSubTypes.h"
+
+using namespace hfr_egomotion;
+
+namespace
+{
+const char* const kUsage = R"(usage: egomotion_dds --basis FILE [--config ESTIMATOR_YAML] [--domain D]
+                     [--camera NAME] [--namespace NS] [--frames N] [--timeout S]
+                     [--base-frame F] [--odom-frame F] [--interfaces A,B] [--initial-peers A,B]
+The egomotion estimator on DDS, without ROS 1: reads rt/[NS/]NAME/image_raw and
+rt/[NS/]NAME/camera_info (ROS 2 sensor_msgs; NAME default camera), writes
+rt/[NS/]egomotion/twist_with_covariance, rt/[NS/]egomotion/odom and rt/[NS/]tf.
+  --basis FILE       basis flow file (make_basis or learn_basis; it carries the camera's mount)
+  --config FILE      estimator parameters (config/estimator_*.yaml, checked against the table)
+  --frames N         stop after N images (default: run until --timeout or SIGINT)
+  --timeout S        stop after S seconds without an image once one came (default: never)
+Prints one line per second and a summary: frames, estimated, dropped by reason.
+)";
+
+std::atomic<bool> g_stop{ false };
+
+using Image = sensor_msgs::msg::Image;
+using Info = sensor_msgs::msg::CameraInfo;
+
+struct Frame
+{
+  Image image;
+  Info info;
+};
+
+double stampOf(const std_msgs::msg::Header& h)
+{
+  return static_cast<double>(h.stamp().sec()) + 1e-9 * h.stamp().nanosec();
+}
+
+void setStamp(std_msgs::msg::Header& h, const std_msgs::msg::Header& from, const std::string& frame)
+{
+  h.stamp(from.stamp());
+  h.frame_id().assign(frame);
+}
+
+void setVector(geometry_msgs::msg::Vector3& out, double x, double y, double z)
+{
+  out.x(x);
+  out.y(y);
+  out.z(z);
+}
+}  // namespace
+
+int main(int argc, char** argv)
+{
+  try
+  {
+    const cli::Args args(argc, argv,
+                         { "basis", "config", "domain", "camera", "namespace", "frames", "timeout", "base-frame",
+                           "odom-frame", "interfaces", "initial-peers" },
+                         {});
+    if (args.help() || !args.has("basis"))
+    {
+      std::cout << kUsage;
+      return args.help() ? 0 : 2;
+    }
+    std::signal(SIGINT, [](int) { g_stop = true; });
+    std::signal(SIGTERM, [](int) { g_stop = true; });
+    const BasisFlowField basis = BasisFlowField::load(args.str("basis"));
+    const EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig();
+    EgomotionPipeline pipeline(config, PipelineConfig());
+    pipeline.setBasis(basis);
+    const std::string base_frame = args.str("base-frame", "base_link"), odom_frame = args.str("odom-frame", "odom");
+    const int max_frames = args.integer("frames", 0);
+    const double timeout = args.num("timeout", 0.0);
+
+    DdsConfig c;
+    c.domain_id = args.integer("domain", 0);
+    c.topic_namespace = args.str("namespace");
+    if (args.has("interfaces"))
+      c.interfaces = splitList(args.str("interfaces"));
+    if (args.has("initial-peers"))
+      c.initial_peers = splitList(args.str("initial-peers"));
+    auto participant = createParticipant(c, "hfr_egomotion_egomotion_dds");
+    const std::string camera = args.str("camera", "camera");
+    DdsTopicQos in_qos;
+    in_qos.history_depth = 0;  // keep all: a camera at 120 Hz and up, nothing lost in the reader
+    DdsTopicQos out_qos, tf_qos;
+    tf_qos.history_depth = 100;
+
+    // Pairing by exact stamp: the latest camera_infos, and images waiting for theirs.
+    std::mutex pair_mutex;
+    std::map<std::pair<int32_t, uint32_t>, Info> infos;
+    std::deque<Image> waiting;
+    SampleQueue<Frame> frames(8);
+    std::atomic<uint64_t> received{ 0 };
+    auto key = [](const std_msgs::msg::Header& h) { return std::make_pair(h.stamp().sec(), h.stamp().nanosec()); };
+    auto dispatch = [&]() {  // under pair_mutex: queue every waiting image whose camera_info came
+      while (!waiting.empty())
+      {
+        const auto it = infos.find(key(waiting.front().header()));
+        if (it == infos.end())
+          break;
+        frames.push([&](Frame& f) {
+          f.image = std::move(waiting.front());
+          f.info = it->second;
+        });
+        waiting.pop_front();
+      }
+      while (infos.size() > 16)
+        infos.erase(infos.begin());
+      while (waiting.size() > 16)
+        waiting.pop_front();
+    };
+    DdsReader<sensor_msgs::msg::CameraInfoPubSubType, Info> info_reader(
+        participant, c.topic(camera + "/camera_info"), in_qos, [&](const Info& i) {
+          std::lock_guard<std::mutex> l(pair_mutex);
+          infos[key(i.header())] = i;
+          dispatch();
+        });
+    DdsReader<sensor_msgs::msg::ImagePubSubType, Image> image_reader(
+        participant, c.topic(camera + "/image_raw"), in_qos, [&](const Image& i) {
+          ++received;
+          std::lock_guard<std::mutex> l(pair_mutex);
+          waiting.push_back(i);
+          dispatch();
+        });
+    using TwistT = geometry_msgs::msg::TwistWithCovarianceStamped;
+    DdsWriter<geometry_msgs::msg::TwistWithCovarianceStampedPubSubType, TwistT> twist_writer(
+        participant, c.topic("egomotion/twist_with_covariance"), out_qos);
+    DdsWriter<nav_msgs::msg::OdometryPubSubType, nav_msgs::msg::Odometry> odom_writer(
+        participant, c.topic("egomotion/odom"), out_qos);
+    DdsWriter<tf2_msgs::msg::TFMessagePubSubType, tf2_msgs::msg::TFMessage> tf_writer(participant, c.topic("tf"),
+                                                                                      tf_qos);
+
+    std::map<std::string, uint64_t> dropped;
+    uint64_t processed = 0, estimated = 0;
+    bool have_origin = false;
+    std_msgs::msg::Header origin;
+    TwistT twist;
+    nav_msgs::msg::Odometry odom;
+    tf2_msgs::msg::TFMessage tf;
+    tf.transforms().resize(1);
+    FramePyramid pyramid;
+    cv::Mat gray;
+    auto last_image = std::chrono::steady_clock::now();
+    std::thread worker([&] {
+      while (frames.pop([&](Frame& f) {
+        ++processed;
+        last_image = std::chrono::steady_clock::now();
+        const Image& im = f.image;
+        const Info& in = f.info;
+        ImageDescription d;
+        d.encoding = im.encoding();
+        d.width = im.width();
+        d.height = im.height();
+        d.step = im.step();
+        d.big_endian = im.is_bigendian() != 0;
+        d.bytes = im.data().size();
+        IntrinsicsDescription k;
+        k.width = in.width();
+        k.height = in.height();
+        k.fx = in.k()[0];
+        k.fy = in.k()[4];
+        k.cx = in.k()[2];
+        k.cy = in.k()[5];
+        PixelEncoding enc;
+        const std::string why = checkCameraInput(d, k, enc);
+        if (!why.empty())
+        {
+          if (dropped["invalid input"]++ == 0)
+            std::fprintf(stderr, "egomotion_dds: dropped a frame: %s\n", why.c_str());
+          return;
+        }
+        const PinholeCamera& bc = basis.camera();
+        if (static_cast<int>(im.width()) != bc.width || static_cast<int>(im.height()) != bc.height)
+        {
+          if (dropped["not the basis's camera"]++ == 0)
+            std::fprintf(stderr, "egomotion_dds: dropped a frame: %ux%u, the basis is for %dx%d\n", im.width(),
+                         im.height(), bc.width, bc.height);
+          return;
+        }
+        const int cv_type = enc == PixelEncoding::Mono8   ? CV_8UC1
+                            : enc == PixelEncoding::Mono16 ? CV_16UC1
+                            : (enc == PixelEncoding::Bgr8 || enc == PixelEncoding::Rgb8) ? CV_8UC3
+                                                                                         : CV_8UC4;
+        const cv::Mat pixels(static_cast<int>(im.height()), static_cast<int>(im.width()), cv_type,
+                             const_cast<uint8_t*>(im.data().data()), im.step());
+        // An 8-bit grey frame goes in as it is, as run_sequence's PNGs do; others through the
+        // runtime's conversion.
+        const cv::Mat* frame = &pixels;
+        if (enc != PixelEncoding::Mono8)
+        {
+          if (!toGrayFloat(pixels, enc, gray, d.big_endian))
+          {
+            ++dropped["invalid input"];
+            return;
+          }
+          frame = &gray;
+        }
+        if (!have_origin)
+          origin = im.header();
+        have_origin = true;
+        const double stamp = stampOf(im.header()) - stampOf(origin);
+        buildSchedulePyramid(pipeline.estimatorConfig(), *frame, pyramid);
+        const PipelineResult r = pipeline.process(stamp, pyramid);
+        if (r.outcome != FrameOutcome::Estimated)
+        {
+          if (r.outcome == FrameOutcome::Duplicate || r.outcome == FrameOutcome::Merged)
+            ++dropped[frameOutcomeName(r.outcome)];
+          return;
+        }
+        ++estimated;
+        const Vector6d& v = r.velocity;
+        setStamp(twist.header(), im.header(), base_frame);
+        setVector(twist.twist().twist().linear(), v[0], v[1], v[2]);
+        setVector(twist.twist().twist().angular(), v[3], v[4], v[5]);
+        const Eigen::Isometry3d& pose = pipeline.pose();
+        const Matrix6d& pose_cov = pipeline.poseCovariance();
+        setStamp(odom.header(), im.header(), odom_frame);
+        odom.child_frame_id().assign(base_frame);
+        odom.twist().twist() = twist.twist().twist();
+        for (int i = 0; i < 36; ++i)
+        {
+          twist.twist().covariance()[static_cast<size_t>(i)] = r.velocity_covariance(i / 6, i % 6);
+          odom.twist().covariance()[static_cast<size_t>(i)] = r.velocity_covariance(i / 6, i % 6);
+          odom.pose().covariance()[static_cast<size_t>(i)] = pose_cov(i / 6, i % 6) + (i % 7 == 0 ? 1e-9 : 0.0);
+        }
+        const Eigen::Vector3d t = pose.translation();
+        const Eigen::Quaterniond q(pose.linear());
+        odom.pose().pose().position().x(t.x());
+        odom.pose().pose().position().y(t.y());
+        odom.pose().pose().position().z(t.z());
+        odom.pose().pose().orientation().x(q.x());
+        odom.pose().pose().orientation().y(q.y());
+        odom.pose().pose().orientation().z(q.z());
+        odom.pose().pose().orientation().w(q.w());
+        auto& ts = tf.transforms()[0];
+        setStamp(ts.header(), im.header(), odom_frame);
+        ts.child_frame_id().assign(base_frame);
+        setVector(ts.transform().translation(), t.x(), t.y(), t.z());
+        ts.transform().rotation() = odom.pose().pose().orientation();
+        twist_writer.write(twist);
+        odom_writer.write(odom);
+        tf_writer.write(tf);
+      }))
+      {
+      }
+    });
+    std::fprintf(stderr, "egomotion_dds: domain %d, reading %s, writing %s; basis %s\n", c.domain_id,
+                 c.topic(camera + "/image_raw").c_str(), c.topic("egomotion/odom").c_str(),
+                 basis.provenance.c_str());
+    auto next_report = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+    while (!g_stop)
+    {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (max_frames > 0 && received.load() >= static_cast<uint64_t>(max_frames) && frames.size() == 0)
+        break;
+      const auto now = std::chrono::steady_clock::now();
+      if (timeout > 0 && received.load() > 0 && now - last_image > std::chrono::duration<double>(timeout))
+        break;
+      if (now > next_report)
+      {
+        next_report = now + std::chrono::seconds(1);
+        std::fprintf(stderr, "egomotion_dds: %lu images, %lu estimated\n", static_cast<unsigned long>(received.load()),
+                     static_cast<unsigned long>(estimated));
+      }
+    }
+    // Let the last frames out, then stop.
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (frames.size() > 0 && std::chrono::steady_clock::now() < end)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    frames.stop();
+    worker.join();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the reliable writers' last samples
+    std::printf("egomotion_dds: images %lu, processed %lu, estimated %lu, queue drops %lu",
+                static_cast<unsigned long>(received.load()), static_cast<unsigned long>(processed),
+                static_cast<unsigned long>(estimated), static_cast<unsigned long>(frames.dropped()));
+    for (const auto& d : dropped)
+      std::printf(", %s %lu", d.first.c_str(), static_cast<unsigned long>(d.second));
+    std::printf("\n");
+    return 0;
+  }
+  catch (const std::exception& e)
+  {
+    std::cerr << "egomotion_dds: " << e.what() << "\n";
+    return 2;
+  }
+}
