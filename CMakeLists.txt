@@ -277,7 +277,8 @@ if(CATKIN_ENABLE_TESTING)
 
   catkin_add_gtest(test_dds test/dds/test_dds.cpp test/test_main.cpp)
   target_link_libraries(test_dds ${PROJECT_NAME}_dds)
-  target_compile_definitions(test_dds PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+  target_compile_definitions(test_dds PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config"
+    HFR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   catkin_add_gtest(test_depth test/depth/test_depth.cpp test/test_main.cpp)
   target_link_libraries(test_depth ${PROJECT_NAME}_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
   target_compile_definitions(test_depth PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

@@ -40,6 +40,7 @@ HFR_PACKAGES=(
   python3-matplotlib                   # plots of scripts/evaluate
   python3-opencv                       # the demo's depth scores (16-bit depth images)
   libfastrtps-dev libfastcdr-dev fastddsgen  # the Fast DDS link to ROS 2 (fastddsgen compiles idl/)
+  openssl                              # scripts/dds_security_example (DDS-Security files)
 )
 
 hfr_install_missing() {

@@ -68,6 +68,16 @@ std::string DdsConfig::validate() const
   return "";
 }
 
+void DdsConfig::useSecurityDirectory(const std::string& dir)
+{
+  security_identity_ca = dir + "/identity_ca.pem";
+  security_certificate = dir + "/cert.pem";
+  security_private_key = dir + "/key.pem";
+  security_permissions_ca = dir + "/permissions_ca.pem";
+  security_governance = dir + "/governance.p7s";
+  security_permissions = dir + "/permissions.p7s";
+}
+
 std::string DdsConfig::topic(const std::string& name) const
 {
   return "rt/" + (topic_namespace.empty() ? std::string() : topic_namespace + "/") + name;

@@ -9,7 +9,7 @@
 #include <string>
 #include <thread>
 
-#include "cli.h"
+#include "dds_cli.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
 #include "ros2_nav_msgsPubSubTypes.h"
@@ -19,19 +19,15 @@ using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: dds_echo [--topic twist|odom|tf] [--domain D] [--namespace NS]
-                [--count N] [--timeout S] [--keep-all] [--best-effort]
-                [--interfaces A,B] [--initial-peers A,B]
+const char* const kUsage = R"(usage: dds_echo [--topic twist|odom|tf] [--count N] [--timeout S] [--keep-all]
+                [--best-effort] [DDS options]
 Prints each sample of rt/[NS/]egomotion/twist_with_covariance (twist, the default),
 rt/[NS/]egomotion/odom (odom) or rt/[NS/]tf (tf) as one JSON line on stdout; on stderr,
 "dds_echo: matched" once a writer has matched, and the count at the end.
-  --domain D        DDS domain (default 0; ROS 2's ROS_DOMAIN_ID)
   --count N         stop after N samples (exit 0); default: until --timeout
   --timeout S       stop after S seconds (default 60); with --count, exit 1 if fewer came
   --keep-all        reliable keep-all reader (default: reliable, keep last 10)
   --best-effort     best-effort reader
-  --interfaces      IPv4 addresses the transport may use (default 127.0.0.1)
-  --initial-peers   where discovery looks (default 127.0.0.1)
 )";
 
 void stamp(std::string& o, const std_msgs::msg::Header& h)
@@ -138,20 +134,13 @@ int main(int argc, char** argv)
 {
   try
   {
-    const cli::Args args(argc, argv, { "topic", "domain", "namespace", "count", "timeout", "interfaces", "initial-peers" },
-                         { "keep-all", "best-effort" });
+    const cli::Args args(argc, argv, cli::withDdsOptions({ "topic", "count", "timeout" }), { "keep-all", "best-effort" });
     if (args.help())
     {
-      std::cout << kUsage;
+      std::cout << kUsage << cli::kDdsUsage;
       return 0;
     }
-    DdsConfig c;
-    c.domain_id = args.integer("domain", 0);
-    c.topic_namespace = args.str("namespace");
-    if (args.has("interfaces"))
-      c.interfaces = splitList(args.str("interfaces"));
-    if (args.has("initial-peers"))
-      c.initial_peers = splitList(args.str("initial-peers"));
+    const DdsConfig c = cli::ddsConfigFromArgs(args);
     DdsTopicQos q;
     if (args.has("keep-all"))
       q.history_depth = 0;

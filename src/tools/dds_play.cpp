@@ -13,7 +13,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 
-#include "cli.h"
+#include "dds_cli.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "ros2_sensor_msgsPubSubTypes.h"
 
@@ -21,8 +21,8 @@ using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: dds_play BAG [--domain D] [--camera NAME] [--namespace NS]
-                [--image-topic T] [--info-topic T] [--rate R] [--wait-readers N] [--wait S]
+const char* const kUsage = R"(usage: dds_play BAG [--camera NAME] [--image-topic T] [--info-topic T] [--rate R]
+                [--wait-readers N] [--wait S] [DDS options]
 Publishes BAG's images (T, default /camera/image_raw) and camera_infos (default
 /camera/camera_info) on rt/[NS/]NAME/image_raw and rt/[NS/]NAME/camera_info (NAME default
 camera), reliable keep-all, at the recorded spacing divided by R (default 1; 0: as fast as
@@ -43,16 +43,13 @@ int main(int argc, char** argv)
   try
   {
     const cli::Args args(argc, argv,
-                         { "domain", "camera", "namespace", "image-topic", "info-topic", "rate", "wait-readers", "wait" },
-                         {});
+                         cli::withDdsOptions({ "camera", "image-topic", "info-topic", "rate", "wait-readers", "wait" }), {});
     if (args.help() || args.positional().size() != 1)
     {
-      std::cout << kUsage;
+      std::cout << kUsage << cli::kDdsUsage;
       return args.help() ? 0 : 2;
     }
-    DdsConfig c;
-    c.domain_id = args.integer("domain", 0);
-    c.topic_namespace = args.str("namespace");
+    const DdsConfig c = cli::ddsConfigFromArgs(args);
     const std::string camera = args.str("camera", "camera");
     const std::string image_topic = args.str("image-topic", "/camera/image_raw");
     const std::string info_topic = args.str("info-topic", "/camera/camera_info");

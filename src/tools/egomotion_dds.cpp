@@ -19,7 +19,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "cli.h"
+#include "dds_cli.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "hfr_egomotion/dds/sample_queue.h"
 #include "hfr_egomotion/runtime/camera_input.h"
@@ -34,9 +34,8 @@ using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: egomotion_dds --basis FILE [--config ESTIMATOR_YAML] [--domain D]
-                     [--camera NAME] [--namespace NS] [--frames N] [--timeout S]
-                     [--base-frame F] [--odom-frame F] [--interfaces A,B] [--initial-peers A,B]
+const char* const kUsage = R"(usage: egomotion_dds --basis FILE [--config ESTIMATOR_YAML] [--camera NAME]
+                     [--frames N] [--timeout S] [--base-frame F] [--odom-frame F] [DDS options]
 The egomotion estimator on DDS, without ROS 1: reads rt/[NS/]NAME/image_raw and
 rt/[NS/]NAME/camera_info (ROS 2 sensor_msgs; NAME default camera), writes
 rt/[NS/]egomotion/twist_with_covariance, rt/[NS/]egomotion/odom and rt/[NS/]tf.
@@ -82,12 +81,11 @@ int main(int argc, char** argv)
   try
   {
     const cli::Args args(argc, argv,
-                         { "basis", "config", "domain", "camera", "namespace", "frames", "timeout", "base-frame",
-                           "odom-frame", "interfaces", "initial-peers" },
+                         cli::withDdsOptions({ "basis", "config", "camera", "frames", "timeout", "base-frame", "odom-frame" }),
                          {});
     if (args.help() || !args.has("basis"))
     {
-      std::cout << kUsage;
+      std::cout << kUsage << cli::kDdsUsage;
       return args.help() ? 0 : 2;
     }
     std::signal(SIGINT, [](int) { g_stop = true; });
@@ -100,13 +98,7 @@ int main(int argc, char** argv)
     const int max_frames = args.integer("frames", 0);
     const double timeout = args.num("timeout", 0.0);
 
-    DdsConfig c;
-    c.domain_id = args.integer("domain", 0);
-    c.topic_namespace = args.str("namespace");
-    if (args.has("interfaces"))
-      c.interfaces = splitList(args.str("interfaces"));
-    if (args.has("initial-peers"))
-      c.initial_peers = splitList(args.str("initial-peers"));
+    const DdsConfig c = cli::ddsConfigFromArgs(args);
     auto participant = createParticipant(c, "hfr_egomotion_egomotion_dds");
     const std::string camera = args.str("camera", "camera");
     DdsTopicQos in_qos;

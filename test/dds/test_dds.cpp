@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <sys/socket.h>
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -333,6 +334,72 @@ TEST(SampleQueue, BoundedOldestFirstDropsWhenFull)
   q.stop();
   consumer.join();
   EXPECT_EQ(got, (std::vector<std::string>{ "0", "1", "2", "3", "6" }));
+}
+
+/// A fresh example set of DDS-Security files (scripts/dds_security_example) in a new folder.
+std::string securityFiles(const char* cn)
+{
+  char dir[] = "/tmp/hfr_dds_security_XXXXXX";
+  if (!mkdtemp(dir))
+    return "";
+  const std::string cmd = std::string("bash " HFR_SOURCE_DIR "/scripts/dds_security_example ") + dir + " " + cn +
+                          " > /dev/null 2>&1";
+  return std::system(cmd.c_str()) == 0 ? std::string(dir) : std::string();
+}
+
+// With DDS-Security on (the example files, encrypted discovery and data), a reader with the same
+// CA's credentials receives every sample; a reader without credentials, and one whose
+// credentials come from another CA, receive nothing and never match.
+TEST(DdsSecurity, OnlyAnAuthenticatedReaderReceives)
+{
+  eprosima::fastrtps::LibrarySettingsAttributes library;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  const std::string ours = securityFiles("hfr_egomotion"), theirs = securityFiles("hfr_egomotion");
+  ASSERT_FALSE(ours.empty());
+  ASSERT_FALSE(theirs.empty());
+  DdsConfig secure;
+  secure.domain_id = test::randomDomainId();
+  secure.useSecurityDirectory(ours);
+  DdsConfig plain = secure, other = secure;
+  plain.security_identity_ca = plain.security_certificate = plain.security_private_key = "";
+  plain.security_permissions_ca = plain.security_governance = plain.security_permissions = "";
+  other.useSecurityDirectory(theirs);
+  ASSERT_TRUE(plain.validate().empty());
+  auto pub = createParticipant(secure, "secure_writer");
+  auto sub_ok = createParticipant(secure, "secure_reader");
+  auto sub_plain = createParticipant(plain, "plain_reader");
+  auto sub_other = createParticipant(other, "other_ca_reader");
+  DdsTopicQos qos;
+  qos.history_depth = 0;
+  using TwistT = geometry_msgs::msg::TwistWithCovarianceStamped;
+  using TwistPS = geometry_msgs::msg::TwistWithCovarianceStampedPubSubType;
+  std::atomic<int> ok{ 0 }, leaked{ 0 };
+  const std::string topic = secure.topic("egomotion/twist_with_covariance");
+  DdsReader<TwistPS, TwistT> r_ok(sub_ok, topic, qos, [&](const TwistT&) { ++ok; });
+  DdsReader<TwistPS, TwistT> r_plain(sub_plain, topic, qos, [&](const TwistT&) { ++leaked; });
+  DdsReader<TwistPS, TwistT> r_other(sub_other, topic, qos, [&](const TwistT&) { ++leaked; });
+  DdsWriter<TwistPS, TwistT> writer(pub, topic, qos);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (r_ok.matched() < 1 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_EQ(r_ok.matched(), 1) << "the authenticated reader did not match within 20 s";
+  std::this_thread::sleep_for(std::chrono::seconds(2));  // time for the others to (fail to) match
+  for (int i = 0; i < 20; ++i)
+  {
+    TwistT s;
+    s.twist().twist().linear().x(i);
+    ASSERT_TRUE(writer.write(s));
+  }
+  while (ok.load() < 20 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(ok.load(), 20);
+  EXPECT_EQ(leaked.load(), 0);
+  EXPECT_EQ(r_plain.matched(), 0);
+  EXPECT_EQ(r_other.matched(), 0);
+  EXPECT_EQ(writer.matched(), 1);
+  std::system(("rm -rf " + ours + " " + theirs).c_str());
 }
 
 // The socket check can fail: a socket bound to 0.0.0.0 (nothing is sent) is reported.

@@ -39,6 +39,8 @@ struct DdsConfig
   /// Empty when valid, else what is wrong (naming the parameter).
   std::string validate() const;
   bool secure() const { return !security_identity_ca.empty(); }
+  /// The six security files as scripts/dds_security_example names them in `dir`.
+  void useSecurityDirectory(const std::string& dir);
   /// "rt/" + namespace + "/" + name: the DDS topic of ROS 2 topic `name` (no leading slash).
   std::string topic(const std::string& name) const;
 };
