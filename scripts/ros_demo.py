@@ -10,20 +10,25 @@ camera nodelet's own CPU time, reading the bag, is subtracted). With DEPTH_CONFI
 sequence folder SEQUENCE (its rendered depth), a fourth replay in the manager runs the chain
 with the depth stages (egomotion.launch depth:=true) and adds a `depth` section: the published
 depth images every 0.5 s from 1 s on against the rendered depth, and the chain's CPU with them.
+Last, the DDS link (a `dds` section): the chain with DdsBridgeNodelet and dds_echo, the bridge's
+latency, and the native front end egomotion_dds fed the bag by dds_play.
 Usage: ros_demo.py BAG BASIS CONFIG SUMMARY_JSON [DEPTH_CONFIG SEQUENCE] (needs a running
 master)."""
 import json
 import math
 import os
+import random
 import subprocess
 import sys
+import tempfile
+import threading
 import time
 
 import numpy as np
 import rosbag
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import TwistStamped, TwistWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
@@ -204,6 +209,145 @@ def depth_phase(bag, basis, config, depth_config, sequence):
     }
 
 
+def socket_addresses(pid):
+    """{inode: (proto, local address hex, state)} of the UDP and TCP sockets of process `pid`."""
+    inodes = set()
+    for f in os.listdir("/proc/%d/fd" % pid):
+        try:
+            link = os.readlink("/proc/%d/fd/%s" % (pid, f))
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[8:-1])
+    out = {}
+    for proto in ("udp", "udp6", "tcp", "tcp6"):
+        with open("/proc/%d/net/%s" % (pid, proto)) as f:
+            for line in list(f)[1:]:
+                p = line.split()
+                if p[9] in inodes:
+                    out[p[9]] = (proto, p[1].split(":")[0], p[3])
+    return out
+
+
+def non_loopback(sockets):
+    """Those of `sockets` (socket_addresses' values) bound to anything but 127.0.0.1 or ::1."""
+    return [s for s in sockets if s[1] not in ("0100007F", "00000000000000000000000001000000")]
+
+
+class Echo:
+    """dds_echo in the background (reliable keep-all): its JSON lines, and whether it matched."""
+
+    def __init__(self, domain, topic, count):
+        self.lines, self.matched = [], threading.Event()
+        self.proc = subprocess.Popen(["rosrun", "hfr_egomotion", "dds_echo", "--domain", str(domain), "--topic", topic,
+                                      "--keep-all", "--count", str(count), "--timeout", "300"],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        threading.Thread(target=lambda: [self.lines.append(json.loads(l)) for l in self.proc.stdout],
+                         daemon=True).start()
+        threading.Thread(target=lambda: [self.matched.set() for l in self.proc.stderr if "matched" in l],
+                         daemon=True).start()
+
+    def finish(self, timeout=60):
+        try:
+            self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        time.sleep(0.2)
+        return self.lines
+
+
+def rotation_rmse_rel(twists, truth):
+    """sqrt(sum (w - w_gt)^2 / sum w_gt^2) over wy, wz; twists as (stamp, wy, wz)."""
+    se = st = 0.0
+    for stamp, wy, wz in twists:
+        t = truth.get(stamp)
+        if t is not None:
+            se += (wy - t.angular.y) ** 2 + (wz - t.angular.z) ** 2
+            st += t.angular.y ** 2 + t.angular.z ** 2
+    return math.sqrt(se / max(1e-30, st))
+
+
+def dds_phase(bag, basis, config, truth):
+    """The DDS link: the chain with DdsBridgeNodelet loaded into its manager on a random domain
+    and dds_echo (started first) reading every twist; the bridge's latency (dds_bridge_latency);
+    and the native front end egomotion_dds fed the bag by dds_play, no ROS in its loop."""
+    domain = random.randint(100, 199)
+    with rosbag.Bag(bag) as b:
+        images = b.get_message_count(topic_filters=["/camera/image_raw"])
+    ros_twists = []
+    sub = rospy.Subscriber("/egomotion/twist_with_covariance", TwistWithCovarianceStamped, ros_twists.append,
+                           queue_size=2000)
+    chain = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch", "config:=" + config,
+                              "basis_file:=" + basis], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    bridge = None
+    try:
+        deadline = time.time() + 60
+        while time.time() < deadline and sub.get_num_connections() == 0:
+            time.sleep(0.2)
+        manager = int(subprocess.check_output(["pgrep", "-f", "__name:=hfr_egomotion_manager"]).split()[0])
+        before = socket_addresses(manager)
+        echo = Echo(domain, "twist", images - 1)
+        bridge = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/DdsBridgeNodelet",
+                                   "hfr_egomotion_manager", "__name:=dds_bridge", "_domain_id:=%d" % domain,
+                                   "_twist_history_depth:=0"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        if not echo.matched.wait(60):
+            print("[demo] dds_echo did not match the bridge; the dds section is left out", flush=True)
+            return None
+        added = [v for k, v in socket_addresses(manager).items() if k not in before and
+                 (v[0].startswith("udp") or v[2] == "0A")]
+        time.sleep(1.0)
+        print("[demo] replaying the bag through the chain with the DDS bridge (domain %d)" % domain, flush=True)
+        subprocess.run(["rosbag", "play", "-q", "-r", "1", "--wait-for-subscribers", bag], check=True,
+                       stdin=subprocess.DEVNULL, timeout=600)
+        received = echo.finish()
+    finally:
+        if bridge is not None:
+            bridge.send_signal(2)
+            try:
+                bridge.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                bridge.kill()
+        stop(chain)
+        sub.unregister()
+    with tempfile.NamedTemporaryFile(suffix=".json") as f:
+        subprocess.run(["rosrun", "hfr_egomotion", "dds_bridge_latency", "--count", "600", "--json", f.name],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+        latency = json.load(open(f.name))
+    # The native front end: the bag as ROS 2 samples, no ROS master in its loop.
+    domain2 = domain + 1 if domain < 199 else 100
+    odom = Echo(domain2, "odom", images - 1)
+    twist = Echo(domain2, "twist", images - 1)
+    estimator = os.path.join(os.path.dirname(config), "estimator_120hz.yaml")
+    frontend = subprocess.Popen(["rosrun", "hfr_egomotion", "egomotion_dds", "--basis", basis, "--config", estimator,
+                                 "--domain", str(domain2), "--frames", str(images), "--timeout", "20"],
+                                stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    time.sleep(2.0)
+    fe_pid = int(subprocess.check_output(["pgrep", "-n", "-f", "egomotion_dds --basis"]).split()[0])
+    fe_sockets = list(socket_addresses(fe_pid).values())
+    print("[demo] the native front end egomotion_dds fed the bag by dds_play (domain %d)" % domain2, flush=True)
+    subprocess.run(["rosrun", "hfr_egomotion", "dds_play", bag, "--domain", str(domain2), "--wait-readers", "1"],
+                   check=True, stdout=subprocess.DEVNULL, timeout=600)
+    frontend.wait(timeout=120)
+    odoms, fe_twists = odom.finish(), twist.finish()
+    stamps = [rospy.Time(t["sec"], t["nanosec"]) for t in fe_twists]
+    return {
+        "samples_published": len(ros_twists),
+        "samples_received": len(received),
+        "samples_equal": sum(1 for a, b in zip(ros_twists, received)
+                             if (a.header.stamp.secs, a.header.stamp.nsecs) == (b["sec"], b["nanosec"]) and
+                             [a.twist.twist.angular.z, a.twist.twist.linear.x] == [b["angular"][2], b["linear"][0]]),
+        "latency_ms_median": latency["dds_bridge_latency_ms_median"],
+        "latency_ms_p99": latency["dds_bridge_latency_ms_p99"],
+        "non_loopback_sockets": len(non_loopback(added)) + len(non_loopback(fe_sockets)),
+        "bridge_sockets": len(added),
+        "frontend_sockets": len(fe_sockets),
+        "frontend_odometry": len(odoms),
+        "frontend_rotation_rate_rmse_rel": rotation_rmse_rel(
+            [(s, t["angular"][1], t["angular"][2]) for s, t in zip(stamps, fe_twists)], truth),
+    }
+
+
 def main():
     bag, basis, config, summary_path = sys.argv[1:5]
     depth_args = sys.argv[5:7]
@@ -285,17 +429,22 @@ def main():
     }
     ros.update(in_manager)
     depth = depth_phase(bag, basis, config, depth_args[0], depth_args[1]) if len(depth_args) == 2 else None
+    dds = dds_phase(bag, basis, config, truth)
     with open(summary_path) as f:
         summary = json.load(f)
     summary["ros"] = ros
     if depth is not None:
         summary["depth"] = depth
+    if dds is not None:
+        summary["dds"] = dds
     with open(summary_path, "w") as f:
         json.dump(summary, f, indent=2)
     for k, v in ros.items():
         print("  ros.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
     for k, v in (depth or {}).items():
         print("  depth.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
+    for k, v in (dds or {}).items():
+        print("  dds.%s: %s" % (k, round(v, 4) if isinstance(v, float) else v))
 
 
 if __name__ == "__main__":
