@@ -33,6 +33,8 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
+from dds_sockets import non_loopback, socket_addresses
+
 
 def nodelet_processes():
     """PIDs of the nodelet manager and loaders (the chain's processes)."""
@@ -209,31 +211,6 @@ def depth_phase(bag, basis, config, depth_config, sequence):
     }
 
 
-def socket_addresses(pid):
-    """{inode: (proto, local address hex, state)} of the UDP and TCP sockets of process `pid`."""
-    inodes = set()
-    for f in os.listdir("/proc/%d/fd" % pid):
-        try:
-            link = os.readlink("/proc/%d/fd/%s" % (pid, f))
-        except OSError:
-            continue
-        if link.startswith("socket:["):
-            inodes.add(link[8:-1])
-    out = {}
-    for proto in ("udp", "udp6", "tcp", "tcp6"):
-        with open("/proc/%d/net/%s" % (pid, proto)) as f:
-            for line in list(f)[1:]:
-                p = line.split()
-                if p[9] in inodes:
-                    out[p[9]] = (proto, p[1].split(":")[0], p[3])
-    return out
-
-
-def non_loopback(sockets):
-    """Those of `sockets` (socket_addresses' values) bound to anything but 127.0.0.1 or ::1."""
-    return [s for s in sockets if s[1] not in ("0100007F", "00000000000000000000000001000000")]
-
-
 class Echo:
     """dds_echo in the background (reliable keep-all): its JSON lines, and whether it matched."""
 
@@ -328,7 +305,9 @@ def dds_phase(bag, basis, config, truth):
     print("[demo] the native front end egomotion_dds fed the bag by dds_play (domain %d)" % domain2, flush=True)
     subprocess.run(["rosrun", "hfr_egomotion", "dds_play", bag, "--domain", str(domain2), "--wait-readers", "1"],
                    check=True, stdout=subprocess.DEVNULL, timeout=600)
-    frontend.wait(timeout=120)
+    fe_out, _ = frontend.communicate(timeout=120)
+    fe = {k: float(v) for k, v in (kv.split() for kv in fe_out.strip().split(": ", 1)[1].split(", ")
+                                   if kv.split()[0] in ("cpu_s", "frame_ms_median"))}
     odoms, fe_twists = odom.finish(), twist.finish()
     stamps = [rospy.Time(t["sec"], t["nanosec"]) for t in fe_twists]
     return {
@@ -343,6 +322,10 @@ def dds_phase(bag, basis, config, truth):
         "bridge_sockets": len(added),
         "frontend_sockets": len(fe_sockets),
         "frontend_odometry": len(odoms),
+        # CPU time per frame of the whole front end process (DDS threads included) over the
+        # replay, beside the nodelet chain's (ros.chain_cpu_percent_of_one_core, per frame).
+        "frontend_cpu_ms_per_frame": 1000.0 * fe.get("cpu_s", float("nan")) / max(1, len(odoms)),
+        "frontend_frame_ms_median": fe.get("frame_ms_median", float("nan")),
         "frontend_rotation_rate_rmse_rel": rotation_rmse_rel(
             [(s, t["angular"][1], t["angular"][2]) for s, t in zip(stamps, fe_twists)], truth),
     }
@@ -430,6 +413,8 @@ def main():
     ros.update(in_manager)
     depth = depth_phase(bag, basis, config, depth_args[0], depth_args[1]) if len(depth_args) == 2 else None
     dds = dds_phase(bag, basis, config, truth)
+    if dds is not None:
+        dds["chain_cpu_ms_per_frame"] = ros["chain_cpu_percent_of_one_core"] / 100.0 * span / max(1, n) * 1000.0
     with open(summary_path) as f:
         summary = json.load(f)
     summary["ros"] = ros

@@ -38,22 +38,7 @@ frames=121
   frontend=$!
   sleep 2
   # Every socket of the front end (it has no ROS 1 ones) on 127.0.0.1.
-  /usr/bin/python3 - "$frontend" <<'PY'
-import os, sys
-pid = int(sys.argv[1])
-inodes = {os.readlink("/proc/%d/fd/%s" % (pid, f))[8:-1] for f in os.listdir("/proc/%d/fd" % pid)
-          if os.readlink("/proc/%d/fd/%s" % (pid, f)).startswith("socket:[")}
-found = []
-for proto in ("udp", "udp6", "tcp", "tcp6"):
-    for line in list(open("/proc/%d/net/%s" % (pid, proto)))[1:]:
-        p = line.split()
-        if p[9] in inodes:
-            found.append((proto, p[1]))
-print("front end sockets:", found)
-assert found, "no socket found"
-bad = [f for f in found if f[1].split(":")[0] not in ("0100007F", "00000000000000000000000001000000")]
-assert not bad, bad
-PY
+  /usr/bin/python3 "$root/scripts/dds_sockets.py" "$frontend"
   "$bin/dds_play" "$tmp/test.bag" --domain "$domain" --wait-readers 1 --wait 60
   wait "$frontend"
   cat "$tmp/frontend.txt"

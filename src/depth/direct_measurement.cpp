@@ -1,5 +1,7 @@
 #include "hfr_egomotion/depth/direct_measurement.h"
 
+#include "epipolar.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -61,10 +63,9 @@ FlowCounts directTranslationalFlow(const cv::Mat& ref, const PyramidLevel& cur, 
     return n;
   }
   const bool have_prior = !prior_rho.empty() && prior_rho.size() == cv::Size(W, H);
-  Eigen::Matrix3d K;
-  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
-  const Eigen::Matrix3d KRKinv = K * T_ref_cur.linear() * K.inverse();
-  const Eigen::Vector3d m = K * t;
+  Eigen::Matrix3d KRKinv;
+  Eigen::Vector3d m;
+  epipolar::setup(cam, T_ref_cur, KRKinv, m);
   const float xmax = static_cast<float>(W - 1), ymax = static_cast<float>(H - 1);
   const double min_g = config.min_gradient;
   const double max_e = config.direct_max_residual * config.direct_max_residual * kSamples;
@@ -86,18 +87,13 @@ FlowCounts directTranslationalFlow(const cv::Mat& ref, const PyramidLevel& cur, 
     const Eigen::Vector3d dq = KRKinv.col(0);
     for (int u = 0; u < W; ++u, q += dq)
     {
-      const double iz = 1.0 / q.z();
-      const double p0x = q.x() * iz, p0y = q.y() * iz;
-      double ex = (m.x() - p0x * m.z()) * iz, ey = (m.y() - p0y * m.z()) * iz;
-      const double en2 = ex * ex + ey * ey;
-      if (!(q.z() > 0.0) || !(en2 > 0.0) || !(std::abs(gxr[u] * ex + gyr[u] * ey) >= min_g * std::sqrt(en2)))
+      const epipolar::Ray ray = epipolar::ray(q, m);
+      const double p0x = ray.p0x, p0y = ray.p0y, ex = ray.ex, ey = ray.ey;
+      if (!(q.z() > 0.0) || !(ray.rate > 0.0) || !(std::abs(gxr[u] * ex + gyr[u] * ey) >= min_g))
       {
         ++n.textureless;  // also at the epipole itself: no direction to measure along
         continue;
       }
-      const double ien = 1.0 / std::sqrt(en2);
-      ex *= ien;
-      ey *= ien;
       const float fex = static_cast<float>(ex), fey = static_cast<float>(ey);
       // The current samples c_k at x + k ê, k = −kHalf−1 … kHalf+1, and their derivative along ê.
       float c[kSamples + 2];

@@ -1,5 +1,7 @@
 #include "hfr_egomotion/depth/translational_flow.h"
 
+#include "epipolar.h"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -106,13 +108,11 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
     n.no_translation = n.pixels;
     return n;
   }
-  // K R and m = K t in this level's pixels: the reference pixel of a current pixel at inverse
-  // depth ρ is (K R x̄ + ρ m) / ((K R x̄)₃ + ρ m₃), x̄ = K⁻¹ (u, v, 1): on the line through the
-  // rotational position (ρ = 0) towards the epipole.
-  Eigen::Matrix3d K;
-  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
-  const Eigen::Matrix3d KRKinv = K * T_ref_cur.linear() * K.inverse();
-  const Eigen::Vector3d m = K * t;
+  // Each pixel's reference position moves from its rotational one along its epipolar line as
+  // its inverse depth grows (epipolar.h).
+  Eigen::Matrix3d KRKinv;
+  Eigen::Vector3d m;
+  epipolar::setup(cam, T_ref_cur, KRKinv, m);
   // Per pixel: the ρ = 0 position, ê, ∇I·ê; kept from call to call (fresh pages cost more than
   // the loop that fills them).
   thread_local cv::Mat rot, dir, J;
@@ -131,16 +131,10 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
     const Eigen::Vector3d dq = KRKinv.col(0);
     for (int u = 0; u < W; ++u, q += dq)
     {
-      const double iz = 1.0 / q.z();
-      const double px = q.x() * iz, py = q.y() * iz;
-      double ex = (m.x() - px * m.z()) * iz, ey = (m.y() - py * m.z()) * iz;
-      const double en2 = ex * ex + ey * ey;
-      const double ien = en2 > 0.0 ? 1.0 / std::sqrt(en2) : 0.0;
-      ex *= ien;
-      ey *= ien;
-      ro[u] = cv::Vec2f(static_cast<float>(px), static_cast<float>(py));
-      di[u] = cv::Vec2f(static_cast<float>(ex), static_cast<float>(ey));
-      j[u] = static_cast<float>(gxr[u] * ex + gyr[u] * ey);
+      const epipolar::Ray e = epipolar::ray(q, m);
+      ro[u] = cv::Vec2f(static_cast<float>(e.p0x), static_cast<float>(e.p0y));
+      di[u] = cv::Vec2f(static_cast<float>(e.ex), static_cast<float>(e.ey));
+      j[u] = static_cast<float>(gxr[u] * e.ex + gyr[u] * e.ey);
     }
   }
   const cv::Mat& f = flow_in;

@@ -1,6 +1,7 @@
 // hfr_egomotion/DdsBridgeNodelet: the chain's outputs (egomotion/twist_with_covariance,
-// egomotion/odom, /tf) published on Fast DDS under ROS 2's names and types
-// (rt/egomotion/twist_with_covariance, rt/egomotion/odom, rt/tf), for ROS 2 nodes and other DDS
+// egomotion/odom, /tf; with ~publish_depth the depth stages' depth/image) published on Fast DDS
+// under ROS 2's names and types (rt/egomotion/twist_with_covariance, rt/egomotion/odom, rt/tf,
+// rt/depth/image), for ROS 2 nodes and other DDS
 // readers, with no ros1_bridge. The participant is the package's loopback-only one
 // (participant.h) unless the parameters open it.
 //
@@ -26,6 +27,7 @@
 #include "parameters.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
 #include "ros2_nav_msgsPubSubTypes.h"
+#include "ros2_sensor_msgsPubSubTypes.h"
 #include "ros2_tf2_msgsPubSubTypes.h"
 #include "ros_common.h"
 
@@ -37,6 +39,14 @@ DdsTopicQos tfQosDefaults()
 {
   DdsTopicQos q;
   q.history_depth = 100;  // ROS 2's tf listeners keep 100
+  return q;
+}
+
+DdsTopicQos depthQosDefaults()
+{
+  DdsTopicQos q;
+  q.reliable = false;  // ROS 2's sensor-data profile: best effort, keep last 5
+  q.history_depth = 5;
   return q;
 }
 
@@ -112,8 +122,10 @@ const std::vector<ParameterSpec>& ddsBridgeNodeletParameters()
     for (const char* o : { "twist", "odom", "tf" })
       t.push_back(flagParameter(std::string("publish_") + o, true,
                                 std::string("bridge the chain's ") + o + " to DDS"));
+    t.push_back(flagParameter("publish_depth", false,
+                              "bridge the depth stages' depth/image (32FC1, egomotion.launch depth:=true) to DDS"));
     for (const auto& q : { std::make_pair("twist", DdsTopicQos()), std::make_pair("odom", DdsTopicQos()),
-                           std::make_pair("tf", tfQosDefaults()) })
+                           std::make_pair("tf", tfQosDefaults()), std::make_pair("depth", depthQosDefaults()) })
       for (ParameterSpec& s : ddsTopicQosParameters(q.first, q.second))
         t.push_back(std::move(s));
     t.push_back(numberParameter("queue_size", ParameterType::Integer, 64, "messages", 1, 100000, false, false,
@@ -150,15 +162,17 @@ public:
     const std::string bad = c.validate();
     if (!bad.empty())
       throw std::invalid_argument("~" + bad);
-    bool twist = true, odom = true, tf = true;
+    bool twist = true, odom = true, tf = true, depth = false;
     int queue = 64;
     readChecked(pnh_, T, "publish_twist", twist);
     readChecked(pnh_, T, "publish_odom", odom);
     readChecked(pnh_, T, "publish_tf", tf);
+    readChecked(pnh_, T, "publish_depth", depth);
     readChecked(pnh_, T, "queue_size", queue);
     const DdsTopicQos twist_qos = readTopicQos(pnh_, T, "twist", DdsTopicQos());
     const DdsTopicQos odom_qos = readTopicQos(pnh_, T, "odom", DdsTopicQos());
     const DdsTopicQos tf_qos = readTopicQos(pnh_, T, "tf", tfQosDefaults());
+    const DdsTopicQos depth_qos = readTopicQos(pnh_, T, "depth", depthQosDefaults());
     config_ = c;
     participant_ = createParticipant(c, "hfr_egomotion_dds_bridge");
     const size_t q = static_cast<size_t>(queue);
@@ -169,6 +183,8 @@ public:
       odom_.reset(new Odom(nh_, "egomotion/odom", participant_, c.topic("egomotion/odom"), odom_qos, q));
     if (tf)
       tf_.reset(new Tf(nh_, "/tf", participant_, c.topic("tf"), tf_qos, q));
+    if (depth)  // a few slots: a depth image is 256 KB at 256x256
+      depth_.reset(new Depth(nh_, "depth/image", participant_, c.topic("depth/image"), depth_qos, 4));
     ROS_INFO_STREAM("hfr_egomotion dds bridge: domain " << c.domain_id << ", interfaces " << joinList(c.interfaces)
                                                         << ", initial peers " << joinList(c.initial_peers)
                                                         << (c.secure() ? ", DDS-Security on" : ""));
@@ -183,6 +199,7 @@ private:
                              geometry_msgs::msg::TwistWithCovarianceStamped>;
   using Odom = BridgedTopic<nav_msgs::Odometry, nav_msgs::msg::OdometryPubSubType, nav_msgs::msg::Odometry>;
   using Tf = BridgedTopic<tf2_msgs::TFMessage, tf2_msgs::msg::TFMessagePubSubType, tf2_msgs::msg::TFMessage>;
+  using Depth = BridgedTopic<sensor_msgs::Image, sensor_msgs::msg::ImagePubSubType, sensor_msgs::msg::Image>;
 
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   {
@@ -196,6 +213,8 @@ private:
       odom_->report(stat, lost);
     if (tf_)
       tf_->report(stat, lost);
+    if (depth_)
+      depth_->report(stat, lost);
     // WARN while messages are being lost (since the last report), OK once the link keeps up.
     if (lost > lost_at_last_report_)
       stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%lu messages not bridged in the last period",
@@ -211,6 +230,7 @@ private:
   std::unique_ptr<Twist> twist_;
   std::unique_ptr<Odom> odom_;
   std::unique_ptr<Tf> tf_;
+  std::unique_ptr<Depth> depth_;
   uint64_t lost_at_last_report_ = 0;
   diagnostic_updater::Updater diag_;
   ros::SteadyTimer diag_timer_;

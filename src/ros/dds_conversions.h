@@ -5,10 +5,12 @@
 
 #include <geometry_msgs/TwistWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
 #include "ros2_geometry_msgs.h"
 #include "ros2_nav_msgs.h"
+#include "ros2_sensor_msgs.h"
 #include "ros2_tf2_msgs.h"
 
 namespace hfr_egomotion
@@ -77,6 +79,16 @@ inline void convert(const tf2_msgs::TFMessage& in, tf2_msgs::msg::TFMessage& out
     convert(a.transform.translation, b.transform().translation());
     convert(a.transform.rotation, b.transform().rotation());
   }
+}
+inline void convert(const sensor_msgs::Image& in, sensor_msgs::msg::Image& out)
+{
+  convert(in.header, out.header());
+  out.height(in.height);
+  out.width(in.width);
+  out.encoding().assign(in.encoding);
+  out.is_bigendian(in.is_bigendian);
+  out.step(in.step);
+  out.data().assign(in.data.begin(), in.data.end());  // keeps its capacity: same size, no allocation
 }
 }  // namespace ros2
 }  // namespace hfr_egomotion

@@ -56,22 +56,23 @@ inline void toMessage(const RelativeMotion& r, CameraMotion& m)
 }
 
 /// Views (no copy) of pyramid level `l` of a gradient message and that level's intrinsics;
-/// false, with the reason in `why`, when the message does not carry that level's image and
-/// gradients.
+/// false, the frame dropped and counted in `drops` with the reason, when the message does not
+/// carry that level's image and gradients.
 inline bool levelOfMessage(const SpatioTemporalGradients& g, int l, PyramidLevel& level, PinholeCamera& cam,
-                           std::string& why)
+                           DropCounter& drops)
 {
   if (static_cast<int>(g.levels.size()) <= l)
   {
-    why = "the gradient message has no pyramid level " + std::to_string(l) + " (~level)";
+    drops.drop("invalid input", "the gradient message has no pyramid level " + std::to_string(l) + " (~level)");
     return false;
   }
   const GradientLevel& lv = g.levels[static_cast<size_t>(l)];
   const size_t n = static_cast<size_t>(lv.width) * lv.height;
   if (n == 0 || lv.blurred.size() != n || lv.gx.size() != n || lv.gy.size() != n)
   {
-    why = "pyramid level " + std::to_string(l) +
-          " carries no image and gradients (set the gradient nodelet's ~first_gradient_level to at most ~level)";
+    drops.drop("invalid input", "pyramid level " + std::to_string(l) +
+                                    " carries no image and gradients (set the gradient nodelet's "
+                                    "~first_gradient_level to at most ~level)");
     return false;
   }
   const int W = static_cast<int>(lv.width), H = static_cast<int>(lv.height);

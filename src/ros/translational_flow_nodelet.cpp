@@ -67,12 +67,8 @@ private:
     rates_->in.tick();
     PyramidLevel level;
     PinholeCamera cam;
-    std::string why;
-    if (!levelOfMessage(*g, config_.level, level, cam, why))
-    {
-      drops_.drop("invalid input", why);
+    if (!levelOfMessage(*g, config_.level, level, cam, drops_))
       return;
-    }
     const int W = cam.width, H = cam.height;
     try
     {

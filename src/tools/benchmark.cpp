@@ -361,17 +361,22 @@ int main(int argc, char** argv)
                                cv::Mat d, v;
                                map.depthImage(d, &v);
                              }));
+      // Frame k's true motion from frame k−1, with a small covariance.
+      auto frameMotion = [&](int k) {
+        RelativeMotion m;
+        m.T = T(k - 1, k);
+        m.covariance = cov;
+        m.dt = 1.0 / 120.0;
+        m.frames = 1;
+        return m;
+      };
       // Everything per camera frame, as the nodelets run it (their 8-bit image, the reference
       // chain, an update every gap frames).
       DepthPipeline dp(dcfg);
       Figure all = measure("depth_stages_per_camera_frame_ms_median",
                            "depth: all stages per camera frame (median; the mean is the load)", depth_frames, repeat,
                            [&](int k) {
-                             RelativeMotion m;
-                             m.T = T(k - 1, k);
-                             m.covariance = cov;
-                             m.dt = 1.0 / 120.0;
-                             m.frames = 1;
+                             const RelativeMotion m = frameMotion(k);
                              (void)dp.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
                            },
                            [&]() {
@@ -393,11 +398,7 @@ int main(int argc, char** argv)
       Figure direct_all = measure("depth_direct_stages_per_camera_frame_ms_median",
                                   "depth, direct: all stages per camera frame (median)", depth_frames, repeat,
                                   [&](int k) {
-                                    RelativeMotion m;
-                                    m.T = T(k - 1, k);
-                                    m.covariance = cov;
-                                    m.dt = 1.0 / 120.0;
-                                    m.frames = 1;
+                                    const RelativeMotion m = frameMotion(k);
                                     const DepthFrameResult r =
                                         direct.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
                                     if (r.measured && r.depth.updated > 0)

@@ -13,16 +13,19 @@
 #include "hfr_egomotion/dds/endpoints.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
 #include "ros2_nav_msgsPubSubTypes.h"
+#include "ros2_sensor_msgsPubSubTypes.h"
 #include "ros2_tf2_msgsPubSubTypes.h"
 
 using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: dds_echo [--topic twist|odom|tf] [--count N] [--timeout S] [--keep-all]
+const char* const kUsage = R"(usage: dds_echo [--topic twist|odom|tf|depth] [--count N] [--timeout S] [--keep-all]
                 [--best-effort] [DDS options]
 Prints each sample of rt/[NS/]egomotion/twist_with_covariance (twist, the default),
-rt/[NS/]egomotion/odom (odom) or rt/[NS/]tf (tf) as one JSON line on stdout; on stderr,
+rt/[NS/]egomotion/odom (odom), rt/[NS/]tf (tf) or rt/[NS/]depth/image (depth: its header,
+size, encoding and the FNV-1a hash of its bytes; reader best effort, as the bridge writes it)
+as one JSON line on stdout; on stderr,
 "dds_echo: matched" once a writer has matched, and the count at the end.
   --count N         stop after N samples (exit 0); default: until --timeout
   --timeout S       stop after S seconds (default 60); with --count, exit 1 if fewer came
@@ -100,6 +103,19 @@ std::string json(const tf2_msgs::msg::TFMessage& m)
   return o + "]}";
 }
 
+std::string json(const sensor_msgs::msg::Image& m)
+{
+  uint64_t h = 1469598103934665603ULL;  // FNV-1a 64 of the pixel bytes
+  for (uint8_t b : m.data())
+    h = (h ^ b) * 1099511628211ULL;
+  std::string o = "{";
+  stamp(o, m.header());
+  o += ",\"width\":" + std::to_string(m.width()) + ",\"height\":" + std::to_string(m.height()) +
+       ",\"encoding\":\"" + m.encoding() + "\",\"step\":" + std::to_string(m.step()) +
+       ",\"bytes\":" + std::to_string(m.data().size()) + ",\"fnv1a64\":\"" + std::to_string(h) + "\"";
+  return o + "}";
+}
+
 template <class PubSubType, class Sample>
 int echo(const std::shared_ptr<eprosima::fastdds::dds::DomainParticipant>& p, const std::string& topic,
          const DdsTopicQos& qos, int count, double timeout_s)
@@ -161,7 +177,14 @@ int main(int argc, char** argv)
       q.history_depth = args.has("keep-all") ? 0 : 100;
       return echo<tf2_msgs::msg::TFMessagePubSubType, tf2_msgs::msg::TFMessage>(p, c.topic("tf"), q, count, timeout);
     }
-    throw std::invalid_argument("--topic takes twist, odom or tf");
+    if (which == "depth")
+    {
+      q.reliable = false;
+      q.history_depth = args.has("keep-all") ? 0 : 5;
+      return echo<sensor_msgs::msg::ImagePubSubType, sensor_msgs::msg::Image>(p, c.topic("depth/image"), q, count,
+                                                                               timeout);
+    }
+    throw std::invalid_argument("--topic takes twist, odom, tf or depth");
   }
   catch (const std::exception& e)
   {

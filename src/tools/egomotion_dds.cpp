@@ -7,6 +7,7 @@
 //
 // Threading: Fast DDS's listener threads only pair an image with its camera_info and queue the
 // pair (sample_queue.h; a full queue drops the frame and counts it); one thread estimates.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -16,6 +17,8 @@
 #include <map>
 #include <mutex>
 #include <thread>
+
+#include <sys/resource.h>
 
 #include <opencv2/core.hpp>
 
@@ -162,8 +165,11 @@ int main(int argc, char** argv)
     FramePyramid pyramid;
     cv::Mat gray;
     auto last_image = std::chrono::steady_clock::now();
+    std::vector<double> frame_ms;  // conversion, pyramid, estimate and writes of each estimated frame
+    frame_ms.reserve(1 << 16);
     std::thread worker([&] {
       while (frames.pop([&](Frame& f) {
+        const auto t0 = std::chrono::steady_clock::now();
         ++processed;
         last_image = std::chrono::steady_clock::now();
         const Image& im = f.image;
@@ -261,6 +267,8 @@ int main(int argc, char** argv)
         twist_writer.write(twist);
         odom_writer.write(odom);
         tf_writer.write(tf);
+        if (frame_ms.size() < frame_ms.capacity())
+          frame_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       }))
       {
       }
@@ -291,9 +299,16 @@ int main(int argc, char** argv)
     frames.stop();
     worker.join();
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the reliable writers' last samples
-    std::printf("egomotion_dds: images %lu, processed %lu, estimated %lu, queue drops %lu",
+    rusage use{};
+    getrusage(RUSAGE_SELF, &use);  // every thread: DDS receive and send, pairing, estimation
+    const double cpu_s = static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
+                         1e-6 * static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec);
+    std::sort(frame_ms.begin(), frame_ms.end());
+    std::printf("egomotion_dds: images %lu, processed %lu, estimated %lu, queue drops %lu, cpu_s %.3f, "
+                "frame_ms_median %.3f",
                 static_cast<unsigned long>(received.load()), static_cast<unsigned long>(processed),
-                static_cast<unsigned long>(estimated), static_cast<unsigned long>(frames.dropped()));
+                static_cast<unsigned long>(estimated), static_cast<unsigned long>(frames.dropped()), cpu_s,
+                frame_ms.empty() ? 0.0 : frame_ms[frame_ms.size() / 2]);
     for (const auto& d : dropped)
       std::printf(", %s %lu", d.first.c_str(), static_cast<unsigned long>(d.second));
     std::printf("\n");
