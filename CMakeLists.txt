@@ -65,6 +65,7 @@ add_library(${PROJECT_NAME}_runtime
   src/runtime/basis_flow.cpp
   src/runtime/camera.cpp
   src/runtime/camera_input.cpp
+  src/runtime/analytic_basis.cpp
   src/runtime/depth_filter.cpp
   src/runtime/estimator.cpp
   src/runtime/geometry.cpp
@@ -136,7 +137,8 @@ add_custom_command(OUTPUT ${HFR_DDS_GEN_SOURCES}
   DEPENDS ${HFR_IDL_FILES}
   COMMENT "fastddsgen: the ROS 2 message types of idl/")
 set_source_files_properties(${HFR_DDS_GEN_SOURCES} PROPERTIES GENERATED TRUE COMPILE_OPTIONS "-w")
-add_library(${PROJECT_NAME}_dds ${HFR_DDS_GEN_SOURCES} src/dds/dds_config.cpp src/dds/participant.cpp)
+add_library(${PROJECT_NAME}_dds ${HFR_DDS_GEN_SOURCES} src/dds/dds_config.cpp src/dds/frontend_config.cpp
+  src/dds/participant.cpp)
 # The generated headers live in the build tree (made by the command above).
 #catkin_lint: ignore_once missing_directory external_interface_path
 target_include_directories(${PROJECT_NAME}_dds SYSTEM PUBLIC ${HFR_DDS_GEN_DIR})

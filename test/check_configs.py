@@ -100,7 +100,8 @@ def main():
         text = open(path).read()
         problems = []
         if text.startswith("%YAML:1.0"):  # an estimator or depth file, read by OpenCV's FileStorage
-            table = tables["depth_file" if name.startswith("depth") else "estimator_file"]
+            table = tables["depth_file" if name.startswith("depth") else
+                           "frontend_file" if name.startswith("egomotion_dds") else "estimator_file"]
             data = yaml.safe_load(text.split("\n", 1)[1])
             problems = problems_of(data, table, numeric_bools=True)
             new_text, bad = comments(text, lambda section: table, write, above=True)

@@ -1,10 +1,11 @@
-// ROS 1 messages to the ROS 2 DDS samples of the Fast DDS link, in place: a sample's strings and
+// ROS 1 messages to the ROS 2 DDS samples of the Fast DDS link (the bridge nodelet, dds_play), in place: a sample's strings and
 // sequences keep their capacity, so converting into a reused sample allocates nothing once the
 // frame ids and the transform count have been seen.
 #pragma once
 
 #include <geometry_msgs/TwistWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <tf2_msgs/TFMessage.h>
 
@@ -89,6 +90,24 @@ inline void convert(const sensor_msgs::Image& in, sensor_msgs::msg::Image& out)
   out.is_bigendian(in.is_bigendian);
   out.step(in.step);
   out.data().assign(in.data.begin(), in.data.end());  // keeps its capacity: same size, no allocation
+}
+inline void convert(const sensor_msgs::CameraInfo& in, sensor_msgs::msg::CameraInfo& out)
+{
+  convert(in.header, out.header());
+  out.height(in.height);
+  out.width(in.width);
+  out.distortion_model().assign(in.distortion_model);
+  out.d().assign(in.D.begin(), in.D.end());
+  std::copy(in.K.begin(), in.K.end(), out.k().begin());
+  std::copy(in.R.begin(), in.R.end(), out.r().begin());
+  std::copy(in.P.begin(), in.P.end(), out.p().begin());
+  out.binning_x(in.binning_x);
+  out.binning_y(in.binning_y);
+  out.roi().x_offset(in.roi.x_offset);
+  out.roi().y_offset(in.roi.y_offset);
+  out.roi().height(in.roi.height);
+  out.roi().width(in.roi.width);
+  out.roi().do_rectify(in.roi.do_rectify);
 }
 }  // namespace ros2
 }  // namespace hfr_egomotion

@@ -27,9 +27,8 @@ bool sameIntrinsics(double a, double b)
 
 EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
 {
-  std::string dofs = "6dof", schedule;
+  std::string schedule;
   EstimatorConfig config;  // the pipeline keeps it once built
-  translation_model_ = "constant_depth";
   base_frame_ = "base_link";
   odom_frame_ = "odom";
   // Each parameter by the table (doc/ros_api.md): a wrong type or a value out of range is
@@ -37,13 +36,13 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   const std::vector<ParameterSpec>& T = egomotionNodeletParameters();
   warnUnknownParameters(pnh_, T, "egomotion");
   readChecked(pnh_, T, "basis_file", basis_file_);
-  readChecked(pnh_, T, "dofs", dofs);
-  readChecked(pnh_, T, "translation_model", translation_model_);
-  readChecked(pnh_, T, "assumed_depth", assumed_depth_);
-  readChecked(pnh_, T, "max_range", max_range_);
-  readChecked(pnh_, T, "depth_spread", depth_spread_);
-  readChecked(pnh_, T, "grid_cols", grid_cols_);
-  readChecked(pnh_, T, "grid_rows", grid_rows_);
+  readChecked(pnh_, T, "dofs", analytic_.dofs);
+  readChecked(pnh_, T, "translation_model", analytic_.translation_model);
+  readChecked(pnh_, T, "assumed_depth", analytic_.assumed_depth);
+  readChecked(pnh_, T, "max_range", analytic_.max_range);
+  readChecked(pnh_, T, "depth_spread", analytic_.depth_spread);
+  readChecked(pnh_, T, "grid_cols", analytic_.grid_cols);
+  readChecked(pnh_, T, "grid_rows", analytic_.grid_rows);
   readChecked(pnh_, T, "base_frame", base_frame_);
   readChecked(pnh_, T, "odom_frame", odom_frame_);
   readChecked(pnh_, T, "publish_tf", publish_tf_);
@@ -74,7 +73,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "accumulation", accumulation);
   config.moment_accumulation = accumulation == "moments";
   config.loss = parseRobustLoss(loss);
-  dofs_ = parseDofs(dofs);
+  parseDofs(analytic_.dofs);  // a bad list is refused here, by name
   config.schedule = parseSchedule(schedule);
   if (!(max_freq_ >= min_freq_))
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
@@ -217,13 +216,7 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
       Eigen::Isometry3d T_bc;
       if (!baseToCamera(msg, T_bc))
         return false;
-      const auto rho = translation_model_ == "ground_plane" ? groundPlaneInverseDepth(cam, T_bc, max_range_)
-                                                            : constantInverseDepth(assumed_depth_);
-      basis = BasisFlowField::analytic(cam, T_bc, dofs_, grid_cols_, grid_rows_, rho,
-                                       "analytic, " + translation_model_ + " (ROS parameters)");
-      if (depth_spread_ > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
-        basis.translation_rel_var.assign(static_cast<size_t>(grid_cols_) * grid_rows_,
-                                         static_cast<float>(depth_spread_ * depth_spread_));
+      basis = makeAnalyticBasis(cam, T_bc, analytic_, "ROS parameters");
     }
     pipeline_->setBasis(basis.resampled(d));
     const BasisFlowField& ready = pipeline_->estimator()->basis();

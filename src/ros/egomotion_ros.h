@@ -23,6 +23,7 @@
 #include "hfr_egomotion/SpatioTemporalGradients.h"
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/geometry.h"
+#include "hfr_egomotion/runtime/analytic_basis.h"
 #include "hfr_egomotion/runtime/pipeline.h"
 #include "reconfigure.h"
 #include "ros_common.h"
@@ -47,11 +48,9 @@ private:
 
   ros::NodeHandle nh_, pnh_;
   // Parameters.
-  std::string basis_file_, base_frame_, odom_frame_, translation_model_;
-  std::vector<Dof> dofs_;
-  double assumed_depth_ = 2.0, max_range_ = 10.0;
-  double depth_spread_ = 0.0;  ///< relative std of the analytic scene's inverse depth (0: none)
-  int grid_cols_ = 33, grid_rows_ = 33, path_max_poses_ = 1000;
+  std::string basis_file_, base_frame_, odom_frame_;
+  AnalyticBasisConfig analytic_;  ///< the basis without a basis file
+  int path_max_poses_ = 1000;
   bool publish_tf_ = true, debug_pointers_ = false, have_mount_ = false;
   Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();
   PipelineConfig pipeline_config_;

@@ -4,6 +4,8 @@
 
 #include <ros/console.h>
 
+#include "hfr_egomotion/runtime/analytic_basis.h"
+
 namespace hfr_egomotion
 {
 namespace
@@ -26,20 +28,8 @@ const std::vector<ParameterSpec>& egomotionNodeletParameters()
   static const std::vector<ParameterSpec> table = [] {
     std::vector<ParameterSpec> t;
     t.push_back(textParameter("basis_file", "", {}, "basis flow file (learn_basis, make_basis); empty: analytic bases"));
-    t.push_back(textParameter("dofs", "6dof", {},
-                              "estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz"));
-    t.push_back(textParameter("translation_model", "constant_depth", { "constant_depth", "ground_plane" },
-                     "scene of the analytic translational basis"));
-    t.push_back(numberParameter("assumed_depth", ParameterType::Real, 2, "m", 0, kInf, true, true,
-                     "depth of the constant_depth scene"));
-    t.push_back(numberParameter("max_range", ParameterType::Real, 10, "m", 0, kInf, true, true,
-                     "ground_plane: how far rays above the horizon see"));
-    t.push_back(numberParameter("depth_spread", ParameterType::Real, 0, "", 0, kInf, false, true,
-                     "relative std of the analytic scene's inverse depth (a basis uncertainty)"));
-    t.push_back(numberParameter("grid_cols", ParameterType::Integer, 33, "nodes", 2, 1024, false, false,
-                     "columns of the analytic basis grid"));
-    t.push_back(numberParameter("grid_rows", ParameterType::Integer, 33, "nodes", 2, 1024, false, false,
-                     "rows of the analytic basis grid"));
+    for (ParameterSpec& p : analyticBasisParameters())
+      t.push_back(std::move(p));
     ParameterSpec mount = textParameter("camera_mount", "", {}, "[forward, left, up, pitch_down] of the camera on "
                                         "base_link; unset: from tf");
     mount.type = ParameterType::RealList;

@@ -927,50 +927,54 @@ std::string checkConfigField(const ConfigField& f, double v)
   return os.str();
 }
 
+bool setEstimatorParameter(EstimatorConfig& c, const cv::FileNode& n, const std::string& path)
+{
+  const std::string key = n.name();
+  if ((key == "schedule" || key == "accumulation" || key == "loss") && !n.isString())
+    throw std::invalid_argument(key + " in " + path + " must be a string");
+  if (key == "schedule")
+    c.schedule = parseSchedule(static_cast<std::string>(n));
+  else if (key == "accumulation")
+  {
+    const std::string v = static_cast<std::string>(n);
+    if (v != "moments" && v != "direct")
+      throw std::invalid_argument("accumulation must be moments or direct in " + path);
+    c.moment_accumulation = v == "moments";
+  }
+  else if (key == "loss")
+    c.loss = parseRobustLoss(static_cast<std::string>(n));
+  else
+  {
+    const auto& fields = estimatorConfigFields();
+    const auto f = std::find_if(fields.begin(), fields.end(), [&key](const ConfigField& x) { return key == x.name; });
+    if (f == fields.end())
+      return false;
+    // A value of the wrong type is refused by name, never read as a default.
+    if (!(n.isInt() || (f->real && n.isReal())))
+      throw std::invalid_argument(key + " in " + path + " must be " +
+                                  (f->real ? "a number" : f->integer ? "an integer" : "0 or 1"));
+    const double v = n.isInt() ? static_cast<double>(static_cast<int>(n)) : static_cast<double>(n);
+    const std::string bad = checkConfigField(*f, v);
+    if (!bad.empty())
+      throw std::invalid_argument(bad + " in " + path);
+    if (f->real)
+      c.*(f->real) = v;
+    else if (f->integer)
+      c.*(f->integer) = static_cast<int>(v);
+    else
+      c.*(f->flag) = v != 0.0;
+  }
+  return true;
+}
+
 EstimatorConfig loadEstimatorConfig(const std::string& path)
 {
   EstimatorConfig c;
   cv::FileStorage fs;
   openParameterFile(fs, path, "estimator");
-  const cv::FileNode root = fs.root();
-  for (const auto& n : root)
-  {
-    const std::string key = n.name();
-    if ((key == "schedule" || key == "accumulation" || key == "loss") && !n.isString())
-      throw std::invalid_argument(key + " in " + path + " must be a string");
-    if (key == "schedule")
-      c.schedule = parseSchedule(static_cast<std::string>(n));
-    else if (key == "accumulation")
-    {
-      const std::string v = static_cast<std::string>(n);
-      if (v != "moments" && v != "direct")
-        throw std::invalid_argument("accumulation must be moments or direct in " + path);
-      c.moment_accumulation = v == "moments";
-    }
-    else if (key == "loss")
-      c.loss = parseRobustLoss(static_cast<std::string>(n));
-    else
-    {
-      const auto& fields = estimatorConfigFields();
-      const auto f = std::find_if(fields.begin(), fields.end(), [&key](const ConfigField& x) { return key == x.name; });
-      if (f == fields.end())
-        throw std::invalid_argument("unknown estimator parameter '" + key + "' in " + path);
-      // A value of the wrong type is refused by name, never read as a default.
-      if (!(n.isInt() || (f->real && n.isReal())))
-        throw std::invalid_argument(key + " in " + path + " must be " +
-                                    (f->real ? "a number" : f->integer ? "an integer" : "0 or 1"));
-      const double v = n.isInt() ? static_cast<double>(static_cast<int>(n)) : static_cast<double>(n);
-      const std::string bad = checkConfigField(*f, v);
-      if (!bad.empty())
-        throw std::invalid_argument(bad + " in " + path);
-      if (f->real)
-        c.*(f->real) = v;
-      else if (f->integer)
-        c.*(f->integer) = static_cast<int>(v);
-      else
-        c.*(f->flag) = v != 0.0;
-    }
-  }
+  for (const auto& n : fs.root())
+    if (!setEstimatorParameter(c, n, path))
+      throw std::invalid_argument("unknown estimator parameter '" + n.name() + "' in " + path);
   const std::string err = c.validate();
   if (!err.empty())
     throw std::invalid_argument("invalid estimator parameters in " + path + ": " + err);

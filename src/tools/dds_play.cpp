@@ -1,6 +1,6 @@
 // dds_play: a bag's camera images and camera_infos published as ROS 2 samples on DDS
-// (rt/<camera>/image_raw and rt/<camera>/camera_info, sensor_msgs Image and CameraInfo), at the
-// recorded spacing: for the native front end's tests, the demo, and users without a ROS 2
+// (rt/<camera>/image_raw and rt/<camera>/camera_info, sensor_msgs Image and CameraInfo; its
+// /tf_static on rt/tf_static, transient local), at the recorded spacing: for the native front end's tests, the demo, and users without a ROS 2
 // camera driver at hand. Reads the bag file itself (no ROS master); its participant is the
 // package's loopback-only one (participant.h). Each camera_info goes out before its image.
 #include <chrono>
@@ -10,12 +10,12 @@
 
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/Image.h>
 
+#include "../ros/dds_conversions.h"
 #include "dds_cli.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "ros2_sensor_msgsPubSubTypes.h"
+#include "ros2_tf2_msgsPubSubTypes.h"
 
 using namespace hfr_egomotion;
 
@@ -30,12 +30,6 @@ the readers take them), after N readers (default 1) have matched both topics (at
 default 30).
 )";
 
-void header(const std_msgs::Header& in, std_msgs::msg::Header& out)
-{
-  out.stamp().sec(static_cast<int32_t>(in.stamp.sec));
-  out.stamp().nanosec(in.stamp.nsec);
-  out.frame_id(in.frame_id);
-}
 }  // namespace
 
 int main(int argc, char** argv)
@@ -61,6 +55,12 @@ int main(int argc, char** argv)
         participant, c.topic(camera + "/image_raw"), q);
     DdsWriter<sensor_msgs::msg::CameraInfoPubSubType, sensor_msgs::msg::CameraInfo> info_writer(
         participant, c.topic(camera + "/camera_info"), q);
+    // The bag's /tf_static (the camera's mount) as ROS 2 publishes it: reliable, transient local.
+    DdsTopicQos static_qos;
+    static_qos.history_depth = 1;
+    static_qos.transient_local = true;
+    DdsWriter<tf2_msgs::msg::TFMessagePubSubType, tf2_msgs::msg::TFMessage> static_writer(
+        participant, c.topic("tf_static"), static_qos);
     const int readers = args.integer("wait-readers", 1);
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(args.num("wait", 30.0));
     while ((image_writer.matched() < readers || info_writer.matched() < readers) &&
@@ -72,9 +72,10 @@ int main(int argc, char** argv)
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
 
     rosbag::Bag bag(args.positional()[0], rosbag::bagmode::Read);
-    rosbag::View view(bag, rosbag::TopicQuery({ image_topic, info_topic }));
+    rosbag::View view(bag, rosbag::TopicQuery({ image_topic, info_topic, "/tf_static" }));
     sensor_msgs::msg::Image img;
     sensor_msgs::msg::CameraInfo info;
+    tf2_msgs::msg::TFMessage tf;
     int images = 0, infos = 0;
     bool started = false;
     ros::Time first_bag;
@@ -92,35 +93,20 @@ int main(int argc, char** argv)
                                                        std::chrono::duration<double>((m.getTime() - first_bag).toSec() / rate)));
       if (auto i = m.instantiate<sensor_msgs::CameraInfo>())
       {
-        header(i->header, info.header());
-        info.height(i->height);
-        info.width(i->width);
-        info.distortion_model(i->distortion_model);
-        info.d(i->D);
-        std::copy(i->K.begin(), i->K.end(), info.k().begin());
-        std::copy(i->R.begin(), i->R.end(), info.r().begin());
-        std::copy(i->P.begin(), i->P.end(), info.p().begin());
-        info.binning_x(i->binning_x);
-        info.binning_y(i->binning_y);
-        info.roi().x_offset(i->roi.x_offset);
-        info.roi().y_offset(i->roi.y_offset);
-        info.roi().height(i->roi.height);
-        info.roi().width(i->roi.width);
-        info.roi().do_rectify(i->roi.do_rectify);
+        ros2::convert(*i, info);
         info_writer.write(info);
         ++infos;
       }
       else if (auto im = m.instantiate<sensor_msgs::Image>())
       {
-        header(im->header, img.header());
-        img.height(im->height);
-        img.width(im->width);
-        img.encoding(im->encoding);
-        img.is_bigendian(im->is_bigendian);
-        img.step(im->step);
-        img.data(im->data);
+        ros2::convert(*im, img);
         image_writer.write(img);
         ++images;
+      }
+      else if (auto t = m.instantiate<tf2_msgs::TFMessage>())
+      {
+        ros2::convert(*t, tf);
+        static_writer.write(tf);
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the reliable writers' last samples

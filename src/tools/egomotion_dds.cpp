@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <deque>
@@ -24,9 +25,12 @@
 
 #include "dds_cli.h"
 #include "hfr_egomotion/dds/endpoints.h"
+#include "hfr_egomotion/dds/frontend_config.h"
 #include "hfr_egomotion/dds/sample_queue.h"
 #include "hfr_egomotion/runtime/camera_input.h"
+#include "hfr_egomotion/runtime/analytic_basis.h"
 #include "hfr_egomotion/runtime/estimator.h"
+#include "hfr_egomotion/runtime/geometry.h"
 #include "hfr_egomotion/runtime/pipeline.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
 #include "ros2_nav_msgsPubSubTypes.h"
@@ -37,16 +41,23 @@ using namespace hfr_egomotion;
 
 namespace
 {
-const char* const kUsage = R"(usage: egomotion_dds --basis FILE [--config ESTIMATOR_YAML] [--camera NAME]
-                     [--frames N] [--timeout S] [--base-frame F] [--odom-frame F] [DDS options]
-The egomotion estimator on DDS, without ROS 1: reads rt/[NS/]NAME/image_raw and
-rt/[NS/]NAME/camera_info (ROS 2 sensor_msgs; NAME default camera), writes
-rt/[NS/]egomotion/twist_with_covariance, rt/[NS/]egomotion/odom and rt/[NS/]tf.
-  --basis FILE       basis flow file (make_basis or learn_basis; it carries the camera's mount)
-  --config FILE      estimator parameters (config/estimator_*.yaml, checked against the table)
+const char* const kUsage = R"(usage: egomotion_dds [--params FILE] [--basis FILE] [--config ESTIMATOR_YAML]
+                     [--frames N] [--timeout S] [DDS options]
+The egomotion estimator on DDS, without ROS 1: reads rt/[NS/]CAMERA/image_raw and
+rt/[NS/]CAMERA/camera_info (ROS 2 sensor_msgs; CAMERA from the parameters, default camera),
+writes rt/[NS/]egomotion/twist_with_covariance, rt/[NS/]egomotion/odom and rt/[NS/]tf.
+  --params FILE      front end parameters (config/egomotion_dds.yaml: the estimator's keys, the
+                     time rules, basis_file or the analytic basis's keys, camera_mount, frames
+                     and camera; each checked against the parameter table). Without basis_file
+                     the analytic basis is built from the first camera_info, the camera mounted
+                     as camera_mount says or, without it, as rt/tf_static says (base_frame to
+                     the image's frame)
+  --basis FILE       basis flow file (make_basis or learn_basis; it carries the camera's mount);
+                     overrides the file's basis_file
+  --config FILE      an estimator file (config/estimator_*.yaml) instead of the file's estimator keys
   --frames N         stop after N images (default: run until --timeout or SIGINT)
   --timeout S        stop after S seconds without an image once one came (default: never)
-Prints one line per second and a summary: frames, estimated, dropped by reason.
+Prints one line per second and a summary: frames, estimated, dropped by reason, CPU time.
 )";
 
 std::atomic<bool> g_stop{ false };
@@ -84,26 +95,29 @@ int main(int argc, char** argv)
   try
   {
     const cli::Args args(argc, argv,
-                         cli::withDdsOptions({ "basis", "config", "camera", "frames", "timeout", "base-frame", "odom-frame" }),
-                         {});
-    if (args.help() || !args.has("basis"))
+                         cli::withDdsOptions({ "params", "basis", "config", "frames", "timeout" }), {});
+    if (args.help() || !(args.has("basis") || args.has("params")))
     {
       std::cout << kUsage << cli::kDdsUsage;
       return args.help() ? 0 : 2;
     }
     std::signal(SIGINT, [](int) { g_stop = true; });
     std::signal(SIGTERM, [](int) { g_stop = true; });
-    const BasisFlowField basis = BasisFlowField::load(args.str("basis"));
-    const EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig();
-    EgomotionPipeline pipeline(config, PipelineConfig());
-    pipeline.setBasis(basis);
-    const std::string base_frame = args.str("base-frame", "base_link"), odom_frame = args.str("odom-frame", "odom");
+    FrontendConfig fc = args.has("params") ? loadFrontendConfig(args.str("params")) : FrontendConfig();
+    if (args.has("basis"))
+      fc.basis_file = args.str("basis");
+    if (args.has("config"))
+      fc.estimator = loadEstimatorConfig(args.str("config"));
+    EgomotionPipeline pipeline(fc.estimator, fc.pipeline);
+    if (!fc.basis_file.empty())
+      pipeline.setBasis(BasisFlowField::load(fc.basis_file));
+    const std::string base_frame = fc.base_frame, odom_frame = fc.odom_frame;
     const int max_frames = args.integer("frames", 0);
     const double timeout = args.num("timeout", 0.0);
 
     const DdsConfig c = cli::ddsConfigFromArgs(args);
     auto participant = createParticipant(c, "hfr_egomotion_egomotion_dds");
-    const std::string camera = args.str("camera", "camera");
+    const std::string camera = fc.camera;
     DdsTopicQos in_qos;
     in_qos.history_depth = 0;  // keep all: a camera at 120 Hz and up, nothing lost in the reader
     DdsTopicQos out_qos, tf_qos;
@@ -133,6 +147,26 @@ int main(int argc, char** argv)
       while (waiting.size() > 16)
         waiting.pop_front();
     };
+    // The camera's mount from rt/tf_static (reliable, transient local: a late joiner gets it).
+    std::mutex tf_mutex;
+    std::map<std::string, Eigen::Isometry3d> mounts;  // image frame -> T_base_camera
+    DdsTopicQos static_qos;
+    static_qos.history_depth = 1;
+    static_qos.transient_local = true;
+    DdsReader<tf2_msgs::msg::TFMessagePubSubType, tf2_msgs::msg::TFMessage> static_reader(
+        participant, c.topic("tf_static"), static_qos, [&](const tf2_msgs::msg::TFMessage& m) {
+          std::lock_guard<std::mutex> l(tf_mutex);
+          for (const auto& t : m.transforms())
+            if (t.header().frame_id() == base_frame)
+            {
+              const auto& r = t.transform().rotation();
+              const auto& p = t.transform().translation();
+              Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+              T.linear() = Eigen::Quaterniond(r.w(), r.x(), r.y(), r.z()).normalized().toRotationMatrix();
+              T.translation() = Eigen::Vector3d(p.x(), p.y(), p.z());
+              mounts[t.child_frame_id()] = T;
+            }
+        });
     DdsReader<sensor_msgs::msg::CameraInfoPubSubType, Info> info_reader(
         participant, c.topic(camera + "/camera_info"), in_qos, [&](const Info& i) {
           std::lock_guard<std::mutex> l(pair_mutex);
@@ -196,7 +230,37 @@ int main(int argc, char** argv)
             std::fprintf(stderr, "egomotion_dds: dropped a frame: %s\n", why.c_str());
           return;
         }
-        const PinholeCamera& bc = basis.camera();
+        if (!pipeline.ready())
+        {
+          // The analytic basis, from this camera_info and the mount (the parameters', or tf_static's).
+          PinholeCamera cam;
+          cam.width = static_cast<int>(in.width());
+          cam.height = static_cast<int>(in.height());
+          cam.fx = in.k()[0];
+          cam.fy = in.k()[4];
+          cam.cx = in.k()[2];
+          cam.cy = in.k()[5];
+          Eigen::Isometry3d T_bc;
+          if (fc.have_mount)
+            T_bc = cameraMount(fc.camera_mount[0], fc.camera_mount[1], fc.camera_mount[2],
+                               fc.camera_mount[3] * M_PI / 180.0);
+          else
+          {
+            std::lock_guard<std::mutex> l(tf_mutex);
+            const auto it = mounts.find(im.header().frame_id());
+            if (it == mounts.end())
+            {
+              if (dropped["no base-to-camera transform"]++ == 0)
+                std::fprintf(stderr, "egomotion_dds: dropped a frame: no camera_mount parameter and no %s -> %s on %s\n",
+                             base_frame.c_str(), im.header().frame_id().c_str(), c.topic("tf_static").c_str());
+              return;
+            }
+            T_bc = it->second;
+          }
+          pipeline.setBasis(makeAnalyticBasis(cam, T_bc, fc.analytic, "egomotion_dds parameters"));
+          std::fprintf(stderr, "egomotion_dds: basis ready: %s\n", pipeline.estimator()->basis().provenance.c_str());
+        }
+        const PinholeCamera& bc = pipeline.estimator()->basis().camera();
         if (static_cast<int>(im.width()) != bc.width || static_cast<int>(im.height()) != bc.height)
         {
           if (dropped["not the basis's camera"]++ == 0)
@@ -275,7 +339,8 @@ int main(int argc, char** argv)
     });
     std::fprintf(stderr, "egomotion_dds: domain %d, reading %s, writing %s; basis %s\n", c.domain_id,
                  c.topic(camera + "/image_raw").c_str(), c.topic("egomotion/odom").c_str(),
-                 basis.provenance.c_str());
+                 pipeline.ready() ? pipeline.estimator()->basis().provenance.c_str()
+                                  : "analytic, from the first camera_info");
     auto next_report = std::chrono::steady_clock::now() + std::chrono::seconds(1);
     while (!g_stop)
     {

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "hfr_egomotion/dds/frontend_config.h"
 #include "hfr_egomotion/depth/depth_config.h"
 #include "hfr_egomotion/evaluation/evaluation.h"
 #include "hfr_egomotion/ros/parameter_tables.h"
@@ -14,10 +15,12 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: parameter_table [--markdown TABLE]
-  TABLE: egomotion, gradients, translational_flow, depth, dds_bridge, estimator_file or depth_file
+  TABLE: egomotion, gradients, translational_flow, depth, dds_bridge, estimator_file, depth_file
+  or frontend_file
   without options: every table as JSON {"egomotion": {NAME: {...}}, "gradients": ...,
   "estimator_file": ..., "depth_file": ...} (estimator_file: the keys of
-  config/estimator_*.yaml; depth_file: those of config/depth.yaml)
+  config/estimator_*.yaml; depth_file: those of config/depth.yaml; frontend_file: those of
+  config/egomotion_dds.yaml)
 )";
 
 JsonObject json(const std::vector<ParameterSpec>& table)
@@ -81,9 +84,11 @@ int main(int argc, char** argv)
         markdown(file);
       else if (which == "depth_file")
         markdown(depthParameters());
+      else if (which == "frontend_file")
+        markdown(frontendParameters());
       else
         throw std::invalid_argument("--markdown takes egomotion, gradients, translational_flow, depth, dds_bridge, "
-                                    "estimator_file or depth_file");
+                                    "estimator_file, depth_file or frontend_file");
       return 0;
     }
     JsonObject root;
@@ -93,7 +98,8 @@ int main(int argc, char** argv)
         .set("depth", json(depthMapNodeletParameters()))
         .set("dds_bridge", json(ddsBridgeNodeletParameters()))
         .set("estimator_file", json(file))
-        .set("depth_file", json(depthParameters()));
+        .set("depth_file", json(depthParameters()))
+        .set("frontend_file", json(frontendParameters()));
     root.write(std::cout);
     std::cout << "\n";
     return 0;

@@ -24,6 +24,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include "hfr_egomotion/dds/endpoints.h"
+#include "hfr_egomotion/dds/frontend_config.h"
 #include "hfr_egomotion/dds/participant.h"
 #include "hfr_egomotion/dds/sample_queue.h"
 #include "ros2_geometry_msgsPubSubTypes.h"
@@ -400,6 +401,55 @@ TEST(DdsSecurity, OnlyAnAuthenticatedReaderReceives)
   EXPECT_EQ(r_other.matched(), 0);
   EXPECT_EQ(writer.matched(), 1);
   std::system(("rm -rf " + ours + " " + theirs).c_str());
+}
+
+/// `text` written to a fresh file; its path.
+std::string writeFile(const std::string& text)
+{
+  char path[] = "/tmp/hfr_frontend_XXXXXX";
+  const int fd = mkstemp(path);
+  EXPECT_GE(fd, 0);
+  EXPECT_EQ(write(fd, text.data(), text.size()), static_cast<ssize_t>(text.size()));
+  close(fd);
+  return path;
+}
+
+// The front end's parameter file: the shipped one reads; camera_mount, the analytic basis's keys,
+// the time rules and the estimator's keys are set by name; unknown keys, wrong types and values out
+// of range are refused by name.
+TEST(FrontendConfig, ReadsByNameAndRefusesBadValues)
+{
+  const FrontendConfig shipped = loadFrontendConfig(HFR_CONFIG_DIR "/egomotion_dds.yaml");
+  EXPECT_TRUE(shipped.basis_file.empty());
+  EXPECT_EQ(shipped.analytic.dofs, "pioneer");
+  EXPECT_FALSE(shipped.have_mount);
+  const std::string good = writeFile("%YAML:1.0\ncamera_mount: [0.2, 0.0, 0.5, 10]\ngrid_cols: 17\n"
+                                     "merge_factor: 0.3\nsigma_intensity: 0.01\nloss: \"cauchy\"\ncamera: \"cam\"\n");
+  const FrontendConfig c = loadFrontendConfig(good);
+  EXPECT_TRUE(c.have_mount);
+  EXPECT_EQ(c.camera_mount[3], 10.0);
+  EXPECT_EQ(c.analytic.grid_cols, 17);
+  EXPECT_EQ(c.pipeline.merge_factor, 0.3);
+  EXPECT_EQ(c.estimator.sigma_intensity, 0.01);
+  EXPECT_EQ(c.camera, "cam");
+  for (const std::pair<const char*, const char*>& bad :
+       { std::make_pair("no_such_key: 1\n", "no_such_key"), std::make_pair("grid_cols: 1\n", "grid_cols"),
+         std::make_pair("assumed_depth: \"2\"\n", "assumed_depth"), std::make_pair("camera_mount: [1, 2]\n", "camera_mount"),
+         std::make_pair("dofs: \"vq\"\n", "vq"), std::make_pair("sigma_intensity: -1\n", "sigma_intensity") })
+  {
+    const std::string path = writeFile(std::string("%YAML:1.0\n") + bad.first);
+    try
+    {
+      loadFrontendConfig(path);
+      ADD_FAILURE() << bad.first << " was accepted";
+    }
+    catch (const std::invalid_argument& e)
+    {
+      EXPECT_NE(std::string(e.what()).find(bad.second), std::string::npos) << e.what();
+    }
+    unlink(path.c_str());
+  }
+  unlink(good.c_str());
 }
 
 // The socket check can fail: a socket bound to 0.0.0.0 (nothing is sent) is reported.

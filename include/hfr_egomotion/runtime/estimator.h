@@ -251,6 +251,10 @@ std::string formatSchedule(const std::vector<LevelIterations>& s);
 /// Reads an estimator parameter file (YAML, keys as in config/*.yaml); unknown keys and
 /// invalid values throw std::invalid_argument naming them.
 EstimatorConfig loadEstimatorConfig(const std::string& path);
+/// Sets the estimator parameter of node `n` (one key of such a file) in `c`, checked by name;
+/// false when the key is not an estimator parameter; throws std::invalid_argument naming it and
+/// `path` on a value of the wrong type or out of range.
+bool setEstimatorParameter(EstimatorConfig& c, const cv::FileNode& n, const std::string& path);
 
 /// One numeric or boolean member of EstimatorConfig by its parameter name (in the YAML files
 /// and as a ROS parameter), with its unit, range and meaning: the one table that the YAML

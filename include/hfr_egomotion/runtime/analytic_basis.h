@@ -1,0 +1,35 @@
+/// @file analytic_basis.h
+/// @brief The analytic basis a front end builds when it has no basis file: the DOF, the scene
+/// of the translational basis (a constant depth or a flat floor) and the grid, with their
+/// parameter table (the egomotion nodelet's and the DDS front end's entries of the same names).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "hfr_egomotion/runtime/basis_flow.h"
+#include "hfr_egomotion/runtime/camera.h"
+#include "hfr_egomotion/runtime/parameters.h"
+
+namespace hfr_egomotion
+{
+struct AnalyticBasisConfig
+{
+  std::string dofs = "6dof";                       ///< pioneer, 6dof, or a list such as vx,wz
+  std::string translation_model = "constant_depth";  ///< constant_depth or ground_plane
+  double assumed_depth = 2.0;                      ///< m: the constant_depth scene
+  double max_range = 10.0;                         ///< m: ground_plane, how far rays above the horizon see
+  double depth_spread = 0.0;                       ///< relative std of the scene's inverse depth (0: none)
+  int grid_cols = 33, grid_rows = 33;
+};
+
+/// dofs, translation_model, assumed_depth, max_range, depth_spread, grid_cols, grid_rows.
+std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& defaults = AnalyticBasisConfig());
+
+/// The analytic basis of `camera` mounted at T_base_camera; throws std::invalid_argument on a
+/// bad DOF list. `source` goes into the provenance ("analytic, constant_depth (SOURCE)").
+BasisFlowField makeAnalyticBasis(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera,
+                                 const AnalyticBasisConfig& c, const std::string& source);
+}  // namespace hfr_egomotion

@@ -1,0 +1,40 @@
+#include "hfr_egomotion/runtime/analytic_basis.h"
+
+#include <limits>
+
+namespace hfr_egomotion
+{
+std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& d)
+{
+  const double kInf = std::numeric_limits<double>::infinity();
+  using T = ParameterType;
+  return {
+    textParameter("dofs", d.dofs, {}, "estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz"),
+    textParameter("translation_model", d.translation_model, { "constant_depth", "ground_plane" },
+                  "scene of the analytic translational basis"),
+    numberParameter("assumed_depth", T::Real, d.assumed_depth, "m", 0, kInf, true, true,
+                    "depth of the constant_depth scene"),
+    numberParameter("max_range", T::Real, d.max_range, "m", 0, kInf, true, true,
+                    "ground_plane: how far rays above the horizon see"),
+    numberParameter("depth_spread", T::Real, d.depth_spread, "", 0, kInf, false, true,
+                    "relative std of the analytic scene's inverse depth (a basis uncertainty)"),
+    numberParameter("grid_cols", T::Integer, d.grid_cols, "nodes", 2, 1024, false, false,
+                    "columns of the analytic basis grid"),
+    numberParameter("grid_rows", T::Integer, d.grid_rows, "nodes", 2, 1024, false, false,
+                    "rows of the analytic basis grid"),
+  };
+}
+
+BasisFlowField makeAnalyticBasis(const PinholeCamera& cam, const Eigen::Isometry3d& T_bc, const AnalyticBasisConfig& c,
+                                 const std::string& source)
+{
+  const auto rho = c.translation_model == "ground_plane" ? groundPlaneInverseDepth(cam, T_bc, c.max_range)
+                                                         : constantInverseDepth(c.assumed_depth);
+  BasisFlowField basis = BasisFlowField::analytic(cam, T_bc, parseDofs(c.dofs), c.grid_cols, c.grid_rows, rho,
+                                                  "analytic, " + c.translation_model + " (" + source + ")");
+  if (c.depth_spread > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
+    basis.translation_rel_var.assign(static_cast<size_t>(c.grid_cols) * c.grid_rows,
+                                     static_cast<float>(c.depth_spread * c.depth_spread));
+  return basis;
+}
+}  // namespace hfr_egomotion
