@@ -21,7 +21,6 @@ import random
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 import numpy as np
@@ -33,7 +32,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from std_msgs.msg import Float64
 
-from dds_sockets import non_loopback, socket_addresses
+from dds_helpers import DdsEcho, non_loopback, socket_addresses
 
 
 def nodelet_processes():
@@ -211,27 +210,9 @@ def depth_phase(bag, basis, config, depth_config, sequence):
     }
 
 
-class Echo:
-    """dds_echo in the background (reliable keep-all): its JSON lines, and whether it matched."""
-
-    def __init__(self, domain, topic, count):
-        self.lines, self.matched = [], threading.Event()
-        self.proc = subprocess.Popen(["rosrun", "hfr_egomotion", "dds_echo", "--domain", str(domain), "--topic", topic,
-                                      "--keep-all", "--count", str(count), "--timeout", "300"],
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        threading.Thread(target=lambda: [self.lines.append(json.loads(l)) for l in self.proc.stdout],
-                         daemon=True).start()
-        threading.Thread(target=lambda: [self.matched.set() for l in self.proc.stderr if "matched" in l],
-                         daemon=True).start()
-
-    def finish(self, timeout=60):
-        try:
-            self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        time.sleep(0.2)
-        return self.lines
+def echo_args(domain, topic, count):
+    """dds_echo's arguments for `count` samples of `topic`, reliable keep-all."""
+    return ["--domain", str(domain), "--topic", topic, "--keep-all", "--count", str(count), "--timeout", "300"]
 
 
 def rotation_rmse_rel(twists, truth):
@@ -264,7 +245,7 @@ def dds_phase(bag, basis, config, truth):
             time.sleep(0.2)
         manager = int(subprocess.check_output(["pgrep", "-f", "__name:=hfr_egomotion_manager"]).split()[0])
         before = socket_addresses(manager)
-        echo = Echo(domain, "twist", images - 1)
+        echo = DdsEcho(echo_args(domain, "twist", images - 1))
         bridge = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/DdsBridgeNodelet",
                                    "hfr_egomotion_manager", "__name:=dds_bridge", "_domain_id:=%d" % domain,
                                    "_twist_history_depth:=0"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -293,8 +274,8 @@ def dds_phase(bag, basis, config, truth):
         latency = json.load(open(f.name))
     # The native front end: the bag as ROS 2 samples, no ROS master in its loop.
     domain2 = domain + 1 if domain < 199 else 100
-    odom = Echo(domain2, "odom", images - 1)
-    twist = Echo(domain2, "twist", images - 1)
+    odom = DdsEcho(echo_args(domain2, "odom", images - 1))
+    twist = DdsEcho(echo_args(domain2, "twist", images - 1))
     estimator = os.path.join(os.path.dirname(config), "estimator_120hz.yaml")
     frontend = subprocess.Popen(["rosrun", "hfr_egomotion", "egomotion_dds", "--basis", basis, "--config", estimator,
                                  "--domain", str(domain2), "--frames", str(images), "--timeout", "20"],

@@ -76,7 +76,7 @@ PY
   frontend=$!
   sleep 2
   # Every socket of the front end (it has no ROS 1 ones) on 127.0.0.1.
-  /usr/bin/python3 "$root/scripts/dds_sockets.py" "$frontend"
+  /usr/bin/python3 "$root/scripts/dds_helpers.py" "$frontend"
   "$bin/dds_play" "$tmp/test.bag" --domain "$domain" --wait-readers 1 --wait 60
   wait "$frontend"
   cat "$tmp/frontend.txt"

@@ -9,7 +9,6 @@ conversion; odometry and tf arrive on rt/egomotion/odom and rt/tf, and depth ima
 adds to the manager is bound to 127.0.0.1 (the manager's own ROS 1 sockets, there before the
 bridge, are out of scope; DDS here is UDP only, so the new UDP sockets and listening TCP
 sockets are the bridge's)."""
-import json
 import os
 import random
 import shutil
@@ -17,7 +16,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import unittest
 
@@ -29,7 +27,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.realpath(__file__)), "..", "scripts"))
-from dds_sockets import non_loopback, socket_addresses  # noqa: E402
+from dds_helpers import DdsEcho, non_loopback, socket_addresses  # noqa: E402
 
 FRAMES = 121
 DEPTH_IMAGES = 5
@@ -40,35 +38,6 @@ def fnv1a64(data):
     for b in data:
         h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
     return h
-
-
-class Reader:
-    """dds_echo in the background: its JSON lines, and whether it has matched a writer."""
-
-    def __init__(self, args):
-        self.lines, self.matched = [], threading.Event()
-        self.proc = subprocess.Popen(["rosrun", "hfr_egomotion", "dds_echo"] + args, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True)
-        threading.Thread(target=self._out, daemon=True).start()
-        threading.Thread(target=self._err, daemon=True).start()
-
-    def _out(self):
-        for line in self.proc.stdout:
-            self.lines.append(json.loads(line))
-
-    def _err(self):
-        for line in self.proc.stderr:
-            if "matched" in line:
-                self.matched.set()
-
-    def finish(self, timeout):
-        try:
-            self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        time.sleep(0.2)
-        return self.lines
 
 
 class DdsBridge(unittest.TestCase):
@@ -104,16 +73,17 @@ class DdsBridge(unittest.TestCase):
                 time.sleep(0.2)
             manager = int(subprocess.check_output(["pgrep", "-f", "__name:=hfr_egomotion_manager"]).split()[0])
             before = socket_addresses(manager)
-            readers = [Reader(["--domain", str(domain), "--keep-all", "--count", str(FRAMES - 1), "--timeout", "240"]),
-                       Reader(["--domain", str(domain), "--topic", "odom", "--keep-all", "--timeout", "240",
+            readers = [DdsEcho(["--domain", str(domain), "--keep-all", "--count", str(FRAMES - 1), "--timeout", "240"]),
+                       DdsEcho(["--domain", str(domain), "--topic", "odom", "--keep-all", "--timeout", "240",
                                "--count", str(FRAMES - 1)]),
-                       Reader(["--domain", str(domain), "--topic", "tf", "--keep-all", "--timeout", "240",
+                       DdsEcho(["--domain", str(domain), "--topic", "tf", "--keep-all", "--timeout", "240",
                                "--count", "1"])]
-            readers.append(Reader(["--domain", str(domain), "--topic", "depth", "--timeout", "240", "--count",
-                                   str(DEPTH_IMAGES)]))
+            # The depth images reliable for the test (the bridge's default is best effort).
+            readers.append(DdsEcho(["--domain", str(domain), "--topic", "depth", "--keep-all", "--timeout", "240",
+                                    "--count", str(DEPTH_IMAGES)]))
             bridge = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/DdsBridgeNodelet",
                                        "hfr_egomotion_manager", "__name:=dds_bridge", "_domain_id:=%d" % domain,
-                                       "_publish_depth:=true"],
+                                       "_publish_depth:=true", "_depth_reliability:=reliable"],
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
             for r in readers:
                 self.assertTrue(r.matched.wait(60), "a DDS reader did not match the bridge on domain %d" % domain)

@@ -13,11 +13,7 @@ std::vector<ParameterSpec> frontendParameters()
   t.push_back(textParameter("basis_file", d.basis_file, {}, "basis flow file (learn_basis, make_basis); empty: analytic bases"));
   for (ParameterSpec& p : analyticBasisParameters(d.analytic))
     t.push_back(std::move(p));
-  ParameterSpec mount = textParameter("camera_mount", "", {}, "[forward, left, up, pitch_down] of the camera on "
-                                      "base_link; unset: from rt/tf_static");
-  mount.type = ParameterType::RealList;
-  mount.unit = "m, m, m, deg";
-  t.push_back(mount);
+  t.push_back(cameraMountParameter("from rt/tf_static"));
   t.push_back(textParameter("base_frame", d.base_frame, {}, "the robot's frame (REP 105): the twist's frame"));
   t.push_back(textParameter("odom_frame", d.odom_frame, {}, "the odometry's frame"));
   t.push_back(textParameter("camera", d.camera, {}, "the camera's topic prefix: rt/<camera>/image_raw and camera_info"));

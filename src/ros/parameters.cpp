@@ -30,11 +30,7 @@ const std::vector<ParameterSpec>& egomotionNodeletParameters()
     t.push_back(textParameter("basis_file", "", {}, "basis flow file (learn_basis, make_basis); empty: analytic bases"));
     for (ParameterSpec& p : analyticBasisParameters())
       t.push_back(std::move(p));
-    ParameterSpec mount = textParameter("camera_mount", "", {}, "[forward, left, up, pitch_down] of the camera on "
-                                        "base_link; unset: from tf");
-    mount.type = ParameterType::RealList;
-    mount.unit = "m, m, m, deg";
-    t.push_back(mount);
+    t.push_back(cameraMountParameter("from tf"));
     t.push_back(textParameter("base_frame", "base_link", {}, "the robot's frame (REP 105): the twist's frame"));
     t.push_back(textParameter("odom_frame", "odom", {}, "the odometry's frame"));
     t.push_back(flagParameter("publish_tf", true, "broadcast odom_frame -> base_frame"));

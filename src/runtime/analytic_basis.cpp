@@ -25,6 +25,15 @@ std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& d)
   };
 }
 
+ParameterSpec cameraMountParameter(const std::string& unset)
+{
+  ParameterSpec mount = textParameter("camera_mount", "", {}, "[forward, left, up, pitch_down] of the camera on "
+                                      "base_link; unset: " + unset);
+  mount.type = ParameterType::RealList;
+  mount.unit = "m, m, m, deg";
+  return mount;
+}
+
 BasisFlowField makeAnalyticBasis(const PinholeCamera& cam, const Eigen::Isometry3d& T_bc, const AnalyticBasisConfig& c,
                                  const std::string& source)
 {

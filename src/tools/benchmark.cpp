@@ -372,48 +372,40 @@ int main(int argc, char** argv)
       };
       // Everything per camera frame, as the nodelets run it (their 8-bit image, the reference
       // chain, an update every gap frames).
+      // All stages per camera frame (median and mean) with `p`; the measurement's time of each
+      // update that fused something into `measurement_ms`.
+      auto perCameraFrame = [&](DepthPipeline& p, const std::string& key, const std::string& what,
+                                std::vector<double>& measurement_ms) {
+        Figure all = measure(key + "_ms_median", what + " (median; the mean is the load)", depth_frames, repeat,
+                             [&](int k) {
+                               const RelativeMotion m = frameMotion(k);
+                               const DepthFrameResult r = p.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
+                               if (r.measured && r.depth.updated > 0)
+                                 measurement_ms.push_back(r.ms_flow);
+                             },
+                             [&]() {
+                               p.reset();
+                               (void)p.process(0.0, pyr[0].level(l), lcam, nullptr);
+                             });
+        figs.push_back(all);
+        Figure mean = all;
+        mean.key = key + "_mean_ms_median";
+        mean.what = what + ", mean (the CPU load at 120 Hz)";
+        mean.median = mean.q1 = mean.q3 = all.mean;
+        figs.push_back(mean);
+        return all;
+      };
       DepthPipeline dp(dcfg);
-      Figure all = measure("depth_stages_per_camera_frame_ms_median",
-                           "depth: all stages per camera frame (median; the mean is the load)", depth_frames, repeat,
-                           [&](int k) {
-                             const RelativeMotion m = frameMotion(k);
-                             (void)dp.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
-                           },
-                           [&]() {
-                             dp.reset();
-                             (void)dp.process(0.0, pyr[0].level(l), lcam, nullptr);
-                           });
-      figs.push_back(all);
-      Figure mean = all;
-      mean.key = "depth_stages_per_camera_frame_mean_ms_median";
-      mean.what = "depth: all stages per camera frame, mean (the CPU load at 120 Hz)";
-      mean.median = mean.q1 = mean.q3 = all.mean;
-      figs.push_back(mean);
+      std::vector<double> flow_ms;
+      perCameraFrame(dp, "depth_stages_per_camera_frame", "depth: all stages per camera frame", flow_ms);
       // The same with measurement: direct (no dense flow; each pixel matched along its epipolar
       // line from its predicted depth), and its measurement alone per update.
       DepthConfig direct_cfg = dcfg;
       direct_cfg.measurement = "direct";
       DepthPipeline direct(direct_cfg);
       std::vector<double> direct_ms;
-      Figure direct_all = measure("depth_direct_stages_per_camera_frame_ms_median",
-                                  "depth, direct: all stages per camera frame (median)", depth_frames, repeat,
-                                  [&](int k) {
-                                    const RelativeMotion m = frameMotion(k);
-                                    const DepthFrameResult r =
-                                        direct.process(k / 120.0, pyr[static_cast<size_t>(k)].level(l), lcam, &m);
-                                    if (r.measured && r.depth.updated > 0)
-                                      direct_ms.push_back(r.ms_flow);
-                                  },
-                                  [&]() {
-                                    direct.reset();
-                                    (void)direct.process(0.0, pyr[0].level(l), lcam, nullptr);
-                                  });
-      figs.push_back(direct_all);
-      Figure direct_mean = direct_all;
-      direct_mean.key = "depth_direct_stages_per_camera_frame_mean_ms_median";
-      direct_mean.what = "depth, direct: all stages per camera frame, mean (the CPU load at 120 Hz)";
-      direct_mean.median = direct_mean.q1 = direct_mean.q3 = direct_all.mean;
-      figs.push_back(direct_mean);
+      const Figure direct_all = perCameraFrame(direct, "depth_direct_stages_per_camera_frame",
+                                               "depth, direct: all stages per camera frame", direct_ms);
       if (!direct_ms.empty())
       {
         Figure m = direct_all;

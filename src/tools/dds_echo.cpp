@@ -24,7 +24,8 @@ const char* const kUsage = R"(usage: dds_echo [--topic twist|odom|tf|depth] [--c
                 [--best-effort] [DDS options]
 Prints each sample of rt/[NS/]egomotion/twist_with_covariance (twist, the default),
 rt/[NS/]egomotion/odom (odom), rt/[NS/]tf (tf) or rt/[NS/]depth/image (depth: its header,
-size, encoding and the FNV-1a hash of its bytes; reader best effort, as the bridge writes it)
+size, encoding and the FNV-1a hash of its bytes; best effort as the bridge writes it, reliable
+with --keep-all)
 as one JSON line on stdout; on stderr,
 "dds_echo: matched" once a writer has matched, and the count at the end.
   --count N         stop after N samples (exit 0); default: until --timeout
@@ -179,7 +180,9 @@ int main(int argc, char** argv)
     }
     if (which == "depth")
     {
-      q.reliable = false;
+      // Best effort, as the bridge writes it by default; --keep-all: reliable keep-all (for a
+      // bridge whose depth_reliability is reliable).
+      q.reliable = args.has("keep-all");
       q.history_depth = args.has("keep-all") ? 0 : 5;
       return echo<sensor_msgs::msg::ImagePubSubType, sensor_msgs::msg::Image>(p, c.topic("depth/image"), q, count,
                                                                                timeout);

@@ -1,8 +1,10 @@
 // dds_play: a bag's camera images and camera_infos published as ROS 2 samples on DDS
 // (rt/<camera>/image_raw and rt/<camera>/camera_info, sensor_msgs Image and CameraInfo; its
-// /tf_static on rt/tf_static, transient local), at the recorded spacing: for the native front end's tests, the demo, and users without a ROS 2
+// /tf_static on rt/tf_static, transient local), at the recorded spacing: for the native front
+// end's tests, the demo, and users without a ROS 2
 // camera driver at hand. Reads the bag file itself (no ROS master); its participant is the
-// package's loopback-only one (participant.h). Each camera_info goes out before its image.
+// package's loopback-only one (participant.h). The bag's /tf_static goes out first, each
+// camera_info before its image.
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -72,10 +74,18 @@ int main(int argc, char** argv)
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
 
     rosbag::Bag bag(args.positional()[0], rosbag::bagmode::Read);
-    rosbag::View view(bag, rosbag::TopicQuery({ image_topic, info_topic, "/tf_static" }));
+    // The camera's mount first (transient local: it stays for late readers), then the frames.
+    tf2_msgs::msg::TFMessage tf;
+    for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(std::string("/tf_static"))))
+      if (auto t = m.instantiate<tf2_msgs::TFMessage>())
+      {
+        ros2::convert(*t, tf);
+        static_writer.write(tf);
+        std::this_thread::sleep_for(std::chrono::milliseconds(300));
+      }
+    rosbag::View view(bag, rosbag::TopicQuery({ image_topic, info_topic }));
     sensor_msgs::msg::Image img;
     sensor_msgs::msg::CameraInfo info;
-    tf2_msgs::msg::TFMessage tf;
     int images = 0, infos = 0;
     bool started = false;
     ros::Time first_bag;
@@ -102,11 +112,6 @@ int main(int argc, char** argv)
         ros2::convert(*im, img);
         image_writer.write(img);
         ++images;
-      }
-      else if (auto t = m.instantiate<tf2_msgs::TFMessage>())
-      {
-        ros2::convert(*t, tf);
-        static_writer.write(tf);
       }
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the reliable writers' last samples

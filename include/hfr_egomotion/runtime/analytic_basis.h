@@ -28,6 +28,10 @@ struct AnalyticBasisConfig
 /// dofs, translation_model, assumed_depth, max_range, depth_spread, grid_cols, grid_rows.
 std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& defaults = AnalyticBasisConfig());
 
+/// camera_mount, [forward, left, up, pitch_down] (m, m, m, deg) of the camera on base_link;
+/// `unset` says where the mount comes from without it.
+ParameterSpec cameraMountParameter(const std::string& unset);
+
 /// The analytic basis of `camera` mounted at T_base_camera; throws std::invalid_argument on a
 /// bad DOF list. `source` goes into the provenance ("analytic, constant_depth (SOURCE)").
 BasisFlowField makeAnalyticBasis(const PinholeCamera& camera, const Eigen::Isometry3d& T_base_camera,
