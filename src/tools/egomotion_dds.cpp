@@ -128,7 +128,7 @@ int main(int argc, char** argv)
     std::map<std::pair<int32_t, uint32_t>, Info> infos;
     std::deque<Image> waiting;
     SampleQueue<Frame> frames(8);
-    std::atomic<uint64_t> received{ 0 };
+    std::atomic<uint64_t> received{ 0 }, unpaired{ 0 };
     auto key = [](const std_msgs::msg::Header& h) { return std::make_pair(h.stamp().sec(), h.stamp().nanosec()); };
     auto dispatch = [&]() {  // under pair_mutex: queue every waiting image whose camera_info came
       while (!waiting.empty())
@@ -144,8 +144,11 @@ int main(int argc, char** argv)
       }
       while (infos.size() > 16)
         infos.erase(infos.begin());
-      while (waiting.size() > 16)
+      while (waiting.size() > 16)  // their camera_infos never came
+      {
         waiting.pop_front();
+        ++unpaired;
+      }
     };
     // The camera's mount from rt/tf_static (reliable, transient local: a late joiner gets it).
     std::mutex tf_mutex;
@@ -369,10 +372,11 @@ int main(int argc, char** argv)
     const double cpu_s = static_cast<double>(use.ru_utime.tv_sec + use.ru_stime.tv_sec) +
                          1e-6 * static_cast<double>(use.ru_utime.tv_usec + use.ru_stime.tv_usec);
     std::sort(frame_ms.begin(), frame_ms.end());
-    std::printf("egomotion_dds: images %lu, processed %lu, estimated %lu, queue drops %lu, cpu_s %.3f, "
-                "frame_ms_median %.3f",
+    std::printf("egomotion_dds: images %lu, processed %lu, estimated %lu, queue drops %lu, no camera_info %lu, "
+                "cpu_s %.3f, frame_ms_median %.3f",
                 static_cast<unsigned long>(received.load()), static_cast<unsigned long>(processed),
-                static_cast<unsigned long>(estimated), static_cast<unsigned long>(frames.dropped()), cpu_s,
+                static_cast<unsigned long>(estimated), static_cast<unsigned long>(frames.dropped()),
+                static_cast<unsigned long>(unpaired.load()), cpu_s,
                 frame_ms.empty() ? 0.0 : frame_ms[frame_ms.size() / 2]);
     for (const auto& d : dropped)
       std::printf(", %s %lu", d.first.c_str(), static_cast<unsigned long>(d.second));
