@@ -1,10 +1,15 @@
 // The nodelet shell around a stage's ROS glue class: the glue is built in onInit from the
-// nodelet's handles; a constructor that throws (a bad parameter) stops the nodelet with a fatal
-// message naming it instead of taking the manager down.
+// nodelet's handles. A constructor that throws (a bad parameter) gives a fatal message naming it,
+// then onInit throws on: the nodelet loader catches that ("Failed to initialize nodelet"), so
+// the load fails (`nodelet load` exits non-zero, roslaunch's required and respawn act; a
+// standalone node exits 1) and the manager's process keeps running. The one exception to the
+// package's no-throw convention.
 #pragma once
 
 #include <exception>
 #include <memory>
+#include <stdexcept>
+#include <string>
 
 #include <nodelet/nodelet.h>
 
@@ -28,6 +33,7 @@ private:
     catch (const std::exception& e)
     {
       NODELET_FATAL_STREAM(name_ << " not started: " << e.what());
+      throw std::runtime_error(std::string(name_) + " not started: " + e.what());
     }
   }
   const char* name_;
