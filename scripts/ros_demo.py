@@ -195,8 +195,8 @@ def depth_phase(bag, basis, config, depth_config, sequence):
         e = ok & near
         if e.any():
             edges.append(float(np.median(np.abs(z[e] - g[e]) / g[e])))
-    flow = next((v for k, v in diag.items() if k.endswith("translational flow")), {})
-    dep = next((v for k, v in diag.items() if k.endswith("depth")), {})
+    flow = next((v for k, v in diag.items() if k.endswith("translational flow: flow")), {})
+    dep = next((v for k, v in diag.items() if k.endswith("depth: map")), {})
     med = lambda v: float(np.median(v)) if v else float("nan")
     return {
         "depth_images": len(images),
@@ -355,8 +355,8 @@ def main():
         stop(chain)
 
     del twists[first:]
-    grad = next((v for k, v in diag_first.items() if k.endswith("gradients")), {})
-    ego = next((v for k, v in diag_first.items() if k.endswith("egomotion")), {})
+    grad = next((v for k, v in diag_first.items() if k.endswith("gradients: frames")), {})
+    ego = next((v for k, v in diag_first.items() if k.endswith("egomotion: estimator")), {})
     with rosbag.Bag(bag) as b:
         images = b.get_message_count(topic_filters=["/camera/image_raw"])
     n = len(twists)

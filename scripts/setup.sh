@@ -23,6 +23,7 @@ HFR_PACKAGES=(
   python3-rostest python3-roslaunch rosbash  # rostest, roslaunch, rosrun
   python3-rostopic python3-rosparam rospack-tools  # rostopic, rosparam, rospack (tests, demo)
   python3-rospy python3-sensor-msgs python3-nav-msgs python3-tf2-msgs python3-geometry-msgs  # Python test nodes
+  python3-nodelet                      # the load/unload test calls the manager's services
   libsensor-msgs-dev libnav-msgs-dev libgeometry-msgs-dev libtf2-msgs-dev libstd-msgs-dev
   libstd-srvs-dev ros-message-generation   # message types of the package, the ~reset service
   libnodelet-dev libnodeletlib-dev pluginlib-dev  # nodelets and their manager
@@ -111,6 +112,29 @@ hfr_setup_quiet() {
     exit 1
   fi
   hfr_source_workspace
+}
+
+# A private ROS master on a free loopback port, for the commands that run the chain (the demo,
+# the soak): hfr_start_master LOG exports ROS_MASTER_URI and ROS_HOSTNAME, starts roscore and
+# waits for it; hfr_stop_master stops it (also from an EXIT trap).
+hfr_start_master() {
+  local port
+  port="$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
+  export ROS_MASTER_URI="http://127.0.0.1:$port" ROS_HOSTNAME=127.0.0.1
+  roscore -p "$port" > "$1" 2>&1 &
+  HFR_MASTER_PID=$!
+  trap hfr_stop_master EXIT
+  for _ in $(seq 100); do rosparam list > /dev/null 2>&1 && return 0; sleep 0.2; done
+  echo "the ROS master did not start (log: $1)" >&2
+  return 1
+}
+
+hfr_stop_master() {
+  [ -n "${HFR_MASTER_PID:-}" ] || return 0
+  kill "$HFR_MASTER_PID" 2>/dev/null || true
+  wait "$HFR_MASTER_PID" 2>/dev/null || true
+  HFR_MASTER_PID=""
+  trap - EXIT
 }
 
 hfr_setup() {

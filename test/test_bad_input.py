@@ -142,11 +142,20 @@ class BadInput(unittest.TestCase):
         p = self.odom[-1].pose.pose.position
         self.assertLess(abs(p.x) + abs(p.y) + abs(p.z), 0.5)
         # Diagnostics name the reasons.
-        level, values = self.wait_status("gradients", {"dropped: invalid input": 4})
+        level, values = self.wait_status("gradients: frames", {"dropped: invalid input": 4})
         self.assertEqual(int(values["dropped: invalid input"]), 4)
         self.assertEqual(level, 1)  # WARN
-        ego = self.wait_status("egomotion", {"restarts: time went back": 1})[1]
+        ego = self.wait_status("egomotion: estimator", {"restarts: time went back": 1})[1]
         self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
+        # WARN only while frames were dropped recently: the status clears 10 s after the last bad
+        # frame (it stayed WARN for good before), and keeps the totals as values.
+        deadline = time.time() + 20
+        while time.time() < deadline and self.diag.get("gradients: frames", (None,))[0] != 0:
+            time.sleep(0.2)
+        level, values = self.diag["gradients: frames"]
+        self.assertEqual(level, 0)
+        self.assertEqual(int(values["dropped: invalid input"]), 4)
+        self.assertEqual(int(values["dropped in the last 10 s"]), 0)
 
     def test_big_endian_mono16_is_read_and_the_rate_statuses_are_told_apart(self):
         t = 600.0
@@ -162,10 +171,10 @@ class BadInput(unittest.TestCase):
         for m in self.odom[n0:]:
             v = m.twist.twist
             self.assertLess(abs(v.linear.x) + abs(v.linear.y) + abs(v.linear.z), 10.0)
-        # Each nodelet's rate statuses carry its name (they shared "input rate" in one manager).
+        # Each nodelet's statuses carry its name (they shared "input rate" in one manager).
         for stage in ("gradients", "egomotion"):
             for which in ("input rate", "output rate"):
-                name = "%s %s" % (stage, which)
+                name = "%s: %s" % (stage, which)
                 self.assertTrue(self.wait_status(name, {})[0] is not None, name + " not published")
 
     def test_reconfigure_applies_good_values_and_refuses_bad_ones(self):
@@ -205,7 +214,7 @@ class BadInput(unittest.TestCase):
             self.assertTrue(np.all(np.isfinite(m.twist.covariance)))
         request("sigma_intensity", initial["sigma_intensity"])
         request("loss", initial["loss"])
-        ego = self.wait_status("egomotion", {"reconfigure requests refused": 4})[1]
+        ego = self.wait_status("egomotion: estimator", {"reconfigure requests refused": 4})[1]
         self.assertGreaterEqual(int(ego["reconfigure requests refused"]), 4)
 
     def test_repeated_frames_are_skipped_and_the_next_spans_the_merged_interval(self):
@@ -235,7 +244,7 @@ class BadInput(unittest.TestCase):
         for s in speeds:
             self.assertGreater(s, 0.6 * med, speeds)
             self.assertLess(s, 1.4 * med, speeds)
-        ego = self.wait_status("egomotion", {"duplicate frames (skipped)": 1})[1]
+        ego = self.wait_status("egomotion: estimator", {"duplicate frames (skipped)": 1})[1]
         self.assertEqual(int(ego["duplicate frames (skipped)"]), 1)
 
     def test_time_rules_merge_a_tiny_interval_and_restart_after_a_gap(self):
@@ -266,7 +275,7 @@ class BadInput(unittest.TestCase):
         self.send(t)
         self.wait_odom(n0 + 6)
         self.assertEqual(len(self.odom), n0 + 6)
-        ego = self.wait_status("egomotion", {"merged intervals (under merge_factor)": 1,
+        ego = self.wait_status("egomotion: estimator", {"merged intervals (under merge_factor)": 1,
                                              "restarts: gap over restart_factor": 1})[1]
         self.assertGreaterEqual(int(ego["merged intervals (under merge_factor)"]), 1)
         self.assertGreaterEqual(int(ego["restarts: gap over restart_factor"]), 1)

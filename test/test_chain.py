@@ -279,7 +279,7 @@ class Chain(unittest.TestCase):
 
         def on_diag(msg):
             for s in msg.status:
-                if s.name.endswith("egomotion"):
+                if s.name.endswith("egomotion: estimator"):
                     status["level"], status["message"] = s.level, s.message
         sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
         chain = self.launch_chain([], basis=wrong)

@@ -113,7 +113,7 @@ class DepthChain(unittest.TestCase):
         self.assertGreater(frac, 0.5)
         self.assertTrue(got["points"])
         names = {st.name for d in got["diag"] for st in d.status}
-        self.assertTrue(any("depth" in n and "rate" not in n for n in names), names)
+        self.assertIn("depth: map", names)
 
     def accuracy(self, got, stamps):
         """Median over the maps after the first second of the median relative error against the
@@ -184,8 +184,8 @@ class DepthChain(unittest.TestCase):
             self.assertEqual(len(pts), int(np.isfinite(z).sum()))
             self.assertTrue(np.allclose(np.sort(pts[:, 2]), np.sort(z[np.isfinite(z)]), rtol=1e-6))
         names = {st.name for d in got["diag"] for st in d.status}
-        self.assertTrue(any("depth" in n and "rate" not in n for n in names), names)
-        self.assertTrue(any("translational flow" in n and "rate" not in n for n in names), names)
+        self.assertIn("depth: map", names)
+        self.assertIn("translational flow: flow", names)
 
 
 if __name__ == "__main__":

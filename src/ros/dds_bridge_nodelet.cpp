@@ -139,7 +139,8 @@ const std::vector<ParameterSpec>& ddsBridgeNodeletParameters()
 class DdsBridgeRos
 {
 public:
-  DdsBridgeRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh)
+  DdsBridgeRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), diag_(nh, pnh, diagnosticsName(pnh, "dds bridge"))
   {
     const auto& T = ddsBridgeNodeletParameters();
     warnUnknownParameters(pnh_, T, "dds bridge");
@@ -189,8 +190,8 @@ public:
                                                         << ", initial peers " << joinList(c.initial_peers)
                                                         << (c.secure() ? ", DDS-Security on" : ""));
     diag_.setHardwareID("none");
-    diag_.add("dds bridge", this, &DdsBridgeRos::diagnose);
-    diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+    diag_.add("topics", this, &DdsBridgeRos::diagnose);
+    diag_timer_ = diagnosticsTimer(nh_, diag_);
   }
 
 private:

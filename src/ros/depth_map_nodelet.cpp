@@ -37,7 +37,8 @@ using Cloud = pcl::PointCloud<pcl::PointXYZI>;
 class DepthMapRos
 {
 public:
-  DepthMapRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), drops_("depth")
+  DepthMapRos(ros::NodeHandle nh, ros::NodeHandle pnh)
+    : nh_(nh), pnh_(pnh), drops_("depth"), diag_(nh, pnh, diagnosticsName(pnh, "depth"))
   {
     const auto& T = depthMapNodeletParameters();
     config_ = readDepthConfig(pnh_, T, "depth");
@@ -52,8 +53,8 @@ public:
     else
       map_.reset(new InverseDepthMap(config_));
     diag_.setHardwareID("none");
-    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "depth"));
-    diag_.add("depth", this, &DepthMapRos::diagnose);
+    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+    diag_.add("map", this, &DepthMapRos::diagnose);
     depth_pub_ = nh_.advertise<sensor_msgs::Image>("depth/image", 5);
     var_pub_ = nh_.advertise<sensor_msgs::Image>("depth/variance", 5);
     info_pub_ = nh_.advertise<sensor_msgs::CameraInfo>("depth/camera_info", 5);
@@ -75,7 +76,7 @@ public:
       sync_.reset(new Sync(flow_sub_, motion_sub_, info_sub_, 10));
       sync_->registerCallback(&DepthMapRos::onTriple, this);
     }
-    diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+    diag_timer_ = diagnosticsTimer(nh_, diag_);
   }
 
 private:

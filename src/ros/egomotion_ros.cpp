@@ -25,7 +25,7 @@ bool sameIntrinsics(double a, double b)
 }
 }  // namespace
 
-EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh)
+EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), diag_(nh, pnh, diagnosticsName(pnh, "egomotion"))
 {
   std::string schedule;
   EstimatorConfig config;  // the pipeline keeps it once built
@@ -94,8 +94,8 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   }
 
   diag_.setHardwareID("none");
-  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "egomotion"));
-  diag_.add("egomotion", this, &EgomotionRos::diagnose);
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+  diag_.add("estimator", this, &EgomotionRos::diagnose);
 
   twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("egomotion/twist", 10);
   twist_cov_pub_ = nh_.advertise<geometry_msgs::TwistWithCovarianceStamped>("egomotion/twist_with_covariance", 10);
@@ -123,7 +123,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
       pnh_, initial, T, [this](const EgomotionConfig& c) { return onReconfigure(c); }));
   sub_ = nh_.subscribe("gradients", 20, &EgomotionRos::onGradients, this);
   // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
-  diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+  diag_timer_ = diagnosticsTimer(nh_, diag_);
 }
 
 bool EgomotionRos::onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&)

@@ -15,7 +15,7 @@
 
 namespace hfr_egomotion
 {
-GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh)
+GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh), it_(nh), diag_(nh, pnh, diagnosticsName(pnh, "gradients"))
 {
   // Each parameter by the table (doc/ros_api.md): a wrong type or a value out of range is
   // refused by name, never replaced by the default.
@@ -35,8 +35,8 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
 
   diag_.setHardwareID("none");
-  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "gradients"));
-  diag_.add("gradients", this, &GradientRos::diagnose);
+  rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+  diag_.add("frames", this, &GradientRos::diagnose);
 
   pub_ = nh_.advertise<SpatioTemporalGradients>("gradients", 5);
   if (debug_pointers_)
@@ -47,9 +47,47 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
     auto cb = [this](const image_transport::SingleSubscriberPublisher&) { connectVisualisation(); };
     vis_pub_ = it_.advertise("gradients/image", 1, cb, cb);
   }
-  sub_ = it_.subscribeCamera("image_raw", 20, &GradientRos::onImage, this);
+  image_sub_ = it_.subscribe("image_raw", 20, &GradientRos::onImageOnly, this);
+  info_sub_ = nh_.subscribe(image_transport::getCameraInfoTopic(image_sub_.getTopic()), 20, &GradientRos::onInfo, this);
   // Diagnostics also go out when no frames arrive (a stalled camera is worth reporting).
-  diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+  diag_timer_ = diagnosticsTimer(nh_, diag_);
+}
+
+void GradientRos::onImageOnly(const sensor_msgs::ImageConstPtr& img)
+{
+  for (auto it = unpaired_infos_.begin(); it != unpaired_infos_.end(); ++it)
+    if ((*it)->header.stamp == img->header.stamp)
+    {
+      const sensor_msgs::CameraInfoConstPtr info = *it;
+      unpaired_infos_.erase(it);
+      onImage(img, info);
+      return;
+    }
+  unpaired_images_.push_back(img);
+  if (unpaired_images_.size() > kPairing)
+  {
+    rates_->in.tick();
+    ++received_;
+    drops_.drop("no camera_info", "no camera_info with the image's stamp " +
+                                      std::to_string(unpaired_images_.front()->header.stamp.toSec()) + " on " +
+                                      info_sub_.getTopic());
+    unpaired_images_.pop_front();
+  }
+}
+
+void GradientRos::onInfo(const sensor_msgs::CameraInfoConstPtr& info)
+{
+  for (auto it = unpaired_images_.begin(); it != unpaired_images_.end(); ++it)
+    if ((*it)->header.stamp == info->header.stamp)
+    {
+      const sensor_msgs::ImageConstPtr img = *it;
+      unpaired_images_.erase(it);
+      onImage(img, info);
+      return;
+    }
+  unpaired_infos_.push_back(info);  // a camera_info without its image is no loss
+  if (unpaired_infos_.size() > kPairing)
+    unpaired_infos_.pop_front();
 }
 
 void GradientRos::connectVisualisation()

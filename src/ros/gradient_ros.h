@@ -1,11 +1,12 @@
 // ROS glue of the gradient stage: camera in, SpatioTemporalGradients out.
 //
-// Threading: callbacks (images, the diagnostics timer) arrive on one single-threaded queue
+// Threading: callbacks (images, camera_infos, the diagnostics timer) arrive on one single-threaded queue
 // (the nodelet's getNodeHandle()), so the members need no lock except the visualisation
 // publisher's set-up, guarded by connect_mutex_.
 #pragma once
 
 #include <atomic>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -13,7 +14,7 @@
 #include <vector>
 
 #include <diagnostic_updater/diagnostic_updater.h>
-#include <diagnostic_updater/update_functions.h>
+#include <image_transport/camera_common.h>
 #include <image_transport/image_transport.h>
 #include <ros/ros.h>
 #include <std_msgs/String.h>
@@ -33,6 +34,16 @@ public:
 
 private:
   void onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info);
+  /// Each image with the camera_info of the same stamp, in either order of arrival, from the
+  /// last kPairing of each. message_filters' ExactTime (image_transport's CameraSubscriber)
+  /// drops every incomplete pair older than the last pair it completed, so on a looping bag it
+  /// lost the first frame of each loop whenever that frame's camera_info came in before the
+  /// previous loop's last image (two connections, no order between them).
+  void onImageOnly(const sensor_msgs::ImageConstPtr& img);
+  void onInfo(const sensor_msgs::CameraInfoConstPtr& info);
+  static constexpr size_t kPairing = 20;
+  std::deque<sensor_msgs::ImageConstPtr> unpaired_images_;
+  std::deque<sensor_msgs::CameraInfoConstPtr> unpaired_infos_;
   void connectVisualisation();
   void publishVisualisation(const SpatioTemporalGradients& cur);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
@@ -45,7 +56,8 @@ private:
   bool debug_pointers_ = false;
 
   image_transport::ImageTransport it_;
-  image_transport::CameraSubscriber sub_;
+  image_transport::Subscriber image_sub_;
+  ros::Subscriber info_sub_;
   ros::SteadyTimer diag_timer_;
   ros::Publisher pub_;
   ros::Publisher debug_pub_;

@@ -26,7 +26,7 @@ class TranslationalFlowRos
 {
 public:
   TranslationalFlowRos(ros::NodeHandle nh, ros::NodeHandle pnh)
-    : nh_(nh), pnh_(pnh), drops_("translational flow")
+    : nh_(nh), pnh_(pnh), drops_("translational flow"), diag_(nh, pnh, diagnosticsName(pnh, "translational flow"))
   {
     const auto& T = translationalFlowNodeletParameters();
     config_ = readDepthConfig(pnh_, T, "translational flow");
@@ -48,8 +48,8 @@ public:
     }
     flow_.reset(new DenseFlow(config_));
     policy_.reset(new ReferencePolicy(config_));
-    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_, "translational flow"));
-    diag_.add("translational flow", this, &TranslationalFlowRos::diagnose);
+    rates_.reset(new RateDiagnostics(min_freq_, max_freq_, diag_));
+    diag_.add("flow", this, &TranslationalFlowRos::diagnose);
     flow_pub_ = nh_.advertise<sensor_msgs::Image>("flow/translational", 5);
     colour_pub_ = nh_.advertise<sensor_msgs::Image>("flow/translational/image", 2);
     motion_pub_ = nh_.advertise<CameraMotion>("flow/translational/motion", 5);
@@ -58,7 +58,7 @@ public:
     motion_sub_.subscribe(nh_, "egomotion/camera_motion", 20);
     sync_.reset(new message_filters::TimeSynchronizer<SpatioTemporalGradients, CameraMotion>(grad_sub_, motion_sub_, 20));
     sync_->registerCallback(&TranslationalFlowRos::onPair, this);
-    diag_timer_ = nh_.createSteadyTimer(ros::WallDuration(0.5), [this](const ros::SteadyTimerEvent&) { diag_.update(); });
+    diag_timer_ = diagnosticsTimer(nh_, diag_);
   }
 
 private:
