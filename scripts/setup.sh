@@ -42,6 +42,7 @@ HFR_PACKAGES=(
   python3-opencv                       # the demo's depth scores (16-bit depth images)
   libfastrtps-dev libfastcdr-dev fastddsgen  # the Fast DDS link to ROS 2 (fastddsgen compiles idl/)
   openssl                              # scripts/dds_security_example (DDS-Security files)
+  clang-14 libclang-rt-14-dev libomp-14-dev  # scripts/fuzz: libFuzzer, ASan, UBSan; OpenMP for the core
 )
 
 hfr_install_missing() {

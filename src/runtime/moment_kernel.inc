@@ -95,6 +95,40 @@ inline vi laneInt()
   return v;
 }
 
+// Lane permutations: GCC's __builtin_shuffle with a run-time index vector. Clang (the fuzzing
+// and sanitizer build's compiler) has no such builtin, so there the same permutation is written
+// lane by lane.
+template <typename T, typename I>
+inline T shuffle(T a, I index)
+{
+#if defined(__clang__)
+  constexpr int n = static_cast<int>(sizeof(T) / sizeof(a[0]));
+  T r;
+  for (int l = 0; l < n; ++l)
+    r[l] = a[index[l] % n];
+  return r;
+#else
+  return __builtin_shuffle(a, index);
+#endif
+}
+
+template <typename T, typename I>
+inline T shuffle(T a, T b, I index)
+{
+#if defined(__clang__)
+  constexpr int n = static_cast<int>(sizeof(T) / sizeof(a[0]));
+  T r;
+  for (int l = 0; l < n; ++l)
+  {
+    const int k = index[l] % (2 * n);
+    r[l] = k < n ? a[k] : b[k - n];
+  }
+  return r;
+#else
+  return __builtin_shuffle(a, b, index);
+#endif
+}
+
 // True when every lane of the mask is set: a tree of log2(V) rotations and ands.
 inline bool allLanes(vi m)
 {
@@ -103,7 +137,7 @@ inline bool allLanes(vi m)
     vi rot;
     for (int l = 0; l < V; ++l)
       rot[l] = (l + s) % V;
-    m &= __builtin_shuffle(m, rot);
+    m &= shuffle(m, rot);
   }
   return m[0] != 0;
 }
@@ -118,7 +152,7 @@ inline typename Vec<N>::f pairSums(typename Vec<N>::f a, typename Vec<N>::f b)
     even[l] = 2 * l;
     odd[l] = 2 * l + 1;
   }
-  return __builtin_shuffle(a, b, even) + __builtin_shuffle(a, b, odd);
+  return shuffle(a, b, even) + shuffle(a, b, odd);
 }
 
 // Lane l of the result is the sum of the lanes of x[l], for N vectors x (overwritten): a tree

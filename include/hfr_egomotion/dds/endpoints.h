@@ -23,11 +23,34 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastcdr/exceptions/Exception.h>
 
 #include "hfr_egomotion/dds/participant.h"
 
 namespace hfr_egomotion
 {
+/// The type support the package registers: fastddsgen's `PubSubType`, whose deserialize catches
+/// only NotEnoughMemoryException, with every other Fast CDR exception (a payload with a
+/// malformed encapsulation throws BadParamException) turned into a refused sample as well, so a
+/// malformed payload from a peer cannot throw into Fast DDS's threads and end the process
+/// (found by fuzz/fuzz_dds_camera.cpp, which decodes through this class).
+template <class PubSubType>
+class CheckedPubSubType : public PubSubType
+{
+public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override
+  {
+    try
+    {
+      return PubSubType::deserialize(payload, data);
+    }
+    catch (const eprosima::fastcdr::exception::Exception&)
+    {
+      return false;
+    }
+  }
+};
+
 namespace detail
 {
 /// The topic `name` of type `PubSubType` on `p`, its type registered (once per participant).
@@ -35,7 +58,7 @@ template <class PubSubType>
 eprosima::fastdds::dds::Topic* ddsTopic(eprosima::fastdds::dds::DomainParticipant& p, const std::string& name)
 {
   namespace dds = eprosima::fastdds::dds;
-  dds::TypeSupport type(new PubSubType());
+  dds::TypeSupport type(new CheckedPubSubType<PubSubType>());
   type.register_type(&p);  // RETCODE_PRECONDITION_NOT_MET when registered already: the same type
   if (dds::TopicDescription* d = p.lookup_topicdescription(name))
     return dynamic_cast<dds::Topic*>(d);
