@@ -142,8 +142,12 @@ class BadInput(unittest.TestCase):
         p = self.odom[-1].pose.pose.position
         self.assertLess(abs(p.x) + abs(p.y) + abs(p.z), 0.5)
         # Diagnostics name the reasons.
-        level, values = self.wait_status("gradients: frames", {"dropped: invalid input": 4})
-        self.assertEqual(int(values["dropped: invalid input"]), 4)
+        # Each class under its own key.
+        classes = ["dropped: invalid input: " + k for k in ("unsupported encoding", "truncated data",
+                                                            "step too small", "camera_info size mismatch")]
+        level, values = self.wait_status("gradients: frames", {k: 1 for k in classes})
+        for k in classes:
+            self.assertEqual(int(values.get(k, "0")), 1, k)
         self.assertEqual(level, 1)  # WARN
         ego = self.wait_status("egomotion: estimator", {"restarts: time went back": 1})[1]
         self.assertGreaterEqual(int(ego["restarts: time went back"]), 1)
@@ -154,7 +158,8 @@ class BadInput(unittest.TestCase):
             time.sleep(0.2)
         level, values = self.diag["gradients: frames"]
         self.assertEqual(level, 0)
-        self.assertEqual(int(values["dropped: invalid input"]), 4)
+        for k in classes:
+            self.assertEqual(int(values[k]), 1, k)
         self.assertEqual(int(values["dropped in the last 10 s"]), 0)
 
     def test_big_endian_mono16_is_read_and_the_rate_statuses_are_told_apart(self):

@@ -55,6 +55,16 @@ GradientRos::GradientRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh
 
 void GradientRos::onImageOnly(const sensor_msgs::ImageConstPtr& img)
 {
+  ++image_arrivals_;
+  while (!unpaired_images_.empty() && unpaired_images_.front().first + kPairing < image_arrivals_)
+  {
+    rates_->in.tick();
+    ++received_;
+    drops_.drop("no camera_info", "no camera_info with the image's stamp " +
+                                      std::to_string(unpaired_images_.front().second->header.stamp.toSec()) + " on " +
+                                      info_sub_.getTopic());
+    unpaired_images_.pop_front();
+  }
   for (auto it = unpaired_infos_.begin(); it != unpaired_infos_.end(); ++it)
     if ((*it)->header.stamp == img->header.stamp)
     {
@@ -63,24 +73,15 @@ void GradientRos::onImageOnly(const sensor_msgs::ImageConstPtr& img)
       onImage(img, info);
       return;
     }
-  unpaired_images_.push_back(img);
-  if (unpaired_images_.size() > kPairing)
-  {
-    rates_->in.tick();
-    ++received_;
-    drops_.drop("no camera_info", "no camera_info with the image's stamp " +
-                                      std::to_string(unpaired_images_.front()->header.stamp.toSec()) + " on " +
-                                      info_sub_.getTopic());
-    unpaired_images_.pop_front();
-  }
+  unpaired_images_.emplace_back(image_arrivals_, img);
 }
 
 void GradientRos::onInfo(const sensor_msgs::CameraInfoConstPtr& info)
 {
   for (auto it = unpaired_images_.begin(); it != unpaired_images_.end(); ++it)
-    if ((*it)->header.stamp == info->header.stamp)
+    if (it->second->header.stamp == info->header.stamp)
     {
-      const sensor_msgs::ImageConstPtr img = *it;
+      const sensor_msgs::ImageConstPtr img = it->second;
       unpaired_images_.erase(it);
       onImage(img, info);
       return;
@@ -104,10 +105,11 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
   try
   {
     PixelEncoding enc;
-    const std::string why = checkCameraInput(*img, *info, enc);
+    std::string kind;
+    const std::string why = checkCameraInput(*img, *info, enc, &kind);
     if (!why.empty())
     {
-      drops_.drop("invalid input", why);
+      drops_.drop("invalid input: " + kind, why);
       diag_.update();
       return;
     }
@@ -130,7 +132,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     const bool direct8 = enc == PixelEncoding::Mono8 && !rectify_ && downsample_ == 1;
     if (direct8 ? pixels.type() != CV_8UC1 : !toGrayFloat(pixels, enc, gray_, img->is_bigendian != 0))
     {
-      drops_.drop("invalid input", "pixel layout does not match encoding " + img->encoding);
+      drops_.drop("invalid input: pixel layout", "pixel layout does not match encoding " + img->encoding);
       return;
     }
     // Intrinsics of the image the pyramid is built from (full size, before downsampling).
@@ -147,7 +149,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
       std::string why;
       if (!rectifyInto(*info, full, why))
       {
-        drops_.drop("invalid input", why);
+        drops_.drop("invalid input: rectification", why);
         return;
       }
       level0 = &rectified_;
@@ -166,7 +168,8 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     }
     if ((level0->cols >> (levels_ - 1)) < 8 || (level0->rows >> (levels_ - 1)) < 8)
     {
-      drops_.drop("invalid input", "image too small for " + std::to_string(levels_) + " pyramid levels");
+      drops_.drop("invalid input: too small for the pyramid",
+                  "image too small for " + std::to_string(levels_) + " pyramid levels");
       return;
     }
 

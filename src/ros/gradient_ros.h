@@ -34,15 +34,17 @@ public:
 
 private:
   void onImage(const sensor_msgs::ImageConstPtr& img, const sensor_msgs::CameraInfoConstPtr& info);
-  /// Each image with the camera_info of the same stamp, in either order of arrival, from the
-  /// last kPairing of each. message_filters' ExactTime (image_transport's CameraSubscriber)
+  /// Each image with the camera_info of the same stamp, in either order of arrival: an image
+  /// waits while fewer than kPairing images came after it (then it is dropped, "no camera_info"),
+  /// a camera_info among the last kPairing. message_filters' ExactTime (image_transport's CameraSubscriber)
   /// drops every incomplete pair older than the last pair it completed, so on a looping bag it
   /// lost the first frame of each loop whenever that frame's camera_info came in before the
   /// previous loop's last image (two connections, no order between them).
   void onImageOnly(const sensor_msgs::ImageConstPtr& img);
   void onInfo(const sensor_msgs::CameraInfoConstPtr& info);
   static constexpr size_t kPairing = 20;
-  std::deque<sensor_msgs::ImageConstPtr> unpaired_images_;
+  std::deque<std::pair<uint64_t, sensor_msgs::ImageConstPtr>> unpaired_images_;  ///< (arrival, image)
+  uint64_t image_arrivals_ = 0;
   std::deque<sensor_msgs::CameraInfoConstPtr> unpaired_infos_;
   void connectVisualisation();
   void publishVisualisation(const SpatioTemporalGradients& cur);

@@ -2,7 +2,8 @@
 
 namespace hfr_egomotion
 {
-std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::CameraInfo& info, PixelEncoding& enc)
+std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::CameraInfo& info, PixelEncoding& enc,
+                             std::string* kind)
 {
   ImageDescription i;
   i.encoding = img.encoding;
@@ -18,6 +19,6 @@ std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::C
   c.fy = info.K[4];
   c.cx = info.K[2];
   c.cy = info.K[5];
-  return checkCameraInput(i, c, enc);
+  return checkCameraInput(i, c, enc, kind);
 }
 }  // namespace hfr_egomotion

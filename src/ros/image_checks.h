@@ -10,6 +10,8 @@
 
 namespace hfr_egomotion
 {
-/// Returns an empty string when the pair is usable, else why not (for a throttled warning).
-std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::CameraInfo& info, PixelEncoding& enc);
+/// Returns an empty string when the pair is usable, else why not (for a throttled warning) and,
+/// in `kind`, the class of the refusal (camera_input.h).
+std::string checkCameraInput(const sensor_msgs::Image& img, const sensor_msgs::CameraInfo& info, PixelEncoding& enc,
+                             std::string* kind = nullptr);
 }  // namespace hfr_egomotion

@@ -226,10 +226,11 @@ int main(int argc, char** argv)
         k.cx = in.k()[2];
         k.cy = in.k()[5];
         PixelEncoding enc;
-        const std::string why = checkCameraInput(d, k, enc);
+        std::string kind;
+        const std::string why = checkCameraInput(d, k, enc, &kind);
         if (!why.empty())
         {
-          if (dropped["invalid input"]++ == 0)
+          if (dropped["invalid input: " + kind]++ == 0)
             std::fprintf(stderr, "egomotion_dds: dropped a frame: %s\n", why.c_str());
           return;
         }
@@ -284,7 +285,7 @@ int main(int argc, char** argv)
         {
           if (!toGrayFloat(pixels, enc, gray, d.big_endian))
           {
-            ++dropped["invalid input"];
+            ++dropped["invalid input: pixel layout"];
             return;
           }
           frame = &gray;

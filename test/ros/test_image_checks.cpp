@@ -45,23 +45,37 @@ TEST(ImageChecks, BigEndianMono16IsAccepted)
   EXPECT_EQ(enc, PixelEncoding::Mono16);
 }
 
-TEST(ImageChecks, BadInputIsRefusedWithTheReason)
+TEST(ImageChecks, BadInputIsRefusedWithTheReasonAndItsClass)
 {
   sensor_msgs::Image img;
   sensor_msgs::CameraInfo info;
   PixelEncoding enc;
+  std::string kind;
   auto reason = [&](const std::function<void()>& spoil) {
     makePair(img, info, "mono8", 1);
     spoil();
-    return checkCameraInput(img, info, enc);
+    kind.clear();
+    return checkCameraInput(img, info, enc, &kind);
   };
   EXPECT_NE(reason([&] { img.encoding = "yuv422"; }).find("unsupported encoding"), std::string::npos);
+  EXPECT_EQ(kind, "unsupported encoding");
+  EXPECT_NE(reason([&] { img.encoding = ""; }).find("no encoding"), std::string::npos);
+  EXPECT_EQ(kind, "empty encoding");
   EXPECT_NE(reason([&] { img.data.resize(100); }).find("truncated"), std::string::npos);
+  EXPECT_EQ(kind, "truncated data");
   EXPECT_NE(reason([&] { img.step = 10; }).find("step"), std::string::npos);
-  // A step that overflows 32-bit arithmetic: still caught, no huge read.
-  EXPECT_NE(reason([&] { img.step = 0xFFFFFFF0u; }).find("truncated"), std::string::npos);
+  EXPECT_EQ(kind, "step too small");
+  // A step whose product with the height wraps in 32-bit arithmetic: refused, no huge read.
+  EXPECT_NE(reason([&] { img.step = 0xFFFFFFF0u; }).find("over 4 GiB"), std::string::npos);
+  EXPECT_EQ(kind, "size over 4 GiB");
   EXPECT_NE(reason([&] { info.width = 65; }).find("camera_info is for"), std::string::npos);
-  EXPECT_NE(reason([&] { info.K[0] = std::numeric_limits<double>::quiet_NaN(); }).find("intrinsics"),
-            std::string::npos);
+  EXPECT_EQ(kind, "camera_info size mismatch");
+  EXPECT_NE(reason([&] { info.K[0] = std::numeric_limits<double>::quiet_NaN(); }).find("NaN"), std::string::npos);
+  EXPECT_EQ(kind, "non-finite intrinsics");
+  EXPECT_NE(reason([&] { info.K[4] = 0.0; }).find("focal length"), std::string::npos);
+  EXPECT_EQ(kind, "non-positive focal length");
   EXPECT_NE(reason([&] { img.width = 8; info.width = 8; }).find("outside"), std::string::npos);
+  EXPECT_EQ(kind, "image size");
+  EXPECT_EQ(reason([] {}), "");
+  EXPECT_EQ(kind, "");  // untouched when accepted
 }

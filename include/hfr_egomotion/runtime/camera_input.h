@@ -28,6 +28,11 @@ struct IntrinsicsDescription
 };
 
 /// Returns an empty string when the pair is usable (and sets `enc`), else why not, for a
-/// throttled warning.
-std::string checkCameraInput(const ImageDescription& img, const IntrinsicsDescription& info, PixelEncoding& enc);
+/// throttled warning; `kind` (when given) is then set to the class of the refusal, a short
+/// fixed name for a diagnostics key: "empty encoding", "unsupported encoding", "empty image",
+/// "image size" (outside 16..16384),
+/// "step too small", "size over 4 GiB", "truncated data", "camera_info size mismatch",
+/// "non-finite intrinsics" or "non-positive focal length".
+std::string checkCameraInput(const ImageDescription& img, const IntrinsicsDescription& info, PixelEncoding& enc,
+                             std::string* kind = nullptr);
 }  // namespace hfr_egomotion
