@@ -23,11 +23,7 @@ inline void runCorePath(hfr_egomotion::PixelEncoding enc, uint32_t width, uint32
 {
   using namespace hfr_egomotion;
   uint8_t* pixels_data = const_cast<uint8_t*>(data);  // read only: cv::Mat has no const view
-  const int type = enc == PixelEncoding::Mono8    ? CV_8UC1
-                   : enc == PixelEncoding::Mono16 ? CV_16UC1
-                   : (enc == PixelEncoding::Bgr8 || enc == PixelEncoding::Rgb8) ? CV_8UC3
-                                                                                : CV_8UC4;
-  const cv::Mat pixels(static_cast<int>(height), static_cast<int>(width), type, pixels_data, step);
+  const cv::Mat pixels(static_cast<int>(height), static_cast<int>(width), encodingCvType(enc), pixels_data, step);
   // An 8-bit grey frame goes in as it is; the others through the runtime's conversion.
   cv::Mat converted;
   if (enc != PixelEncoding::Mono8 && !toGrayFloat(pixels, enc, converted, big_endian))

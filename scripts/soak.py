@@ -4,7 +4,6 @@ egomotion.launch, loads BagCameraNodelet into its manager with ~loop_seconds, sa
 manager's resident memory after the warm-up and at the end, and reads the counts from the
 nodelets' diagnostics. Usage: soak.py BAG MINUTES RATE CONFIG"""
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -15,23 +14,9 @@ import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import UInt64
 
+from ros_demo import memory_kib, stop  # the demo's: a process's VmRSS, a roslaunch stopped
+
 MANAGER = "/hfr_egomotion_manager"
-
-
-def rss_kib(pid):
-    with open("/proc/%d/status" % pid) as f:
-        for line in f:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1])
-    raise RuntimeError("no VmRSS for %d" % pid)
-
-
-def stop(p):
-    os.killpg(p.pid, signal.SIGINT)
-    try:
-        p.wait(timeout=30)
-    except subprocess.TimeoutExpired:
-        os.killpg(p.pid, signal.SIGKILL)
 
 
 def main():
@@ -46,7 +31,7 @@ def main():
             diag[s.name] = {kv.key: kv.value for kv in s.values}
     rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
     chain = subprocess.Popen(["roslaunch", "hfr_egomotion", "egomotion.launch", "config:=" + config],
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     loader = None
     try:
         deadline = time.time() + 60
@@ -58,7 +43,7 @@ def main():
         rospy.Subscriber("/soak_camera/published", UInt64, lambda m: published.append(m.data))
         loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "hfr_egomotion/BagCameraNodelet",
                                    MANAGER, "__name:=soak_camera", "_bag:=" + bag, "_loop_seconds:=%f" % seconds],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         print("[soak] %.1f min at %g Hz (%s), warm-up %.0f s" % (minutes, rate, os.path.basename(bag), warmup),
               flush=True)
         deadline = time.time() + 60
@@ -66,14 +51,14 @@ def main():
             time.sleep(0.05)
         start = time.time()
         time.sleep(warmup)
-        rss_start = rss_kib(pid)
+        rss_start = memory_kib([pid], "VmRSS")
         deadline = start + seconds + 60
         while time.time() < deadline and not published:
             time.sleep(0.2)
         if not published:
             sys.exit("soak: the camera did not finish")
         time.sleep(1.5)  # the last frames and a diagnostics period
-        rss_end = rss_kib(pid)
+        rss_end = memory_kib([pid], "VmRSS")
         ego, grad = diag["egomotion: estimator"], diag["gradients: frames"]
         frames = int(ego["estimates"])
         dropped = published[0] - 1 - frames

@@ -120,7 +120,7 @@ void GradientRos::onImage(const sensor_msgs::ImageConstPtr& img, const sensor_ms
     cv_bridge::CvImageConstPtr bridged;
     cv::Mat pixels;
     if (enc == PixelEncoding::Mono16 && img->is_bigendian)
-      pixels = cv::Mat(static_cast<int>(img->height), static_cast<int>(img->width), CV_16UC1,
+      pixels = cv::Mat(static_cast<int>(img->height), static_cast<int>(img->width), encodingCvType(enc),
                        const_cast<uint8_t*>(img->data.data()), img->step);
     else
     {

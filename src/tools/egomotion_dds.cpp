@@ -272,11 +272,7 @@ int main(int argc, char** argv)
                          im.height(), bc.width, bc.height);
           return;
         }
-        const int cv_type = enc == PixelEncoding::Mono8   ? CV_8UC1
-                            : enc == PixelEncoding::Mono16 ? CV_16UC1
-                            : (enc == PixelEncoding::Bgr8 || enc == PixelEncoding::Rgb8) ? CV_8UC3
-                                                                                         : CV_8UC4;
-        const cv::Mat pixels(static_cast<int>(im.height()), static_cast<int>(im.width()), cv_type,
+        const cv::Mat pixels(static_cast<int>(im.height()), static_cast<int>(im.width()), encodingCvType(enc),
                              const_cast<uint8_t*>(im.data().data()), im.step());
         // An 8-bit grey frame goes in as it is, as run_sequence's PNGs do; others through the
         // runtime's conversion.

@@ -27,6 +27,26 @@ struct IntrinsicsDescription
   double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
 };
 
+/// OpenCV's type of an image of this encoding as it lies in the message (mono16: CV_16UC1 in the
+/// message's byte order; the colour encodings: 3 or 4 channels of 8 bits).
+inline int encodingCvType(PixelEncoding enc)
+{
+  switch (enc)
+  {
+    case PixelEncoding::Mono8:
+      return CV_8UC1;
+    case PixelEncoding::Mono16:
+      return CV_16UC1;
+    case PixelEncoding::Bgr8:
+    case PixelEncoding::Rgb8:
+      return CV_8UC3;
+    case PixelEncoding::Bgra8:
+    case PixelEncoding::Rgba8:
+      return CV_8UC4;
+  }
+  return CV_8UC1;
+}
+
 /// Returns an empty string when the pair is usable (and sets `enc`), else why not, for a
 /// throttled warning; `kind` (when given) is then set to the class of the refusal, a short
 /// fixed name for a diagnostics key: "empty encoding", "unsupported encoding", "empty image",
