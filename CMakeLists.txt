@@ -221,8 +221,11 @@ target_link_libraries(dds_bridge_latency ${PROJECT_NAME}_dds ${catkin_LIBRARIES}
 add_executable(evaluate_depth src/tools/evaluate_depth.cpp)
 target_link_libraries(evaluate_depth ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
 
-add_executable(benchmark src/tools/benchmark.cpp)
-target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth)
+# The depth map's PCL cloud is timed in benchmark_cloud.cpp, the benchmark's only PCL unit.
+add_executable(benchmark src/tools/benchmark.cpp src/tools/benchmark_cloud.cpp)
+set_source_files_properties(src/tools/benchmark_cloud.cpp PROPERTIES INCLUDE_DIRECTORIES "${pcl_ros_INCLUDE_DIRS}")
+target_link_libraries(benchmark ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation ${PROJECT_NAME}_depth pcl_common
+  pcl_filters)
 target_compile_definitions(benchmark PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
 add_executable(parameter_table src/tools/parameter_table.cpp)

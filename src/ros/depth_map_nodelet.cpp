@@ -25,6 +25,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "depth_common.h"
+#include "hfr_egomotion/depth/depth_cloud.h"
 #include "hfr_egomotion/depth/depth_pipeline.h"
 #include "hfr_egomotion/depth/inverse_depth_map.h"
 #include "ros_common.h"
@@ -198,26 +199,7 @@ private:
     // this type in the same manager gets this very cloud, without serialisation.
     boost::shared_ptr<Cloud> cloud = boost::make_shared<Cloud>();
     pcl_conversions::toPCL(header, cloud->header);
-    cloud->reserve(static_cast<size_t>(cam.width) * cam.height / 2);
-    for (int v = 0; v < cam.height; ++v)
-    {
-      const float* d = depth_.ptr<float>(v);
-      const float* dv = depth_var_.ptr<float>(v);
-      for (int u = 0; u < cam.width; ++u)
-      {
-        if (!std::isfinite(d[u]))
-          continue;
-        pcl::PointXYZI p;
-        p.z = d[u];
-        p.x = static_cast<float>((u - cam.cx) / cam.fx * d[u]);
-        p.y = static_cast<float>((v - cam.cy) / cam.fy * d[u]);
-        p.intensity = std::sqrt(dv[u]) / d[u];  // relative std of the depth
-        cloud->push_back(p);
-      }
-    }
-    cloud->width = static_cast<uint32_t>(cloud->size());
-    cloud->height = 1;
-    cloud->is_dense = true;
+    appendConfidentPoints(depth_, depth_var_, cam, *cloud);
     points_ = cloud->size();
     if (want_filtered)
     {

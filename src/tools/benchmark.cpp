@@ -16,6 +16,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "benchmark_cloud.h"
 #include "cli.h"
 #include "hfr_egomotion/depth/depth_pipeline.h"
 #include "hfr_egomotion/evaluation/baselines.h"
@@ -398,6 +399,18 @@ int main(int argc, char** argv)
       DepthPipeline dp(dcfg);
       std::vector<double> flow_ms;
       perCameraFrame(dp, "depth_stages_per_camera_frame", "depth: all stages per camera frame", flow_ms);
+      // The cloud of the map after the drive (DepthMapNodelet, lazily: only while subscribed).
+      {
+        cv::Mat d, v;
+        dp.map().depthImage(d, &v);
+        size_t points = 0, voxels = 0;
+        figs.push_back(measure("depth_cloud_ms_median", "depth: the PCL cloud of the confident pixels, per update",
+                               updates + 1, repeat, [&](int) { points = benchmarkCloud(d, v, lcam); }));
+        figs.push_back(measure("depth_voxel_cloud_ms_median",
+                               "depth: the same and PCL's VoxelGrid (5 cm leaves), per update", updates + 1, repeat,
+                               [&](int) { voxels = benchmarkVoxelCloud(d, v, lcam, 0.05f); }));
+        std::cerr << "the cloud: " << points << " points, " << voxels << " after the voxel grid\n";
+      }
       // The same with measurement: direct (no dense flow; each pixel matched along its epipolar
       // line from its predicted depth), and its measurement alone per update.
       DepthConfig direct_cfg = dcfg;
