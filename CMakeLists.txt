@@ -268,9 +268,12 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_runtime ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation opencv_calib3d)
   target_compile_definitions(test_runtime PRIVATE HFR_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
-  # The allocation test replaces operator new for its whole process: a binary of its own.
-  catkin_add_gtest(test_runtime_allocation test/runtime/test_allocation.cpp test/test_main.cpp)
-  target_link_libraries(test_runtime_allocation ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+  # The allocation test replaces operator new for its whole process: a binary of its own, and
+  # none in the sanitizer build (scripts/test --sanitize), where AddressSanitizer replaces it.
+  if(NOT CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+    catkin_add_gtest(test_runtime_allocation test/runtime/test_allocation.cpp test/test_main.cpp)
+    target_link_libraries(test_runtime_allocation ${PROJECT_NAME}_data ${PROJECT_NAME}_evaluation)
+  endif()
 
   catkin_add_gtest(test_data
     test/data/test_dataset_readers.cpp

@@ -23,7 +23,8 @@
   <arg name="image_topic" value="$(arg camera)/$(arg image)"/>
 
   <node if="$(eval own_manager and not standalone)" pkg="nodelet" type="nodelet"
-        name="hfr_egomotion_manager" args="manager" output="screen"/>
+        name="hfr_egomotion_manager" args="manager" output="screen"
+        launch-prefix="$(optenv HFR_MANAGER_PREFIX)"/>
 
   <rosparam command="load" file="$(arg config)"/>
   <group unless="$(arg standalone)">

@@ -76,7 +76,9 @@ class BadParams(unittest.TestCase):
     def test_a_bad_parameter_fails_the_load_and_the_manager_lives(self):
         # In a manager: `nodelet load` with a bad parameter exits non-zero (roslaunch's required
         # and respawn act on it), the manager keeps running, and a good load after it works.
-        manager = subprocess.Popen(["rosrun", "nodelet", "nodelet", "manager", "__name:=bad_params_manager"],
+        # HFR_MANAGER_PREFIX as egomotion.launch honours it (scripts/test --sanitize).
+        prefix = os.environ.get("HFR_MANAGER_PREFIX", "").split()
+        manager = subprocess.Popen(prefix + ["rosrun", "nodelet", "nodelet", "manager", "__name:=bad_params_manager"],
                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             time.sleep(2.0)

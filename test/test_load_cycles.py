@@ -3,6 +3,7 @@
 manager's own services (as `nodelet load` and `nodelet unload` call them). In each cycle the
 chain estimates from a few frames before it is unloaded. Nothing crashes, every load succeeds,
 and the manager's resident memory grows by under 2 MB from cycle 10 to cycle 100."""
+import os
 import time
 import unittest
 import xmlrpc.client
@@ -81,7 +82,10 @@ class LoadCycles(unittest.TestCase):
         print("load_cycles: cycles=%d estimated_in=%d rss_cycle10_kb=%d rss_cycle100_kb=%d growth_kb=%d"
               % (CYCLES, estimated_cycles, rss[10], rss[CYCLES], growth), flush=True)
         self.assertEqual(estimated_cycles, CYCLES)
-        self.assertLess(growth, 2048)
+        # Under AddressSanitizer (scripts/test --sanitize) freed memory waits in its quarantine
+        # (up to 256 MB), so the resident size says nothing of leaks there.
+        if "libasan" not in os.environ.get("HFR_MANAGER_PREFIX", ""):
+            self.assertLess(growth, 2048)
 
 
 if __name__ == "__main__":
