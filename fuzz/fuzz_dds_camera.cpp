@@ -12,6 +12,7 @@
 #include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "fuzz_core_path.h"
+#include "hfr_egomotion/dds/camera_description.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "ros2_sensor_msgsPubSubTypes.h"
 
@@ -44,20 +45,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
   if (!decode<sensor_msgs::msg::ImagePubSubType>(data + 4, n, img) ||
       !decode<sensor_msgs::msg::CameraInfoPubSubType>(data + 4 + n, size - 4 - n, info))
     return 0;
-  ImageDescription d;
-  d.encoding = img.encoding();
-  d.width = img.width();
-  d.height = img.height();
-  d.step = img.step();
-  d.big_endian = img.is_bigendian() != 0;
-  d.bytes = img.data().size();
-  IntrinsicsDescription k;
-  k.width = info.width();
-  k.height = info.height();
-  k.fx = info.k()[0];
-  k.fy = info.k()[4];
-  k.cx = info.k()[2];
-  k.cy = info.k()[5];
+  const ImageDescription d = describeImage(img);
+  const IntrinsicsDescription k = describeIntrinsics(info);
   PixelEncoding enc;
   if (!checkCameraInput(d, k, enc).empty())
     return 0;

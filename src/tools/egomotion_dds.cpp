@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 
 #include "dds_cli.h"
+#include "hfr_egomotion/dds/camera_description.h"
 #include "hfr_egomotion/dds/endpoints.h"
 #include "hfr_egomotion/dds/frontend_config.h"
 #include "hfr_egomotion/dds/sample_queue.h"
@@ -211,20 +212,8 @@ int main(int argc, char** argv)
         last_image = std::chrono::steady_clock::now();
         const Image& im = f.image;
         const Info& in = f.info;
-        ImageDescription d;
-        d.encoding = im.encoding();
-        d.width = im.width();
-        d.height = im.height();
-        d.step = im.step();
-        d.big_endian = im.is_bigendian() != 0;
-        d.bytes = im.data().size();
-        IntrinsicsDescription k;
-        k.width = in.width();
-        k.height = in.height();
-        k.fx = in.k()[0];
-        k.fy = in.k()[4];
-        k.cx = in.k()[2];
-        k.cy = in.k()[5];
+        const ImageDescription d = describeImage(im);
+        const IntrinsicsDescription k = describeIntrinsics(in);
         PixelEncoding enc;
         std::string kind;
         const std::string why = checkCameraInput(d, k, enc, &kind);
