@@ -71,11 +71,8 @@ bool deserialize(const uint8_t* data, size_t size, M& out)
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
-  if (size < 4)
-    return 0;
   uint32_t n = 0;
-  std::memcpy(&n, data, 4);
-  if (n > size - 4)
+  if (!splitCameraInput(data, size, n))
     return 0;
   sensor_msgs::Image img;
   sensor_msgs::CameraInfo info;

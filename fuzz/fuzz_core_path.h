@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 
 #include <opencv2/core.hpp>
@@ -17,6 +18,16 @@
 #include "hfr_egomotion/runtime/geometry.h"
 #include "hfr_egomotion/runtime/gradients.h"
 #include "hfr_egomotion/runtime/pipeline.h"
+
+/// The camera harnesses' input: a 4-byte little-endian length of the image's bytes, the image,
+/// then the camera_info. Sets `image_bytes`; false when the input is too short for its length.
+inline bool splitCameraInput(const uint8_t* data, size_t size, uint32_t& image_bytes)
+{
+  if (size < 4)
+    return false;
+  std::memcpy(&image_bytes, data, 4);
+  return image_bytes <= size - 4;
+}
 
 inline void runCorePath(hfr_egomotion::PixelEncoding enc, uint32_t width, uint32_t height, uint32_t step,
                         bool big_endian, const uint8_t* data, double fx, double fy, double cx, double cy)

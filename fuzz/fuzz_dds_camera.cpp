@@ -34,11 +34,8 @@ bool decode(const uint8_t* data, size_t size, T& out)
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size)
 {
-  if (size < 4)
-    return 0;
   uint32_t n = 0;
-  std::memcpy(&n, data, 4);
-  if (n > size - 4)
+  if (!splitCameraInput(data, size, n))
     return 0;
   sensor_msgs::msg::Image img;
   sensor_msgs::msg::CameraInfo info;
