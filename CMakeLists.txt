@@ -94,7 +94,7 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
 endif()
 
 # data: sequence formats, dataset readers, the synthetic scene renderer.
-add_library(${PROJECT_NAME}_data src/data/dataset_readers.cpp src/data/renderer.cpp src/data/sequence_io.cpp)
+add_library(${PROJECT_NAME}_data src/data/dataset_readers.cpp src/data/renderer.cpp src/data/sequence_io.cpp src/data/street.cpp)
 target_link_libraries(${PROJECT_NAME}_data PUBLIC ${PROJECT_NAME}_runtime opencv_imgcodecs PRIVATE OpenMP::OpenMP_CXX)
 
 # learning: basis flows from image sequences with known motion (dense flow: DIS, TV-L1).

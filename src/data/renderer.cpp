@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "street.h"
+
 namespace hfr_egomotion
 {
 namespace
@@ -67,6 +69,8 @@ bool parseScene(const std::string& s, SceneType& out)
     out = SceneType::Corridor;
   else if (s == "room")
     out = SceneType::Room;
+  else if (s == "street")
+    out = SceneType::Street;
   else
     return false;
   return true;
@@ -82,6 +86,8 @@ bool parseTrajectory(const std::string& s, TrajectoryType& out)
     out = TrajectoryType::PureRotation;
   else if (s == "forward")
     out = TrajectoryType::PureForward;
+  else if (s == "car")
+    out = TrajectoryType::Car;
   else
     return false;
   return true;
@@ -89,7 +95,16 @@ bool parseTrajectory(const std::string& s, TrajectoryType& out)
 
 std::string sceneName(SceneType s)
 {
-  return s == SceneType::Corridor ? "corridor" : "room";
+  switch (s)
+  {
+    case SceneType::Corridor:
+      return "corridor";
+    case SceneType::Room:
+      return "room";
+    case SceneType::Street:
+      return "street";
+  }
+  return "?";
 }
 
 std::string trajectoryName(TrajectoryType t)
@@ -104,13 +119,35 @@ std::string trajectoryName(TrajectoryType t)
       return "rotation";
     case TrajectoryType::PureForward:
       return "forward";
+    case TrajectoryType::Car:
+      return "car";
   }
   return "?";
+}
+
+RenderConfig RenderConfig::forScene(SceneType scene)
+{
+  RenderConfig c;
+  c.scene = scene;
+  if (scene == SceneType::Street)
+  {
+    c.trajectory = TrajectoryType::Car;
+    c.width = 1024;
+    c.height = 320;
+    c.hfov_deg = 80.0;
+    c.mount_forward_m = 1.0;
+    c.mount_left_m = 0.0;
+    c.mount_up_m = 1.6;
+    c.mount_pitch_down_rad = 0.0;
+  }
+  return c;
 }
 
 std::string RenderConfig::validate() const
 {
   std::ostringstream os;
+  if ((scene == SceneType::Street) != (trajectory == TrajectoryType::Car))
+    os << "the street scene and the car trajectory go together; ";
   if (width < 16 || height < 16 || width > 8192 || height > 8192)
     os << "image size must be 16..8192 pixels; ";
   if (!(hfov_deg > 1.0 && hfov_deg < 170.0))
@@ -181,6 +218,37 @@ Trajectory::Trajectory(const RenderConfig& c, double duration_s)
   dt_ = 1.0 / 2000.0;
   const int n = static_cast<int>(std::ceil(duration_s / dt_)) + 2;
   planar_.resize(static_cast<size_t>(n));
+  if (type_ == TrajectoryType::Car)
+  {
+    // Along the street's route at its speed profile (at most 15 m/s: the route is long enough).
+    // The suspension: pitch from braking and accelerating (0.4°/(m/s²), nose down when braking),
+    // roll from the lateral acceleration (0.5°/(m/s²), outwards), and the road's small pitch,
+    // roll and bounce.
+    route_ = std::make_shared<const street::Route>(c.seed, std::max(300.0, duration_s * 15.0 + 120.0));
+    const std::vector<Sine> road_pitch = { sine(0.2 * kDeg, 0.4 * kDeg, 1.0, 2.0),
+                                           sine(0.05 * kDeg, 0.15 * kDeg, 3.0, 6.0) };
+    const std::vector<Sine> road_roll = { sine(0.1 * kDeg, 0.3 * kDeg, 0.8, 2.0) };
+    const std::vector<Sine> bounce = { sine(0.005, 0.012, 1.2, 2.0) };
+    auto sum = [](const std::vector<Sine>& sines, double t) {
+      double v = 0.0;
+      for (const auto& sn : sines)
+        v += sn(t);
+      return v;
+    };
+    double along = 0.0;
+    for (int i = 0; i < n; ++i)
+    {
+      const double t = i * dt_;
+      const street::PathPoint q = route_->at(along);
+      double dv_ds = 0.0;
+      const double v = route_->speed(along, &dv_ds);
+      const double a_long = v * dv_ds, a_lat = v * v * q.curvature;
+      planar_[static_cast<size_t>(i)] = { q.x, q.y, q.yaw, -0.4 * kDeg * a_long + sum(road_pitch, t),
+                                          0.5 * kDeg * a_lat + sum(road_roll, t), sum(bounce, t) };
+      along += dt_ * route_->speed(along + 0.5 * dt_ * v);
+    }
+    return;
+  }
   const double R = 1.2, cx = 3.0, cy = 2.0;
   PlanarState st = room ? PlanarState{ cx, cy - R, 0.0 } : PlanarState{ 1.0, 0.0, 0.0 };
   auto rates = [&](const PlanarState& q, double t, double& v, double& w) {
@@ -273,6 +341,17 @@ Eigen::Isometry3d Trajectory::basePose(double t) const
     for (const auto& sn : pitch_)
       pitch += sn(t);
   }
+  if (type_ == TrajectoryType::Car)
+  {
+    // The car's body on its suspension, about base_link's origin on the road.
+    const double roll = (1 - a) * s0.roll + a * s1.roll;
+    pitch = (1 - a) * s0.pitch + a * s1.pitch;
+    T.translation() = Eigen::Vector3d(x, y, (1 - a) * s0.z + a * s1.z);
+    T.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                  Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    return T;
+  }
   T.translation() = Eigen::Vector3d(x, y, 0.0);
   // Terrain pitches the base about its origin on the floor.
   T.linear() =
@@ -282,10 +361,28 @@ Eigen::Isometry3d Trajectory::basePose(double t) const
 
 // ----------------------------------------------------------------------------------- scene
 
-Scene::Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes)
+Scene::Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes,
+             const street::Route* route)
 {
   uint64_t s = mix64(seed * 0x9e3779b97f4a7c15ULL + 3);
-  if (type == SceneType::Corridor)
+  if (type == SceneType::Street)
+  {
+    if (!route)
+      throw std::invalid_argument("the street scene needs the car's route");
+    // The road: one textured plane; the sky: untextured and bright, at infinity.
+    Quad ground;
+    ground.axis = 2;
+    ground.pos = 0.0;
+    ground.lo[0] = ground.lo[1] = -1e5;
+    ground.hi[0] = ground.hi[1] = 1e5;
+    ground.albedo = 0.33;
+    ground.seed = mix64(s++);
+    quads_.push_back(ground);
+    sky_ = 0.8f;
+    for (const street::Box& b : street::buildings(*route, seed))
+      addBox(b.lo, b.hi, s);
+  }
+  else if (type == SceneType::Corridor)
   {
     addRoomInterior(Eigen::Vector3d(0.0, -1.5, 0.0), Eigen::Vector3d(30.0, 1.5, 2.5), s);
   }
@@ -301,6 +398,73 @@ Scene::Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>
   }
   for (const auto& b : extra_boxes)
     addBox(b.lo, b.hi, s);
+  if (type == SceneType::Street)
+    buildGrid();
+}
+
+void Scene::buildGrid()
+{
+  // The x, y extent of each quad (axes in the order axis+1, axis+2 of its bounds).
+  auto extent = [](const Quad& q, double lo[2], double hi[2]) {
+    for (int k = 0; k < 2; ++k)
+    {
+      lo[k] = q.pos;
+      hi[k] = q.pos;
+    }
+    for (int b = 0; b < 2; ++b)
+    {
+      const int a = (q.axis + 1 + b) % 3;
+      if (a < 2)
+      {
+        lo[a] = q.lo[b];
+        hi[a] = q.hi[b];
+      }
+    }
+  };
+  double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
+  std::vector<int> bounded;
+  for (size_t i = 0; i < quads_.size(); ++i)
+  {
+    double lo[2], hi[2];
+    extent(quads_[i], lo, hi);
+    if (hi[0] - lo[0] > 1e4 || hi[1] - lo[1] > 1e4)
+    {
+      grid_.unbounded.push_back(static_cast<int>(i));
+      continue;
+    }
+    bounded.push_back(static_cast<int>(i));
+    xmin = std::min(xmin, lo[0]);
+    ymin = std::min(ymin, lo[1]);
+    xmax = std::max(xmax, hi[0]);
+    ymax = std::max(ymax, hi[1]);
+    const int a2 = (quads_[i].axis + 2) % 3, a1 = (quads_[i].axis + 1) % 3;
+    grid_.z_max = std::max({ grid_.z_max, quads_[i].axis == 2 ? quads_[i].pos : 0.0,
+                             a1 == 2 ? quads_[i].hi[0] : 0.0, a2 == 2 ? quads_[i].hi[1] : 0.0 });
+  }
+  if (bounded.empty())
+    return;
+  grid_.on = true;
+  grid_.x0 = xmin - 1.0;
+  grid_.y0 = ymin - 1.0;
+  grid_.nx = static_cast<int>(std::ceil((xmax + 1.0 - grid_.x0) / grid_.cell));
+  grid_.ny = static_cast<int>(std::ceil((ymax + 1.0 - grid_.y0) / grid_.cell));
+  std::vector<std::vector<int>> cells(static_cast<size_t>(grid_.nx) * grid_.ny);
+  for (int i : bounded)
+  {
+    double lo[2], hi[2];
+    extent(quads_[i], lo, hi);
+    const int i0 = static_cast<int>((lo[0] - grid_.x0) / grid_.cell), i1 = static_cast<int>((hi[0] - grid_.x0) / grid_.cell);
+    const int j0 = static_cast<int>((lo[1] - grid_.y0) / grid_.cell), j1 = static_cast<int>((hi[1] - grid_.y0) / grid_.cell);
+    for (int j = j0; j <= std::min(j1, grid_.ny - 1); ++j)
+      for (int k = i0; k <= std::min(i1, grid_.nx - 1); ++k)
+        cells[static_cast<size_t>(j) * grid_.nx + k].push_back(i);
+  }
+  grid_.start.assign(cells.size() + 1, 0);
+  for (size_t c = 0; c < cells.size(); ++c)
+  {
+    grid_.start[c + 1] = grid_.start[c] + static_cast<int>(cells[c].size());
+    grid_.items.insert(grid_.items.end(), cells[c].begin(), cells[c].end());
+  }
 }
 
 void Scene::addRoomInterior(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, uint64_t& s)
@@ -353,28 +517,99 @@ float Scene::texture(const Quad& q, double s, double t, double footprint) const
   return static_cast<float>(std::clamp(q.albedo * (1.0 + 1.6 * sum), 0.02, 0.98));
 }
 
+bool Scene::hitQuad(const Quad& q, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& best, double& s1,
+                    double& s2) const
+{
+  const double dn = d[q.axis];
+  if (std::abs(dn) < 1e-12)
+    return false;
+  const double t = (q.pos - o[q.axis]) / dn;
+  if (t <= 1e-6 || t >= best)
+    return false;
+  const int a1 = (q.axis + 1) % 3, a2 = (q.axis + 2) % 3;
+  const double u1 = o[a1] + t * d[a1], u2 = o[a2] + t * d[a2];
+  if (u1 < q.lo[0] || u1 > q.hi[0] || u2 < q.lo[1] || u2 > q.hi[1])
+    return false;
+  best = t;
+  s1 = u1;
+  s2 = u2;
+  return true;
+}
+
 bool Scene::shade(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double pixel_angle, float& intensity,
                   double& range) const
 {
   double best = std::numeric_limits<double>::infinity();
   const Quad* hit = nullptr;
   double hs = 0.0, ht = 0.0;
-  for (const Quad& q : quads_)
+  if (!grid_.on)
   {
-    const double dn = d[q.axis];
-    if (std::abs(dn) < 1e-12)
-      continue;
-    const double t = (q.pos - o[q.axis]) / dn;
-    if (t <= 1e-6 || t >= best)
-      continue;
-    const int a1 = (q.axis + 1) % 3, a2 = (q.axis + 2) % 3;
-    const double s1 = o[a1] + t * d[a1], s2 = o[a2] + t * d[a2];
-    if (s1 < q.lo[0] || s1 > q.hi[0] || s2 < q.lo[1] || s2 > q.hi[1])
-      continue;
-    best = t;
-    hit = &q;
-    hs = s1;
-    ht = s2;
+    for (const Quad& q : quads_)
+      if (hitQuad(q, o, d, best, hs, ht))
+        hit = &q;
+  }
+  else
+  {
+    for (int i : grid_.unbounded)
+      if (hitQuad(quads_[i], o, d, best, hs, ht))
+        hit = &quads_[i];
+    // Walk the grid's cells along the ray (2-D DDA) until the nearest hit lies before the next
+    // cell, the ray leaves the grid, or it climbs above every building.
+    const double x1 = grid_.x0 + grid_.nx * grid_.cell, y1 = grid_.y0 + grid_.ny * grid_.cell;
+    double t_in = 0.0, t_out = best;
+    const double lo[2] = { grid_.x0, grid_.y0 }, hi[2] = { x1, y1 };
+    for (int a = 0; a < 2; ++a)
+    {
+      if (std::abs(d[a]) < 1e-12)
+      {
+        if (o[a] < lo[a] || o[a] > hi[a])
+          t_out = -1.0;
+        continue;
+      }
+      double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+      if (ta > tb)
+        std::swap(ta, tb);
+      t_in = std::max(t_in, ta);
+      t_out = std::min(t_out, tb);
+    }
+    if (t_in < t_out)
+    {
+      const double px = o.x() + t_in * d.x(), py = o.y() + t_in * d.y();
+      int i = std::clamp(static_cast<int>((px - grid_.x0) / grid_.cell), 0, grid_.nx - 1);
+      int j = std::clamp(static_cast<int>((py - grid_.y0) / grid_.cell), 0, grid_.ny - 1);
+      const int step_i = d.x() > 0 ? 1 : -1, step_j = d.y() > 0 ? 1 : -1;
+      const double inf = std::numeric_limits<double>::infinity();
+      const double dt_i = std::abs(d.x()) > 1e-12 ? grid_.cell / std::abs(d.x()) : inf;
+      const double dt_j = std::abs(d.y()) > 1e-12 ? grid_.cell / std::abs(d.y()) : inf;
+      double next_i = std::abs(d.x()) > 1e-12 ? (grid_.x0 + (i + (step_i > 0)) * grid_.cell - o.x()) / d.x() : inf;
+      double next_j = std::abs(d.y()) > 1e-12 ? (grid_.y0 + (j + (step_j > 0)) * grid_.cell - o.y()) / d.y() : inf;
+      double t_cell = t_in;
+      while (true)
+      {
+        if (d.z() > 0.0 && o.z() + t_cell * d.z() > grid_.z_max)
+          break;
+        const size_t c = static_cast<size_t>(j) * grid_.nx + i;
+        for (int k = grid_.start[c]; k < grid_.start[c + 1]; ++k)
+          if (hitQuad(quads_[grid_.items[k]], o, d, best, hs, ht))
+            hit = &quads_[grid_.items[k]];
+        const double t_exit = std::min(next_i, next_j);
+        if (best <= t_exit || t_exit >= t_out)
+          break;
+        t_cell = t_exit;
+        if (next_i < next_j)
+        {
+          i += step_i;
+          next_i += dt_i;
+        }
+        else
+        {
+          j += step_j;
+          next_j += dt_j;
+        }
+        if (i < 0 || j < 0 || i >= grid_.nx || j >= grid_.ny)
+          break;
+      }
+    }
   }
   if (!hit)
     return false;
@@ -412,7 +647,7 @@ SequenceRenderer::SequenceRenderer(const RenderConfig& config)
   , camera_(config.camera())
   , T_base_camera_(config.baseToCamera())
   , trajectory_(config, config.frames / config.fps + 1.0)
-  , scene_(config.scene, config.seed, config.extra_boxes)
+  , scene_(config.scene, config.seed, config.extra_boxes, trajectory_.route())
 {
 }
 
@@ -456,8 +691,7 @@ void SequenceRenderer::render(int k, RenderedFrame& out, bool with_depth) const
           const double pixel_angle = 1.0 / (camera_.fx * n * n);
           float v = 0.0f;
           double range = 0.0;
-          if (scene_.shade(o, R * ray / n, pixel_angle, v, range))
-            acc += v;
+          acc += scene_.shade(o, R * ray / n, pixel_angle, v, range) ? v : scene_.sky();
         }
       }
       rad[c] = static_cast<float>(acc / (ss * ss));

@@ -13,18 +13,18 @@ using namespace hfr_egomotion;
 namespace
 {
 const char* const kUsage = R"(usage: render_sequence --out DIR [options]
-  --scene corridor|room          scene (default corridor)
-  --trajectory pioneer|6dof|rotation|forward   (default pioneer)
+  --scene corridor|room|street   scene (default corridor)
+  --trajectory pioneer|6dof|rotation|forward|car   (default pioneer; the street's: car)
   --frames N                     number of frames (default 480)
   --fps F                        frame rate, Hz (default 120)
-  --width W --height H           image size (default 512x512)
-  --hfov DEG                     horizontal field of view (default 90)
+  --width W --height H           image size (default 512x512; the street's 1024x320)
+  --hfov DEG                     horizontal field of view (default 90; the street's 80)
   --seed S                       trajectory and texture seed (default 1)
   --noise DN                     sensor noise std, 8-bit DN (default 1.0)
   --jitter X                     per-frame brightness gain std (default 0)
   --supersample N                samples per pixel per axis (default 2)
   --mount F,L,U,PITCH_DEG        camera on base_link: forward, left, up (m), pitch down (deg)
-                                 (default 0.15,0,0.4,0)
+                                 (default 0.15,0,0.4,0; the street's 1.0,0,1.6,0)
   --rig-height M                 base height for 6dof/rotation trajectories (default 0.6)
   --no-depth                     do not write ground-truth depth (folder and bag)
   --no-bag-depth                 ground-truth depth in the folder only, not in the bag
@@ -45,10 +45,11 @@ int main(int argc, char** argv)
       std::cout << kUsage;
       return args.help() ? 0 : 2;
     }
-    RenderConfig c;
-    if (!parseScene(args.str("scene", "corridor"), c.scene))
+    SceneType scene;
+    if (!parseScene(args.str("scene", "corridor"), scene))
       throw std::invalid_argument("unknown --scene '" + args.str("scene") + "'");
-    if (!parseTrajectory(args.str("trajectory", "pioneer"), c.trajectory))
+    RenderConfig c = RenderConfig::forScene(scene);
+    if (!parseTrajectory(args.str("trajectory", trajectoryName(c.trajectory)), c.trajectory))
       throw std::invalid_argument("unknown --trajectory '" + args.str("trajectory") + "'");
     c.frames = args.integer("frames", c.frames);
     c.fps = args.num("fps", c.fps);

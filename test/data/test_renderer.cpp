@@ -102,6 +102,108 @@ TEST(Renderer, DepthIsTheCorridorGeometry)
   EXPECT_GT(checked, 200);
 }
 
+TEST(Renderer, StreetDefaultsAreTheCarsCamera)
+{
+  const RenderConfig c = RenderConfig::forScene(SceneType::Street);
+  EXPECT_EQ(c.trajectory, TrajectoryType::Car);
+  EXPECT_EQ(c.width, 1024);
+  EXPECT_EQ(c.height, 320);
+  EXPECT_EQ(c.hfov_deg, 80.0);
+  EXPECT_NEAR(c.baseToCamera().translation().x(), 1.0, 1e-12);
+  EXPECT_NEAR(c.baseToCamera().translation().z(), 1.6, 1e-12);
+  EXPECT_TRUE(c.validate().empty()) << c.validate();
+  RenderConfig wrong = c;
+  wrong.trajectory = TrajectoryType::Pioneer;
+  EXPECT_NE(wrong.validate().find("street scene and the car trajectory"), std::string::npos);
+  wrong = test::smallConfig(TrajectoryType::Car, 1, 2);
+  EXPECT_FALSE(wrong.validate().empty());
+}
+
+TEST(Renderer, CarTrajectoryStaysInItsEnvelope)
+{
+  for (uint64_t seed : { 1, 2, 3, 4 })
+  {
+    RenderConfig c = RenderConfig::forScene(SceneType::Street);
+    c.seed = seed;
+    c.fps = 30.0;
+    c.frames = 1200;  // 40 s
+    const SequenceRenderer r(c);
+    double vmin = 1e9, vmax = 0, wz = 0, tilt = 0, tilt_max = 0, length = 0;
+    for (int k = 1; k < c.frames; ++k)
+    {
+      const Vector6d m = relativeMotion(r.basePose(k - 1), r.basePose(k)) * c.fps;
+      vmin = std::min(vmin, m[0]);
+      vmax = std::max(vmax, m[0]);
+      wz = std::max(wz, std::abs(m[5]));
+      // Left and right turns alternate: the heading stays between 0 and 90°.
+      const Eigen::Vector3d x = r.basePose(k).linear() * Eigen::Vector3d::UnitX();
+      const double heading = std::atan2(x.y(), x.x());
+      EXPECT_GT(heading, -0.05) << seed;
+      EXPECT_LT(heading, 0.5 * M_PI + 0.05) << seed;
+      length += (r.basePose(k).translation() - r.basePose(k - 1).translation()).norm();
+      const Eigen::Vector3d z = r.basePose(k).linear() * Eigen::Vector3d::UnitZ();
+      tilt = std::acos(std::min(1.0, z.z()));
+      tilt_max = std::max(tilt_max, tilt);
+      EXPECT_LT(std::abs(r.basePose(k).translation().z()), 0.02) << seed;
+    }
+    EXPECT_GE(vmin, 5.0) << seed;
+    EXPECT_LE(vmax, 15.0) << seed;
+    EXPECT_LE(wz, 30.0 * M_PI / 180) << seed;
+    EXPECT_GT(wz, 25.0 * M_PI / 180) << seed;  // it turns at a crossing
+    EXPECT_GE(length, 250.0) << seed;
+    EXPECT_LT(tilt_max, 3.0 * M_PI / 180) << seed;
+    EXPECT_GT(tilt_max, 0.3 * M_PI / 180) << seed;
+  }
+}
+
+TEST(Renderer, StreetDepthIsTheGroundNearbyAndNothingInTheSky)
+{
+  RenderConfig c = RenderConfig::forScene(SceneType::Street);
+  c.width = 256;
+  c.height = 80;
+  c.fps = 10.0;
+  c.frames = 300;
+  c.seed = 2;
+  const SequenceRenderer r(c);
+  const PinholeCamera cam = c.camera();
+  int sky = 0, bright_sky = 0, ground = 0, far = 0;
+  double nearest = 1e9;
+  for (int k = 0; k < c.frames; k += 15)
+  {
+    RenderedFrame f;
+    r.render(k, f, true);
+    const Eigen::Isometry3d T_wc = f.T_odom_base * c.baseToCamera();
+    for (int row = 0; row < c.height; ++row)
+    {
+      for (int col = 0; col < c.width; ++col)
+      {
+        const float z = f.depth.at<float>(row, col);
+        const Eigen::Vector3d d = T_wc.linear() * Eigen::Vector3d((col - cam.cx) / cam.fx, (row - cam.cy) / cam.fy, 1.0);
+        if (z == 0.0f)
+        {
+          ++sky;
+          EXPECT_GT(d.z(), 0.0) << "only rays going up see the sky";
+          bright_sky += f.image.at<uint8_t>(row, col) > 190;  // untextured (edges excepted)
+          continue;
+        }
+        nearest = std::min(nearest, static_cast<double>(z));
+        far += z > 30.0f;
+        // A point at the road's height is on the ground plane (z = 0 in odom).
+        const Eigen::Vector3d p = T_wc * (z * Eigen::Vector3d((col - cam.cx) / cam.fx, (row - cam.cy) / cam.fy, 1.0));
+        if (std::abs(p.z()) < 1e-6)
+          ++ground;
+        EXPECT_GT(p.z(), -1e-6);
+      }
+    }
+  }
+  const double pixels = 20.0 * c.width * c.height;
+  EXPECT_GT(sky / pixels, 0.03);
+  EXPECT_GT(bright_sky, 0.9 * sky);
+  EXPECT_GT(ground / pixels, 0.25);
+  EXPECT_GT(far / pixels, 0.01);  // deep views through gaps and down the street
+  EXPECT_GT(nearest, 2.0);        // the car never touches a building or a parked car
+}
+
 TEST(Renderer, ImagesAreTexturedAndNotSaturatedInBothScenes)
 {
   for (SceneType s : { SceneType::Corridor, SceneType::Room })

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,7 +25,8 @@ namespace hfr_egomotion
 enum class SceneType
 {
   Corridor,  ///< 3 m wide, 30 m long, 2.5 m high: floor, walls, ceiling, end walls
-  Room       ///< 6 × 4 m, 2.5 m high, with boxes
+  Room,      ///< 6 × 4 m, 2.5 m high, with boxes
+  Street     ///< streets and crossings lined with buildings and parked cars, under a sky
 };
 
 enum class TrajectoryType
@@ -32,8 +34,14 @@ enum class TrajectoryType
   Pioneer,       ///< ground robot: forward 0.5–1.5 m/s, yaw ≤ ±30°/s, pitch ±2° at 2–5 Hz
   SixDof,        ///< hand-held-like general motion
   PureRotation,  ///< yaw and pitch about base_link's origin, no translation of the base
-  PureForward    ///< straight forward at a varying speed
+  PureForward,   ///< straight forward at a varying speed
+  Car            ///< the street's car: 5–15 m/s, turns at crossings (≤ 30°/s), suspension
 };
+
+namespace street
+{
+class Route;
+}
 
 bool parseScene(const std::string& s, SceneType& out);
 bool parseTrajectory(const std::string& s, TrajectoryType& out);
@@ -70,6 +78,11 @@ struct RenderConfig
   };
   std::vector<Box> extra_boxes;
 
+  /// The defaults of a scene: the street's are a 1024×320 image, 80° of horizontal field of
+  /// view, the camera at 1.0,0,1.6 m, level, and the car's trajectory; the indoor scenes keep
+  /// the struct's defaults.
+  static RenderConfig forScene(SceneType scene);
+
   /// Empty when valid, else what is wrong.
   std::string validate() const;
   PinholeCamera camera() const;
@@ -82,12 +95,16 @@ class Trajectory
 public:
   Trajectory(const RenderConfig& config, double duration_s);
   Eigen::Isometry3d basePose(double t) const;
+  /// The street's route (Car only; else null).
+  const street::Route* route() const { return route_.get(); }
 
 private:
   struct PlanarState
   {
     double x, y, yaw;
+    double pitch = 0.0, roll = 0.0, z = 0.0;  // the car's suspension
   };
+  std::shared_ptr<const street::Route> route_;
   TrajectoryType type_;
   SceneType scene_;
   double rig_height_;
@@ -107,12 +124,16 @@ private:
 class Scene
 {
 public:
-  Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes = {});
+  /// The street needs the car's route (its buildings line the route's streets).
+  Scene(SceneType type, uint64_t seed, const std::vector<RenderConfig::Box>& extra_boxes = {},
+        const street::Route* route = nullptr);
   /// Intensity in [0, 1] of the first surface hit by a ray (unit direction), with the
   /// footprint (m) of one pixel there; returns false if nothing is hit. `range` receives the
   /// distance along the ray.
   bool shade(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double pixel_angle, float& intensity,
              double& range) const;
+  /// Intensity of a ray that hits nothing: the street's untextured sky, 0 indoors.
+  float sky() const { return sky_; }
 
 private:
   struct Quad
@@ -127,7 +148,20 @@ private:
   void addRoomInterior(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, uint64_t& s);
   void addBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, uint64_t& s);
   float texture(const Quad& q, double s, double t, double footprint) const;
+  /// The street's many quads: a uniform grid over x, y; quads without bounds (the ground) apart.
+  void buildGrid();
+  bool hitQuad(const Quad& q, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double& best, double& s1,
+               double& s2) const;
   std::vector<Quad> quads_;
+  float sky_ = 0.0f;
+  struct Grid
+  {
+    bool on = false;
+    double x0 = 0, y0 = 0, cell = 8.0, z_max = 0;
+    int nx = 0, ny = 0;
+    std::vector<int> start, items;  // quads of cell (i, j): items[start[j nx + i] .. start[… + 1])
+    std::vector<int> unbounded;
+  } grid_;
 };
 
 /// One rendered frame with its ground truth.
