@@ -313,7 +313,7 @@ PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eige
   PairScores s;
   s.frames = static_cast<int>(est.size());
   std::vector<double> rot, dir;
-  double rot2 = 0.0, trans2 = 0.0;
+  double rot2 = 0.0, trans2 = 0.0, forward2 = 0.0, true_forward2 = 0.0;
   bool metric = always_metric;
   int answered = 0, metric_answers = 0;
   for (size_t i = 0; i < est.size(); ++i)
@@ -336,6 +336,8 @@ PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eige
       dir.push_back(directionErrorDeg(t, tg));
     }
     trans2 += (t - tg).squaredNorm();
+    forward2 += (t.z() - tg.z()) * (t.z() - tg.z());
+    true_forward2 += tg.z() * tg.z();
   }
   metric = metric || (answered > 0 && metric_answers == answered);
   if (s.frames > 0)
@@ -348,6 +350,8 @@ PairScores scorePairs(const std::vector<PairMotion>& est, const std::vector<Eige
       s.translation_direction_deg_median = medianOf(dir, -1.0);
     if (metric)
       s.translation_rmse_mm = 1e3 * std::sqrt(trans2 / s.frames);
+    if (metric && true_forward2 > 0.0)
+      s.forward_velocity_rmse_rel = std::sqrt(forward2 / true_forward2);
   }
   s.ms_per_frame_median = medianOf(ms, 0.0);
   return s;
@@ -365,6 +369,7 @@ JsonObject toJson(const PairScores& s)
       .set("translation_direction_deg_median",
            s.translation_direction_deg_median < 0 ? NAN : s.translation_direction_deg_median)
       .set("translation_rmse_mm", s.translation_rmse_mm < 0 ? NAN : s.translation_rmse_mm)
+      .set("forward_velocity_rmse_rel", s.forward_velocity_rmse_rel < 0 ? NAN : s.forward_velocity_rmse_rel)
       .set("ms_per_frame_median", s.ms_per_frame_median);
   return j;
 }

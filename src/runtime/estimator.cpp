@@ -838,6 +838,37 @@ std::string formatSchedule(const std::vector<LevelIterations>& s)
   return o;
 }
 
+double largestFlowPx(const MotionBounds& b, const PinholeCamera& cam, double fps)
+{
+  const double dt = 1.0 / fps;
+  const double xe = std::max(cam.cx, cam.width - cam.cx) / cam.fx;
+  const double step = b.max_speed * dt;
+  if (step >= b.min_depth)
+    return std::numeric_limits<double>::infinity();
+  return cam.fx * b.max_yaw_rate * dt * (1.0 + xe * xe) + cam.fx * xe * step / (b.min_depth - step);
+}
+
+std::vector<LevelIterations> motionBoundSchedule(const std::vector<LevelIterations>& base, const MotionBounds& b,
+                                                 const PinholeCamera& cam, double fps)
+{
+  if (base.empty())
+    return base;
+  int coarsest = 0;
+  while (coarsest < 6 && (std::min(cam.width, cam.height) >> (coarsest + 1)) >= 16)
+    ++coarsest;
+  const double flow = largestFlowPx(b, cam, fps);
+  const int wanted = std::isfinite(flow) ? static_cast<int>(std::ceil(std::log2(std::max(flow, 1.0) / kFirstLevelFlowPx)))
+                                         : coarsest;
+  const int first = std::min(wanted, coarsest);
+  if (first <= base.front().level)
+    return base;
+  std::vector<LevelIterations> out;
+  for (int l = first; l > base.front().level; --l)
+    out.push_back(LevelIterations{ l, 3 });
+  out.insert(out.end(), base.begin(), base.end());
+  return out;
+}
+
 const std::vector<ConfigField>& estimatorConfigFields()
 {
   using C = EstimatorConfig;

@@ -181,9 +181,10 @@ std::vector<ParameterSpec> motionBoundParameters()
   const MotionBounds d;
   return {
     real("max_speed", d.max_speed, "m/s", 0.0, inf, true, true,
-         "the robot's largest speed (motion bound for the stages that plan with the largest image motion)"),
-    real("max_yaw_rate", d.max_yaw_rate, "rad/s", 0.0, inf, true, true, "the robot's largest yaw rate (motion bound)"),
-    real("min_depth", d.min_depth, "m", 0.0, inf, true, true, "the nearest scene depth the camera sees (motion bound)"),
+         "motion bound: the largest speed; with min_depth and max_yaw_rate it sets the coarse-to-fine start"),
+    real("max_yaw_rate", d.max_yaw_rate, "rad/s", 0.0, inf, true, true, "motion bound: the largest yaw rate"),
+    real("min_depth", d.min_depth, "m", 0.0, inf, true, true,
+         "motion bound: the nearest depth at the image's side edges at max_speed"),
   };
 }
 

@@ -16,6 +16,7 @@
 
 #include "cli.h"
 #include "hfr_egomotion/evaluation/baselines.h"
+#include "hfr_egomotion/runtime/analytic_basis.h"
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/pipeline.h"
 #include "hfr_egomotion/evaluation/evaluation.h"
@@ -46,7 +47,16 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
                      combined (the mean of the two learners' maps)
   --save-basis FILE  keep the learned basis (and its picture and report next to it)
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
-  --schedule S       override the level schedule, e.g. 2:3,1:3
+  --schedule S       the level schedule, e.g. 2:3,1:3; default: the built-in set for the frame
+                     rate, started as coarse as the motion bounds below need at this image size
+                     and frame rate (motionBoundSchedule, doc/accuracy.md)
+  --max-speed V      motion bound: forward speed, m/s (default 15)
+  --max-yaw-rate W   motion bound: yaw rate, rad/s (default 0.5236: 30 deg/s)
+  --min-depth Z      motion bound: nearest depth at the image's side edges, m (default 4)
+  --translation-model M  constant_depth (default) or ground_plane: the analytic translational
+                     basis's scene; ground_plane puts the ground at the mounting's height below
+                     the camera (metric forward speed) and rays above the horizon at --max-range
+  --max-range M      ground_plane: the depth of rays above the horizon, m (default 10)
   --methods LIST     comma-separated subset of hfr_egomotion,hfr_fixed_basis,orb_essential,
                      klt_basis_ls,zero_motion (default: all five; hfr_fixed_basis is the
                      estimator without its depth feedback), or hfr_true_depth: a reference
@@ -129,7 +139,8 @@ int main(int argc, char** argv)
   try
   {
     const cli::Args args(argc, argv,
-                         { "format", "frames", "fps", "depth", "basis", "config", "schedule", "methods", "json",
+                         { "format", "frames", "fps", "depth", "basis", "config", "schedule", "max-speed", "max-yaw-rate", "min-depth",
+                           "translation-model", "max-range", "methods", "json",
                            "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis", "dof",
                            "calibrate-frames" },
                          {});
@@ -220,9 +231,16 @@ int main(int argc, char** argv)
       const double depth = args.num("depth", 2.0);
       if (!(depth > 0.0))
         throw std::invalid_argument("--depth must be > 0");
-      basis = BasisFlowField::analytic(info.camera, info.T_base_camera, parseDofs(args.str("dof", "6dof")), cols, rows,
-                                       constantInverseDepth(depth),
-                                       "analytic flows, constant depth " + args.str("depth", "2.0") + " m");
+      AnalyticBasisConfig ac;
+      ac.dofs = args.str("dof", "6dof");
+      ac.translation_model = args.str("translation-model", ac.translation_model);
+      if (ac.translation_model != "constant_depth" && ac.translation_model != "ground_plane")
+        throw std::invalid_argument("--translation-model must be constant_depth or ground_plane");
+      ac.assumed_depth = depth;
+      ac.max_range = args.num("max-range", ac.max_range);
+      ac.grid_cols = cols;
+      ac.grid_rows = rows;
+      basis = makeAnalyticBasis(info.camera, info.T_base_camera, ac, "evaluate");
       const double rel = args.num("depth-spread", 2.0);
       if (rel > 0.0)
         basis.translation_rel_var.assign(static_cast<size_t>(cols) * rows, static_cast<float>(rel * rel));
@@ -231,6 +249,16 @@ int main(int argc, char** argv)
     EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps, learned);
     if (args.has("schedule"))
       config.schedule = parseSchedule(args.str("schedule"));
+    else if (!args.has("config"))
+    {
+      MotionBounds bounds;
+      bounds.max_speed = args.num("max-speed", bounds.max_speed);
+      bounds.max_yaw_rate = args.num("max-yaw-rate", bounds.max_yaw_rate);
+      bounds.min_depth = args.num("min-depth", bounds.min_depth);
+      if (!(bounds.max_speed > 0.0) || !(bounds.max_yaw_rate > 0.0) || !(bounds.min_depth > 0.0))
+        throw std::invalid_argument("--max-speed, --max-yaw-rate and --min-depth must be > 0");
+      config.schedule = motionBoundSchedule(config.schedule, bounds, info.camera, fps);
+    }
 
     const Frames frames = readFrames(seq, a, b, dir);
     const std::vector<Pair>& pairs = frames.pairs;

@@ -222,3 +222,52 @@ TEST(Estimator, BadParametersAreRefusedWithAReason)
   std::ofstream(q) << "%YAML:1.0\ndepth_filter_pixel_step: 0\n";
   EXPECT_THROW(loadEstimatorConfig(q), std::invalid_argument);
 }
+
+TEST(Estimator, TheCoarseToFineStartFollowsTheMotionBounds)
+{
+  const MotionBounds bounds;  // 15 m/s at 4 m, 30 deg/s
+  // The documented formula: rotation fx ω Δt (1 + x_e²), translation fx x_e v Δt / (Z − v Δt).
+  const PinholeCamera indoor = PinholeCamera::fromFov(512, 512, 90.0);
+  const double step = 15.0 / 120.0, xe = (512.0 - indoor.cx) / indoor.fx;  // cx: 255.5
+  EXPECT_NEAR(largestFlowPx(bounds, indoor, 120.0),
+              256.0 * (M_PI / 6 / 120.0) * (1.0 + xe * xe) + 256.0 * xe * step / (4.0 - step), 1e-9);
+  // The exact image motion of a point at the side edge, 4 m deep, approached by v Δt.
+  EXPECT_NEAR(256.0 * (4.0 / (4.0 - step) - 1.0), 256.0 * step / (4.0 - step), 1e-9);
+
+  // The built-in sets' starts stay: the demo's 120 Hz camera, 7-Scenes' at 30 Hz.
+  const auto at120 = EstimatorConfig::forFrameRate(120.0).schedule, at30 = EstimatorConfig::forFrameRate(30.0).schedule;
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at120, bounds, indoor, 120.0)), "1:2");
+  PinholeCamera kinect;
+  kinect.width = 640;
+  kinect.height = 480;
+  kinect.fx = kinect.fy = 585.0;
+  kinect.cx = 320.0;
+  kinect.cy = 240.0;
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, kinect, 30.0)), "2:3,1:3");
+  // The street's car camera: 91 px at 30 Hz starts at level 3; 361 px at 10 Hz would need level
+  // 5, and the 320-pixel height allows 4 (20 pixels).
+  const PinholeCamera car = PinholeCamera::fromFov(1024, 320, 80.0);
+  EXPECT_NEAR(largestFlowPx(bounds, car, 30.0), 91.0, 1.0);
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 30.0)), "3:3,2:3,1:3");
+  EXPECT_NEAR(largestFlowPx(bounds, car, 10.0), 361.0, 1.0);
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 10.0)), "4:3,3:3,2:3,1:3");
+  // Approaching the nearest depth within one frame: unbounded, the coarsest level allowed.
+  MotionBounds reckless = bounds;
+  reckless.min_depth = 1.0;
+  EXPECT_TRUE(std::isinf(largestFlowPx(reckless, car, 10.0)));
+  EXPECT_EQ(motionBoundSchedule(at30, reckless, car, 10.0).front().level, 4);
+  // Faster never starts finer; at rest the given schedule is kept.
+  int last = 0;
+  for (double v : { 0.0, 1.0, 3.0, 10.0, 20.0, 30.0 })
+  {
+    MotionBounds b = bounds;
+    b.max_speed = v;
+    const int first = motionBoundSchedule(at120, b, indoor, 120.0).front().level;
+    EXPECT_GE(first, last) << v;
+    last = first;
+  }
+  MotionBounds still;
+  still.max_speed = 0.0;
+  still.max_yaw_rate = 0.0;
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at120, still, car, 10.0)), "1:2");
+}

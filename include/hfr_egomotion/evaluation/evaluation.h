@@ -75,6 +75,9 @@ struct PairScores
   double rotation_fail_fraction = 0.0;   ///< share of pairs above 1°
   double translation_direction_deg_median = -1.0;  ///< −1: no pair qualifies
   double translation_rmse_mm = -1.0;     ///< −1: the method has no metric translation
+  /// RMS error of the forward translation (the optical axis) over its true RMS: the metric
+  /// speed's relative error; −1 as translation_rmse_mm.
+  double forward_velocity_rmse_rel = -1.0;
   double ms_per_frame_median = 0.0;
 };
 

@@ -9,6 +9,7 @@
 /// at x + W(x) y and the increment solved for, coarse level first.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "hfr_egomotion/runtime/basis_flow.h"
+#include "hfr_egomotion/runtime/camera.h"
 #include "hfr_egomotion/runtime/gradients.h"
 
 namespace hfr_egomotion
@@ -248,6 +250,37 @@ std::vector<LevelIterations> parseSchedule(const std::string& s);
 void buildSchedulePyramid(const EstimatorConfig& c, const cv::Mat& frame, FramePyramid& p);
 /// Formats a schedule as parseSchedule reads it.
 std::string formatSchedule(const std::vector<LevelIterations>& s);
+
+/// What the scene and the robot bound (parameters of the table, motionBoundParameters, read
+/// and checked by the egomotion nodelet): the coarse-to-fine start follows from them
+/// (motionBoundSchedule). Only the speed over the nearest depth (the inverse time to contact)
+/// and the yaw rate enter: the defaults, 15 m/s at 4 m (3.75 /s) and 30°/s, bound a car in a
+/// street and a ground robot indoors alike (1.5 m/s with walls 1.5 m away: 1 /s).
+struct MotionBounds
+{
+  double max_speed = 15.0;                  ///< m/s, along the optical axis
+  double max_yaw_rate = 30.0 * M_PI / 180;  ///< rad/s, about the image's vertical axis
+  double min_depth = 4.0;                   ///< m, the nearest depth at the image's side edges
+};
+
+/// The largest flow (full-resolution pixels per frame) the bounds produce at the image's side
+/// edge, x_e = max(cx, width − cx)/fx from the principal point, with Δt = 1/fps:
+///   rotation      fx · ω Δt · (1 + x_e²)
+///   translation   fx · x_e · v Δt / (Z − v Δt)   (a point at depth Z approached by v Δt)
+/// Infinite when v Δt ≥ Z.
+double largestFlowPx(const MotionBounds& bounds, const PinholeCamera& camera, double fps);
+
+/// The flow (pixels of its level) the first level of a schedule starts from: the built-in sets'
+/// starts fit it (120 Hz indoors: 10.5 px at full resolution, level 1; 7-Scenes at 30 Hz, 640
+/// pixels wide: 59 px, level 2).
+constexpr double kFirstLevelFlowPx = 16.0;
+
+/// The schedule for a camera: `base`, preceded by three iterations at each coarser level up to
+/// the first level L = ceil(log2(largestFlowPx / kFirstLevelFlowPx)), at most the coarsest level
+/// whose smaller side keeps 16 pixels (and 6). `base` is kept as it is when it starts at L or
+/// coarser already.
+std::vector<LevelIterations> motionBoundSchedule(const std::vector<LevelIterations>& base, const MotionBounds& bounds,
+                                                 const PinholeCamera& camera, double fps);
 /// Reads an estimator parameter file (YAML, keys as in config/*.yaml); unknown keys and
 /// invalid values throw std::invalid_argument naming them.
 EstimatorConfig loadEstimatorConfig(const std::string& path);

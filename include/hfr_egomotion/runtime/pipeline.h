@@ -40,17 +40,6 @@ struct PipelineConfig
   std::string validate() const;
 };
 
-/// What the scene and the robot bound (parameters of the table, motionBoundParameters): the
-/// largest image motion a stage must expect follows from them. Read and checked by the
-/// egomotion nodelet; the stages that plan with them (a coarse-to-fine start that follows the
-/// motion) are yet to come.
-struct MotionBounds
-{
-  double max_speed = 2.0;     ///< m/s
-  double max_yaw_rate = 2.0;  ///< rad/s
-  double min_depth = 0.5;     ///< m
-};
-
 /// What became of a frame.
 enum class FrameOutcome
 {
