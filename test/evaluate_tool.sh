@@ -26,7 +26,7 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 keys = ["frames", "rotation_error_deg_median", "rotation_error_deg_mean", "rotation_error_deg_rmse",
         "rotation_fail_fraction", "translation_direction_deg_median", "translation_rmse_mm",
-        "ms_per_frame_median"]
+        "forward_velocity_rmse_rel", "ms_per_frame_median"]
 assert set(j["methods"]) == {"hfr_egomotion", "hfr_fixed_basis", "orb_essential", "klt_basis_ls", "zero_motion"}, \
     j["methods"].keys()
 for name, m in j["methods"].items():
@@ -71,6 +71,34 @@ print("hfr_true_depth: rotation median %.3f deg, translation rmse %.2f mm (const
 # time its map takes to form (test_depth_filter.cpp measures it on a longer sequence).
 print("depth feedback: rotation median %.3f deg, translation rmse %.2f mm"
       % (h["rotation_error_deg_median"], h["translation_rmse_mm"]))
+PY
+  # The street at 10 Hz: the coarse-to-fine start follows the motion bounds at this image size
+  # and frame rate (512x160, 80 deg: 181 px at the side edge want level 4; 3 is the coarsest
+  # whose 160-pixel side keeps 16 px); a given schedule is kept as it is. Forward speed's
+  # relative RMSE: 1 for zero motion by definition, none for orb_essential (no scale).
+  "$bin/render_sequence" --out "$tmp/street" --scene street --fps 10 --frames 12 --width 512 --height 160 \
+    --no-depth --seed 3 > /dev/null
+  "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/street.json" \
+    --methods hfr_fixed_basis,orb_essential,zero_motion
+  "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/street_gp.json" --schedule 2:3,1:3 \
+    --translation-model ground_plane --methods hfr_fixed_basis
+  if "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/bad.json" --min-depth 0 \
+      2> "$tmp/bad.txt"; then
+    echo "a zero --min-depth was accepted"; exit 1
+  fi
+  grep -q "min-depth" "$tmp/bad.txt"
+  /usr/bin/python3 - "$tmp/street.json" "$tmp/street_gp.json" <<'PY'
+import json, sys
+j, g = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+assert j["schedule"] == "3:3,2:3,1:3", j["schedule"]
+assert g["schedule"] == "2:3,1:3" and "ground_plane" in g["basis_provenance"], (g["schedule"], g["basis_provenance"])
+m = j["methods"]
+assert abs(m["zero_motion"]["forward_velocity_rmse_rel"] - 1.0) < 1e-9, m["zero_motion"]
+assert m["orb_essential"]["forward_velocity_rmse_rel"] is None, m["orb_essential"]
+f = g["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"]
+assert f is not None and f >= 0, f
+print("street at 10 Hz: schedule %s; forward speed relative RMSE %.3f (ground plane), %.3f (constant depth)"
+      % (j["schedule"], f, m["hfr_fixed_basis"]["forward_velocity_rmse_rel"]))
 PY
   # Learning the translational bases on other frames of the same drive first (a corridor: the
   # structure a learned basis captures stays the same along the drive).
