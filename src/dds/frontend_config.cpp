@@ -80,6 +80,7 @@ FrontendConfig loadFrontendConfig(const std::string& path)
           *(key == "assumed_depth"          ? &c.analytic.assumed_depth
             : key == "max_range"            ? &c.analytic.max_range
             : key == "depth_spread"         ? &c.analytic.depth_spread
+            : key == "ground_spread"        ? &c.analytic.ground_spread
             : key == "expected_rate"        ? &c.pipeline.expected_rate
             : key == "merge_factor"         ? &c.pipeline.merge_factor
             : key == "restart_factor"       ? &c.pipeline.restart_factor

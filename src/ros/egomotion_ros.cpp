@@ -41,6 +41,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "assumed_depth", analytic_.assumed_depth);
   readChecked(pnh_, T, "max_range", analytic_.max_range);
   readChecked(pnh_, T, "depth_spread", analytic_.depth_spread);
+  readChecked(pnh_, T, "ground_spread", analytic_.ground_spread);
   readChecked(pnh_, T, "grid_cols", analytic_.grid_cols);
   readChecked(pnh_, T, "grid_rows", analytic_.grid_rows);
   readChecked(pnh_, T, "base_frame", base_frame_);

@@ -18,6 +18,8 @@ std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& d)
                     "ground_plane: how far rays above the horizon see"),
     numberParameter("depth_spread", T::Real, d.depth_spread, "", 0, kInf, false, true,
                     "relative std of the analytic scene's inverse depth (a basis uncertainty)"),
+    numberParameter("ground_spread", T::Real, d.ground_spread, "", 0, kInf, false, true,
+                    "ground_plane: depth_spread of the nodes that see the ground within max_range"),
     numberParameter("grid_cols", T::Integer, d.grid_cols, "nodes", 2, 1024, false, false,
                     "columns of the analytic basis grid"),
     numberParameter("grid_rows", T::Integer, d.grid_rows, "nodes", 2, 1024, false, false,
@@ -42,8 +44,16 @@ BasisFlowField makeAnalyticBasis(const PinholeCamera& cam, const Eigen::Isometry
   BasisFlowField basis = BasisFlowField::analytic(cam, T_bc, parseDofs(c.dofs), c.grid_cols, c.grid_rows, rho,
                                                   "analytic, " + c.translation_model + " (" + source + ")");
   if (c.depth_spread > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
+  {
     basis.translation_rel_var.assign(static_cast<size_t>(c.grid_cols) * c.grid_rows,
                                      static_cast<float>(c.depth_spread * c.depth_spread));
+    if (c.translation_model == "ground_plane")  // but the ground's is, near the robot
+      for (int j = 0; j < c.grid_rows; ++j)
+        for (int i = 0; i < c.grid_cols; ++i)
+          if (rho(basis.nodeX(i), basis.nodeY(j)) > 1.0 / c.max_range)
+            basis.translation_rel_var[static_cast<size_t>(j) * c.grid_cols + i] =
+                static_cast<float>(c.ground_spread * c.ground_spread);
+  }
   return basis;
 }
 }  // namespace hfr_egomotion

@@ -57,6 +57,8 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
                      basis's scene; ground_plane puts the ground at the mounting's height below
                      the camera (metric forward speed) and rays above the horizon at --max-range
   --max-range M      ground_plane: the depth of rays above the horizon, m (default 10)
+  --ground-spread S  ground_plane: --depth-spread of the nodes that see the ground within
+                     --max-range (default 0.1: the plane is known from the mounting)
   --methods LIST     comma-separated subset of hfr_egomotion,hfr_fixed_basis,orb_essential,
                      klt_basis_ls,zero_motion (default: all five; hfr_fixed_basis is the
                      estimator without its depth feedback), or hfr_true_depth: a reference
@@ -141,7 +143,7 @@ int main(int argc, char** argv)
     const cli::Args args(argc, argv,
                          { "format", "frames", "fps", "depth", "basis", "config", "schedule", "max-speed", "max-yaw-rate", "min-depth",
                            "translation-model", "max-range", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread", "train-frames", "learner", "save-basis", "dof",
+                           "pairs-csv", "grid", "depth-spread", "ground-spread", "train-frames", "learner", "save-basis", "dof",
                            "calibrate-frames" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
@@ -240,10 +242,11 @@ int main(int argc, char** argv)
       ac.max_range = args.num("max-range", ac.max_range);
       ac.grid_cols = cols;
       ac.grid_rows = rows;
+      ac.depth_spread = args.num("depth-spread", 2.0);
+      ac.ground_spread = args.num("ground-spread", ac.ground_spread);
+      if (!(ac.depth_spread >= 0.0) || !(ac.ground_spread >= 0.0))
+        throw std::invalid_argument("--depth-spread and --ground-spread must be >= 0");
       basis = makeAnalyticBasis(info.camera, info.T_base_camera, ac, "evaluate");
-      const double rel = args.num("depth-spread", 2.0);
-      if (rel > 0.0)
-        basis.translation_rel_var.assign(static_cast<size_t>(cols) * rows, static_cast<float>(rel * rel));
     }
     const double fps = info.fps > 0.0 ? info.fps : args.num("fps", 30.0);
     EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps, learned);

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include "hfr_egomotion/runtime/analytic_basis.h"
 #include "hfr_egomotion/runtime/basis_flow.h"
 #include "hfr_egomotion/runtime/geometry.h"
 
@@ -104,6 +105,38 @@ TEST(BasisFlow, GroundPlaneInverseDepthIsTheFloorUnderTheRobot)
   }
   // Above the horizon: the far range.
   EXPECT_NEAR(rho(160.0, 0.0), 1.0 / 20.0, 1e-12);
+}
+
+TEST(BasisFlow, TheGroundPlaneBasisIsSureOfTheGroundOnly)
+{
+  const PinholeCamera cam = testCamera();
+  const Eigen::Isometry3d T_bc = cameraMount(0.2, 0.0, 0.4, 0.2);
+  AnalyticBasisConfig c;
+  c.translation_model = "ground_plane";
+  c.max_range = 20.0;
+  c.depth_spread = 2.0;
+  c.ground_spread = 0.1;
+  c.grid_cols = 9;
+  c.grid_rows = 7;
+  const BasisFlowField b = makeAnalyticBasis(cam, T_bc, c, "test");
+  ASSERT_EQ(b.translation_rel_var.size(), 63u);
+  const auto rho = groundPlaneInverseDepth(cam, T_bc, c.max_range);
+  int ground = 0, rest = 0;
+  for (int j = 0; j < c.grid_rows; ++j)
+    for (int i = 0; i < c.grid_cols; ++i)
+    {
+      const bool on_ground = rho(b.nodeX(i), b.nodeY(j)) > 1.0 / c.max_range;
+      EXPECT_FLOAT_EQ(b.translation_rel_var[static_cast<size_t>(j) * c.grid_cols + i], on_ground ? 0.01f : 4.0f);
+      (on_ground ? ground : rest) += 1;
+    }
+  EXPECT_GT(ground, 9);  // the camera pitches down: most rows see the floor
+  EXPECT_GT(rest, 0);
+  // The constant-depth scene has no ground: one spread everywhere; without a spread, none.
+  c.translation_model = "constant_depth";
+  for (float v : makeAnalyticBasis(cam, T_bc, c, "test").translation_rel_var)
+    EXPECT_FLOAT_EQ(v, 4.0f);
+  c.depth_spread = 0.0;
+  EXPECT_TRUE(makeAnalyticBasis(cam, T_bc, c, "test").translation_rel_var.empty());
 }
 
 TEST(BasisFlow, SampleIsExactAtNodesAndBilinearBetween)

@@ -22,10 +22,14 @@ struct AnalyticBasisConfig
   double assumed_depth = 2.0;                      ///< m: the constant_depth scene
   double max_range = 10.0;                         ///< m: ground_plane, how far rays above the horizon see
   double depth_spread = 0.0;                       ///< relative std of the scene's inverse depth (0: none)
+  /// ground_plane: the relative std of the nodes that see the ground within max_range, in place
+  /// of depth_spread (the plane is known from the mounting; the rest of the scene is not).
+  double ground_spread = 0.1;
   int grid_cols = 33, grid_rows = 33;
 };
 
-/// dofs, translation_model, assumed_depth, max_range, depth_spread, grid_cols, grid_rows.
+/// dofs, translation_model, assumed_depth, max_range, depth_spread, ground_spread, grid_cols,
+/// grid_rows.
 std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& defaults = AnalyticBasisConfig());
 
 /// camera_mount, [forward, left, up, pitch_down] (m, m, m, deg) of the camera on base_link;
