@@ -60,6 +60,9 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   const double median = positive[positive.size() / 2];
   for (double& r : rho_start_)
     r = (r > 0.0 && std::isfinite(r)) ? std::min(std::max(r, median / 20.0), median * 20.0) : median;
+  if (start_.translation_rel_var.size() == rho_start_.size())
+    for (float v : start_.translation_rel_var)
+      scale_weight_.push_back(1.0 / (std::max(0.0, static_cast<double>(v)) + 0.01));
   reset();
 }
 
@@ -293,10 +296,18 @@ void NodeDepthFilter::move(const MotionEstimate& e)
 
 void NodeDepthFilter::holdMean()
 {
-  double sum = 0.0;
-  for (double f : f_)
-    sum += f;
-  const double g = static_cast<double>(f_.size()) / sum;
+  // The map keeps the start's scale where the start is sure of it: the mean factor weighted by
+  // the start's certainty per node (1 / (relative variance + 0.01)). A start of one certainty
+  // everywhere (a constant depth) weighs all nodes alike; a ground-plane start is held by the
+  // ground, whose depth the mounting gives.
+  double sum = 0.0, wsum = 0.0;
+  for (size_t n = 0; n < f_.size(); ++n)
+  {
+    const double w = scale_weight_.empty() ? 1.0 : scale_weight_[n];
+    sum += w * f_[n];
+    wsum += w;
+  }
+  const double g = wsum / sum;
   if (!(g > 0.0) || !std::isfinite(g))
   {
     reset();
