@@ -34,6 +34,9 @@ for name, m in j["methods"].items():
     assert not missing, (name, missing)
     assert m["frames"] == 22, (name, m["frames"])  # 24 frames, one repeat: 22 pairs
 assert j["duplicate_frames"] == 1, j["duplicate_frames"]
+# A 6-DOF rig in the air: the constant-depth basis and the 30 Hz set's prior.
+assert "constant_depth" in j["basis_provenance"] and j["prior_sigma_translation"] == 0.001, \
+    (j["basis_provenance"], j["prior_sigma_translation"])
 h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
 assert h["rotation_error_deg_median"] < 0.5 * z["rotation_error_deg_median"], (h, z)
 assert h["translation_rmse_mm"] is not None and z["translation_direction_deg_median"] is None
@@ -91,6 +94,10 @@ PY
 import json, sys
 j, g = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert j["schedule"] == "3:3,2:3,1:3", j["schedule"]
+# The car's base_link is on the road (base_on_ground): the ground-plane basis by default, and a
+# translation prior of the motion's scale (15 m/s / 10 Hz / 3).
+assert "ground_plane" in j["basis_provenance"], j["basis_provenance"]
+assert abs(j["prior_sigma_translation"] - 0.5) < 1e-12, j["prior_sigma_translation"]
 assert g["schedule"] == "2:3,1:3" and "ground_plane" in g["basis_provenance"], (g["schedule"], g["basis_provenance"])
 m = j["methods"]
 assert abs(m["zero_motion"]["forward_velocity_rmse_rel"] - 1.0) < 1e-9, m["zero_motion"]

@@ -120,6 +120,7 @@ void SequenceWriter::finish()
     fs << "seed" << std::to_string(info_.seed);
     fs << "noise_sigma_dn" << info_.noise_sigma_dn << "brightness_jitter" << info_.brightness_jitter;
     fs << "has_depth" << static_cast<int>(info_.has_depth);
+    fs << "base_on_ground" << static_cast<int>(info_.base_on_ground);
     fs << "depth_units" << "uint16 millimetres along the optical axis, 0 = none";
     fs << "frames_columns" << kCsvHeader;
   }
@@ -183,6 +184,7 @@ SequenceReader::SequenceReader(const std::string& dir) : dir_(dir)
     info_.noise_sigma_dn = static_cast<double>(fs["noise_sigma_dn"]);
     info_.brightness_jitter = static_cast<double>(fs["brightness_jitter"]);
     info_.has_depth = static_cast<int>(fs["has_depth"]) != 0;
+    info_.base_on_ground = static_cast<int>(fs["base_on_ground"]) != 0;  // absent: unknown
   }
   catch (const cv::Exception& e)
   {

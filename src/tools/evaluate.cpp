@@ -53,9 +53,12 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --max-speed V      motion bound: forward speed, m/s (default 15)
   --max-yaw-rate W   motion bound: yaw rate, rad/s (default 0.5236: 30 deg/s)
   --min-depth Z      motion bound: nearest depth at the image's side edges, m (default 4)
-  --translation-model M  constant_depth (default) or ground_plane: the analytic translational
-                     basis's scene; ground_plane puts the ground at the mounting's height below
-                     the camera (metric forward speed) and rays above the horizon at --max-range
+  --translation-model M  constant_depth or ground_plane: the analytic translational basis's
+                     scene; ground_plane puts the ground at the mounting's height below the
+                     camera (metric forward speed), rays above the horizon at --max-range, and
+                     a translation prior of max-speed / fps / 3 per frame (a metric basis).
+                     Default: ground_plane when the sequence says its base_link stands on the
+                     ground (base_on_ground) with the camera above it, else constant_depth
   --max-range M      ground_plane: the depth of rays above the horizon, m (default 10)
   --ground-spread S  ground_plane: --depth-spread of the nodes that see the ground within
                      --max-range (default 0.1: the plane is known from the mounting)
@@ -235,7 +238,8 @@ int main(int argc, char** argv)
         throw std::invalid_argument("--depth must be > 0");
       AnalyticBasisConfig ac;
       ac.dofs = args.str("dof", "6dof");
-      ac.translation_model = args.str("translation-model", ac.translation_model);
+      const bool on_ground = info.base_on_ground && info.T_base_camera.translation().z() > 0.05;
+      ac.translation_model = args.str("translation-model", on_ground ? "ground_plane" : "constant_depth");
       if (ac.translation_model != "constant_depth" && ac.translation_model != "ground_plane")
         throw std::invalid_argument("--translation-model must be constant_depth or ground_plane");
       ac.assumed_depth = depth;
@@ -261,6 +265,11 @@ int main(int argc, char** argv)
       if (!(bounds.max_speed > 0.0) || !(bounds.max_yaw_rate > 0.0) || !(bounds.min_depth > 0.0))
         throw std::invalid_argument("--max-speed, --max-yaw-rate and --min-depth must be > 0");
       config.schedule = motionBoundSchedule(config.schedule, bounds, info.camera, fps);
+      // A metric basis (the ground's scale): the translation prior is the motion's own scale, a
+      // third of the largest step, not the built-in sets' (a hand-held camera's, or the guard
+      // of a constant-depth basis).
+      if (basis.provenance.find("ground_plane") != std::string::npos)
+        config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 3.0);
     }
 
     const Frames frames = readFrames(seq, a, b, dir);
@@ -482,6 +491,7 @@ int main(int argc, char** argv)
         .set("train_frames", args.str("train-frames", ""))
         .set("covariance_model", calibration ? calibrated_on : basis.covariance_model.source)
         .set("schedule", formatSchedule(config.schedule))
+        .set("prior_sigma_translation", config.prior_sigma_translation)
         .set("loss", robustLossName(config.loss))
         .set("loss_scale", config.loss_scale)
         .set("gain_compensation", config.gain_compensation ? 1 : 0)

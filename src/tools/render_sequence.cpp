@@ -84,6 +84,10 @@ int main(int argc, char** argv)
     info.noise_sigma_dn = c.noise_sigma_dn;
     info.brightness_jitter = c.brightness_jitter;
     info.has_depth = with_depth;
+    // The ground robot's and the car's base_link is on the floor or the road; the 6-DOF and
+    // rotation rigs' is in the air.
+    info.base_on_ground = c.trajectory == TrajectoryType::Pioneer || c.trajectory == TrajectoryType::PureForward ||
+                          c.trajectory == TrajectoryType::Car;
     const std::string out = args.str("out");
     SequenceWriter writer(out, info);
     std::unique_ptr<BagWriter> bag;

@@ -1,5 +1,6 @@
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -26,6 +27,7 @@ TEST(SequenceIo, FolderRoundTrips)
   info.trajectory = "6dof";
   info.seed = 9;
   info.has_depth = true;
+  info.base_on_ground = true;
   {
     SequenceWriter w(dir, info);
     for (const auto& f : frames)
@@ -38,6 +40,20 @@ TEST(SequenceIo, FolderRoundTrips)
   EXPECT_DOUBLE_EQ(r.info().camera.fx, c.camera().fx);
   EXPECT_LT((r.info().T_base_camera.matrix() - c.baseToCamera().matrix()).norm(), 1e-12);
   EXPECT_EQ(r.info().seed, 9u);
+  EXPECT_TRUE(r.info().base_on_ground);
+  {
+    // A folder written before the key existed: unknown, so no ground plane is assumed.
+    std::string text;
+    {
+      std::ifstream in(dir + "/sequence.json");
+      text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    const size_t at = text.find("\"base_on_ground\"");
+    ASSERT_NE(at, std::string::npos);
+    text.erase(at, text.find('\n', at) - at + 1);
+    std::ofstream(dir + "/sequence.json") << text;
+    EXPECT_FALSE(SequenceReader(dir).info().base_on_ground);
+  }
   for (int k = 0; k < 3; ++k)
   {
     const auto& f = r.info().frames[static_cast<size_t>(k)];

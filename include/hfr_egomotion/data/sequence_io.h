@@ -53,6 +53,9 @@ struct SequenceInfo
   double noise_sigma_dn = 0.0;
   double brightness_jitter = 0.0;
   bool has_depth = false;
+  /// base_link stands on the ground (odom's z = 0 plane): the mount's height is the camera's
+  /// height above the ground (a ground-plane basis applies). False when unknown.
+  bool base_on_ground = false;
   std::vector<SequenceFrame> frames;
 };
 
