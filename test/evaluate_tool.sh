@@ -95,9 +95,9 @@ import json, sys
 j, g = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
 assert j["schedule"] == "3:3,2:3,1:3", j["schedule"]
 # The car's base_link is on the road (base_on_ground): the ground-plane basis by default, and a
-# translation prior of the motion's scale (15 m/s / 10 Hz / 3).
+# translation prior of the motion's scale (15 m/s / 10 Hz / 5).
 assert "ground_plane" in j["basis_provenance"], j["basis_provenance"]
-assert abs(j["prior_sigma_translation"] - 0.5) < 1e-12, j["prior_sigma_translation"]
+assert abs(j["prior_sigma_translation"] - 0.3) < 1e-12, j["prior_sigma_translation"]
 assert g["schedule"] == "2:3,1:3" and "ground_plane" in g["basis_provenance"], (g["schedule"], g["basis_provenance"])
 m = j["methods"]
 assert abs(m["zero_motion"]["forward_velocity_rmse_rel"] - 1.0) < 1e-9, m["zero_motion"]

@@ -56,7 +56,7 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --translation-model M  constant_depth or ground_plane: the analytic translational basis's
                      scene; ground_plane puts the ground at the mounting's height below the
                      camera (metric forward speed), rays above the horizon at --max-range, and
-                     a translation prior of max-speed / fps / 3 per frame (a metric basis).
+                     a translation prior of max-speed / fps / 5 per frame (a metric basis).
                      Default: ground_plane when the sequence says its base_link stands on the
                      ground (base_on_ground) with the camera above it, else constant_depth
   --max-range M      ground_plane: the depth of rays above the horizon, m (default 10)
@@ -266,10 +266,11 @@ int main(int argc, char** argv)
         throw std::invalid_argument("--max-speed, --max-yaw-rate and --min-depth must be > 0");
       config.schedule = motionBoundSchedule(config.schedule, bounds, info.camera, fps);
       // A metric basis (the ground's scale): the translation prior is the motion's own scale, a
-      // third of the largest step, not the built-in sets' (a hand-held camera's, or the guard
-      // of a constant-depth basis).
+      // fifth of the largest step (on the street's tuning seed at 30 Hz a fifth gave 0.2 % of
+      // pairs above 1 deg, a third 4.7 %), not the built-in sets' (a hand-held camera's, or the
+      // guard of a constant-depth basis).
       if (basis.provenance.find("ground_plane") != std::string::npos)
-        config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 3.0);
+        config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 5.0);
     }
 
     const Frames frames = readFrames(seq, a, b, dir);
