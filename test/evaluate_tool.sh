@@ -85,27 +85,34 @@ PY
     --methods hfr_fixed_basis,orb_essential,zero_motion
   "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/street_gp.json" --schedule 2:3,1:3 \
     --translation-model ground_plane --methods hfr_fixed_basis
+  "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/street_cd.json" \
+    --translation-model constant_depth --methods hfr_fixed_basis
   if "$root/scripts/evaluate" "$tmp/street" --format render --json "$tmp/bad.json" --min-depth 0 \
       2> "$tmp/bad.txt"; then
     echo "a zero --min-depth was accepted"; exit 1
   fi
   grep -q "min-depth" "$tmp/bad.txt"
-  /usr/bin/python3 - "$tmp/street.json" "$tmp/street_gp.json" <<'PY'
+  /usr/bin/python3 - "$tmp/street.json" "$tmp/street_gp.json" "$tmp/street_cd.json" <<'PY'
 import json, sys
-j, g = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+j, g, c = (json.load(open(a)) for a in sys.argv[1:4])
+assert "constant_depth" in c["basis_provenance"] and c["prior_sigma_translation"] == 0.001, \
+    (c["basis_provenance"], c["prior_sigma_translation"])  # asked for: the 30 Hz set's prior
 assert j["schedule"] == "3:3,2:3,1:3", j["schedule"]
 # The car's base_link is on the road (base_on_ground): the ground-plane basis by default, and a
 # translation prior of the motion's scale (15 m/s / 10 Hz / 5).
 assert "ground_plane" in j["basis_provenance"], j["basis_provenance"]
 assert abs(j["prior_sigma_translation"] - 0.3) < 1e-12, j["prior_sigma_translation"]
 assert g["schedule"] == "2:3,1:3" and "ground_plane" in g["basis_provenance"], (g["schedule"], g["basis_provenance"])
+assert abs(g["prior_sigma_translation"] - 0.3) < 1e-12, g["prior_sigma_translation"]  # with a given schedule too
 m = j["methods"]
 assert abs(m["zero_motion"]["forward_velocity_rmse_rel"] - 1.0) < 1e-9, m["zero_motion"]
 assert m["orb_essential"]["forward_velocity_rmse_rel"] is None, m["orb_essential"]
-f = g["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"]
+f = m["hfr_fixed_basis"]["forward_velocity_rmse_rel"]
 assert f is not None and f >= 0, f
-print("street at 10 Hz: schedule %s; forward speed relative RMSE %.3f (ground plane), %.3f (constant depth)"
-      % (j["schedule"], f, m["hfr_fixed_basis"]["forward_velocity_rmse_rel"]))
+print("street at 10 Hz: schedule %s; forward speed relative RMSE %.3f (defaults: ground plane), "
+      "%.3f (ground plane, 2:3,1:3), %.3f (constant depth)"
+      % (j["schedule"], f, g["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"],
+         c["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"]))
 PY
   # Learning the translational bases on other frames of the same drive first (a corridor: the
   # structure a learned basis captures stays the same along the drive).

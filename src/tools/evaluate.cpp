@@ -254,24 +254,22 @@ int main(int argc, char** argv)
     }
     const double fps = info.fps > 0.0 ? info.fps : args.num("fps", 30.0);
     EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps, learned);
+    MotionBounds bounds;
+    bounds.max_speed = args.num("max-speed", bounds.max_speed);
+    bounds.max_yaw_rate = args.num("max-yaw-rate", bounds.max_yaw_rate);
+    bounds.min_depth = args.num("min-depth", bounds.min_depth);
+    if (!(bounds.max_speed > 0.0) || !(bounds.max_yaw_rate > 0.0) || !(bounds.min_depth > 0.0))
+      throw std::invalid_argument("--max-speed, --max-yaw-rate and --min-depth must be > 0");
     if (args.has("schedule"))
       config.schedule = parseSchedule(args.str("schedule"));
     else if (!args.has("config"))
-    {
-      MotionBounds bounds;
-      bounds.max_speed = args.num("max-speed", bounds.max_speed);
-      bounds.max_yaw_rate = args.num("max-yaw-rate", bounds.max_yaw_rate);
-      bounds.min_depth = args.num("min-depth", bounds.min_depth);
-      if (!(bounds.max_speed > 0.0) || !(bounds.max_yaw_rate > 0.0) || !(bounds.min_depth > 0.0))
-        throw std::invalid_argument("--max-speed, --max-yaw-rate and --min-depth must be > 0");
       config.schedule = motionBoundSchedule(config.schedule, bounds, info.camera, fps);
-      // A metric basis (the ground's scale): the translation prior is the motion's own scale, a
-      // fifth of the largest step (on the street's tuning seed at 30 Hz a fifth gave 0.2 % of
-      // pairs above 1 deg, a third 4.7 %), not the built-in sets' (a hand-held camera's, or the
-      // guard of a constant-depth basis).
-      if (basis.provenance.find("ground_plane") != std::string::npos)
-        config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 5.0);
-    }
+    // A metric basis (the ground's scale): the translation prior is the motion's own scale, a
+    // fifth of the largest step (on the street's tuning seed at 30 Hz a fifth gave 0.2 % of pairs
+    // above 1 deg, a third 4.7 %), not the built-in sets' (a hand-held camera's, or the guard of
+    // a constant-depth basis). A --config file's prior is kept as it is.
+    if (!args.has("config") && basis.provenance.find("ground_plane") != std::string::npos)
+      config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 5.0);
 
     const Frames frames = readFrames(seq, a, b, dir);
     const std::vector<Pair>& pairs = frames.pairs;
