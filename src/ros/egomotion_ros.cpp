@@ -161,7 +161,7 @@ bool EgomotionRos::baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isome
   {
     if (!tf_listener_)
       tf_listener_.reset(new tf2_ros::TransformListener(*tf_buffer_, nh_));
-    drops_.drop("no base-to-camera transform", e.what());
+    mount_error_ = e.what();  // the caller keeps the frame or drops it
     return false;
   }
 }
@@ -247,6 +247,12 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     s.data = std::to_string(msg->header.stamp.toNSec()) + " " + std::to_string(reinterpret_cast<uintptr_t>(msg.get()));
     debug_pub_.publish(s);
   }
+  processGradients(msg);
+  diag_.update();
+}
+
+void EgomotionRos::processGradients(const SpatioTemporalGradients::ConstPtr& msg)
+{
   try
   {
     const int needed = pipeline_->estimatorConfig().pyramidLevels();
@@ -254,7 +260,6 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
     {
       drops_.drop("invalid input", "gradient message has " + std::to_string(msg->levels.size()) +
                                 " levels, the schedule needs " + std::to_string(needed));
-      diag_.update();
       return;
     }
     for (const auto& L : msg->levels)
@@ -266,14 +271,32 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       if (!(L.blurred.empty() && no_grads) && !(L.blurred.size() == n && (grads || no_grads)))
       {
         drops_.drop("invalid input", "gradient level buffers do not match their size");
-        diag_.update();
         return;
       }
     }
+    mount_error_.clear();
     if (!ensureEstimator(*msg))
     {
-      diag_.update();
+      if (!mount_error_.empty())
+      {
+        // The transform may come a moment later (a bag plays tf_static with the first image):
+        // the latest such frame waits to be the start; only the one it replaces is dropped.
+        if (waiting_for_mount_)
+          drops_.drop("no base-to-camera transform", mount_error_);
+        else
+          drops_.warn("waiting for the base-to-camera transform: " + mount_error_);
+        waiting_for_mount_ = msg;
+      }
       return;
+    }
+    if (waiting_for_mount_)
+    {
+      const SpatioTemporalGradients::ConstPtr first = waiting_for_mount_;
+      waiting_for_mount_.reset();
+      if (first->header.stamp < msg->header.stamp)
+        processGradients(first);  // the estimator is ready now: it starts on the kept frame
+      else
+        drops_.drop("no base-to-camera transform", "a frame kept while waiting for the transform came after this one");
     }
     // Read-only views of the shared message; the estimator never writes to them.
     view_.setViews(static_cast<int>(msg->levels.size()), [&msg](int l, PyramidLevel& out) {
@@ -291,7 +314,6 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
       drops_.drop("invalid input", "the gradient messages have no gradients at pyramid level " +
                                        std::to_string(missing) + ", which the estimator's schedule uses: set "
                                        "gradients/first_gradient_level to at most " + std::to_string(missing));
-      diag_.update();
       return;
     }
     // Stamps in seconds from the first message's: a double keeps nanoseconds over days, where
@@ -332,7 +354,6 @@ void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
   {
     drops_.drop("internal error", e.what());
   }
-  diag_.update();
 }
 
 void EgomotionRos::publish(const SpatioTemporalGradients& msg, const PipelineResult& r)

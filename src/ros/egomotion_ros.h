@@ -38,6 +38,9 @@ public:
 
 private:
   void onGradients(const SpatioTemporalGradients::ConstPtr& msg);
+  /// One frame through the checks, the estimator and the publishers (onGradients without the
+  /// input rate and the diagnostics update).
+  void processGradients(const SpatioTemporalGradients::ConstPtr& msg);
   bool onReset(std_srvs::Empty::Request&, std_srvs::Empty::Response&);
   bool ensureEstimator(const SpatioTemporalGradients& msg);
   bool baseToCamera(const SpatioTemporalGradients& msg, Eigen::Isometry3d& T);
@@ -69,6 +72,10 @@ private:
   // previous message while its pyramid views it.
   std::unique_ptr<EgomotionPipeline> pipeline_;
   std::string basis_error_;  // why no estimator could be built (diagnostics)
+  /// While the base-to-camera transform is not known yet (tf_static after the first image, as a
+  /// bag plays both at once): why, and the latest frame, kept to be the start once it arrives.
+  std::string mount_error_;
+  SpatioTemporalGradients::ConstPtr waiting_for_mount_;
   std::string refused_for_;  // the camera a basis file was refused for
   FramePyramid view_;        ///< view of the current message
   ros::Time stamp_origin_;   ///< the first message's stamp: the pipeline's stamps count from it
