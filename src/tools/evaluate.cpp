@@ -49,7 +49,7 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --config FILE      estimator parameters (YAML); default: the built-in set for the frame rate
   --schedule S       the level schedule, e.g. 2:3,1:3; default: the built-in set for the frame
                      rate, started as coarse as the motion bounds below need at this image size
-                     and frame rate (motionBoundSchedule, doc/accuracy.md)
+                     and frame rate (motionBoundSchedule, doc/outdoors.md)
   --max-speed V      motion bound: forward speed, m/s (default 15)
   --max-yaw-rate W   motion bound: yaw rate, rad/s (default 0.5236: 30 deg/s)
   --min-depth Z      motion bound: nearest depth at the image's side edges, m (default 4)
@@ -144,10 +144,10 @@ int main(int argc, char** argv)
   try
   {
     const cli::Args args(argc, argv,
-                         { "format", "frames", "fps", "depth", "basis", "config", "schedule", "max-speed", "max-yaw-rate", "min-depth",
-                           "translation-model", "max-range", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread", "ground-spread", "train-frames", "learner", "save-basis", "dof",
-                           "calibrate-frames" },
+                         { "format", "frames", "fps", "depth", "basis", "config", "schedule", "max-speed",
+                           "max-yaw-rate", "min-depth", "translation-model", "max-range", "methods", "json",
+                           "pairs-csv", "grid", "depth-spread", "ground-spread", "train-frames", "learner",
+                           "save-basis", "dof", "calibrate-frames" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
     {
@@ -193,7 +193,7 @@ int main(int argc, char** argv)
       throw std::invalid_argument("--grid expects COLSxROWS, each at least 2");
     // The basis: analytic rotation and constant-depth translation, never fitted to these frames.
     BasisFlowField basis;
-    bool learned = false;
+    bool learned = false, ground_plane = false;  // the basis: learned; analytic on the ground plane
     if (args.has("train-frames"))
     {
       int ta = 0, tb = 0;
@@ -251,6 +251,7 @@ int main(int argc, char** argv)
       if (!(ac.depth_spread >= 0.0) || !(ac.ground_spread >= 0.0))
         throw std::invalid_argument("--depth-spread and --ground-spread must be >= 0");
       basis = makeAnalyticBasis(info.camera, info.T_base_camera, ac, "evaluate");
+      ground_plane = ac.translation_model == "ground_plane";
     }
     const double fps = info.fps > 0.0 ? info.fps : args.num("fps", 30.0);
     EstimatorConfig config = args.has("config") ? loadEstimatorConfig(args.str("config")) : EstimatorConfig::forFrameRate(fps, learned);
@@ -268,7 +269,7 @@ int main(int argc, char** argv)
     // fifth of the largest step (on the street's tuning seed at 30 Hz a fifth gave 0.2 % of pairs
     // above 1 deg, a third 4.7 %), not the built-in sets' (a hand-held camera's, or the guard of
     // a constant-depth basis). A --config file's prior is kept as it is.
-    if (!args.has("config") && basis.provenance.find("ground_plane") != std::string::npos)
+    if (!args.has("config") && ground_plane)
       config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 5.0);
 
     const Frames frames = readFrames(seq, a, b, dir);
