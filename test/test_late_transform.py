@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""rostest: images that come before the base-to-camera transform (a bag plays tf_static with its
+first image; here the test sends it after five frames). The latest of them is kept and the
+estimator starts on it once the transform is known: the first twist is for the first frame after
+the transform, and only the four frames the kept one replaced are counted as dropped."""
+import time
+import unittest
+
+import rospy
+import rostest
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import TransformStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import CameraInfo, Image
+from tf2_msgs.msg import TFMessage
+
+from test_bad_input import H, W, texture
+
+PERIOD = 1.0 / 30.0
+
+
+class LateTransform(unittest.TestCase):
+    def test_the_last_frame_before_the_transform_starts_the_estimator(self):
+        img_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=50)
+        info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=50)
+        odom, diag = [], {}
+        rospy.Subscriber("/egomotion/odom", Odometry, odom.append, queue_size=200)
+
+        def on_diag(msg):
+            for s in msg.status:
+                diag[s.name] = {kv.key: kv.value for kv in s.values}
+        rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
+        deadline = time.time() + 30
+        while time.time() < deadline and (img_pub.get_num_connections() == 0 or info_pub.get_num_connections() == 0):
+            time.sleep(0.1)
+        self.assertGreater(img_pub.get_num_connections(), 0)
+        time.sleep(1.0)
+        stamps = []
+
+        def send(k):
+            img = Image()
+            img.header.stamp = rospy.Time.from_sec(100.0 + k * PERIOD)
+            img.header.frame_id = "camera_optical_frame"
+            img.width, img.height, img.encoding, img.step = W, H, "mono8", W
+            img.data = texture(k * 0.5).tobytes()
+            info = CameraInfo()
+            info.header = img.header
+            info.width, info.height = W, H
+            info.K = [100.0, 0, 79.5, 0, 100.0, 59.5, 0, 0, 1]
+            info_pub.publish(info)
+            img_pub.publish(img)
+            stamps.append(img.header.stamp)
+            time.sleep(0.1)
+
+        for k in range(5):  # no transform yet
+            send(k)
+        time.sleep(0.5)
+        tf_static = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        t = TransformStamped()
+        t.header.stamp = rospy.Time.from_sec(0.0)
+        t.header.frame_id = "base_link"
+        t.child_frame_id = "camera_optical_frame"
+        t.transform.translation.x, t.transform.translation.z = 0.1, 0.4
+        # REP 103 body to optical: x right, y down, z forward.
+        t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w = -0.5, 0.5, -0.5, 0.5
+        tf_static.publish(TFMessage(transforms=[t]))
+        time.sleep(1.0)
+        for k in range(5, 10):
+            send(k)
+        deadline = time.time() + 10
+        while time.time() < deadline and len(odom) < 5:
+            time.sleep(0.1)
+        time.sleep(1.5)  # the diagnostics' next period
+        self.assertEqual([m.header.stamp for m in odom], stamps[5:],
+                         "frame 4, kept while the transform was missing, starts the estimator")
+        drops = [v for k, v in diag.items() if k.endswith("egomotion: estimator")]
+        self.assertTrue(drops, sorted(diag))
+        self.assertEqual(drops[0].get("dropped: no base-to-camera transform"), "4", drops[0])
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_late_transform")
+    rostest.rosrun("hfr_egomotion", "late_transform", LateTransform)
