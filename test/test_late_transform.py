@@ -14,6 +14,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
 from tf2_msgs.msg import TFMessage
 
+from camera_messages import camera_messages
 from test_bad_input import H, W, texture
 
 PERIOD = 1.0 / 30.0
@@ -38,15 +39,7 @@ class LateTransform(unittest.TestCase):
         stamps = []
 
         def send(k):
-            img = Image()
-            img.header.stamp = rospy.Time.from_sec(100.0 + k * PERIOD)
-            img.header.frame_id = "camera_optical_frame"
-            img.width, img.height, img.encoding, img.step = W, H, "mono8", W
-            img.data = texture(k * 0.5).tobytes()
-            info = CameraInfo()
-            info.header = img.header
-            info.width, info.height = W, H
-            info.K = [100.0, 0, 79.5, 0, 100.0, 59.5, 0, 0, 1]
+            img, info = camera_messages(100.0 + k * PERIOD, texture(k * 0.5).tobytes(), W, H)
             info_pub.publish(info)
             img_pub.publish(img)
             stamps.append(img.header.stamp)

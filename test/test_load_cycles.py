@@ -16,6 +16,8 @@ from nav_msgs.msg import Odometry
 from nodelet.srv import NodeletLoad, NodeletUnload
 from sensor_msgs.msg import CameraInfo, Image
 
+from camera_messages import camera_messages
+
 MANAGER = "/cycle_manager"
 CYCLES = 100
 NODELETS = [("gradients", "hfr_egomotion/GradientNodelet"), ("egomotion", "hfr_egomotion/EgomotionNodelet"),
@@ -59,15 +61,8 @@ class LoadCycles(unittest.TestCase):
             while time.time() < deadline and len(odom) == n0:
                 stamp += 1.0 / 120
                 shift += 1
-                img = Image()
-                img.header.stamp = rospy.Time.from_sec(stamp)
-                img.header.frame_id = "camera_optical_frame"
-                img.width, img.height, img.encoding, img.step = W, H, "mono8", W
-                img.data = np.ascontiguousarray(base[:, shift % 64:shift % 64 + W]).tobytes()
-                info = CameraInfo()
-                info.header = img.header
-                info.width, info.height = W, H
-                info.K = [100.0, 0, 63.5, 0, 100.0, 47.5, 0, 0, 1]
+                img, info = camera_messages(stamp, np.ascontiguousarray(base[:, shift % 64:shift % 64 + W]).tobytes(),
+                                            W, H)
                 info_pub.publish(info)
                 img_pub.publish(img)
                 time.sleep(0.02)
