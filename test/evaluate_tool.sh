@@ -34,9 +34,10 @@ for name, m in j["methods"].items():
     assert not missing, (name, missing)
     assert m["frames"] == 22, (name, m["frames"])  # 24 frames, one repeat: 22 pairs
 assert j["duplicate_frames"] == 1, j["duplicate_frames"]
-# A 6-DOF rig in the air: the constant-depth basis and the 30 Hz set's prior.
+# A 6-DOF rig in the air: the constant-depth basis, the 30 Hz set's prior, all six DOF.
 assert "constant_depth" in j["basis_provenance"] and j["prior_sigma_translation"] == 0.001, \
     (j["basis_provenance"], j["prior_sigma_translation"])
+assert j["dofs"] == "vx,vy,vz,wx,wy,wz", j["dofs"]
 h, z = j["methods"]["hfr_egomotion"], j["methods"]["zero_motion"]
 assert h["rotation_error_deg_median"] < 0.5 * z["rotation_error_deg_median"], (h, z)
 assert h["translation_rmse_mm"] is not None and z["translation_direction_deg_median"] is None
@@ -99,8 +100,10 @@ assert "constant_depth" in c["basis_provenance"] and c["prior_sigma_translation"
     (c["basis_provenance"], c["prior_sigma_translation"])  # asked for: the 30 Hz set's prior
 assert j["schedule"] == "3:3,2:3,1:3", j["schedule"]
 # The car's base_link is on the road (base_on_ground): the ground-plane basis by default, and a
-# translation prior of the motion's scale (15 m/s / 10 Hz / 5).
+# translation prior of the motion's scale (15 m/s / 10 Hz / 5), and a wheeled vehicle's DOF (no
+# sideways slip).
 assert "ground_plane" in j["basis_provenance"], j["basis_provenance"]
+assert j["dofs"] == "vx,vz,wx,wy,wz" and c["dofs"] == j["dofs"], (j["dofs"], c["dofs"])
 assert abs(j["prior_sigma_translation"] - 0.3) < 1e-12, j["prior_sigma_translation"]
 assert g["schedule"] == "2:3,1:3" and "ground_plane" in g["basis_provenance"], (g["schedule"], g["basis_provenance"])
 assert abs(g["prior_sigma_translation"] - 0.3) < 1e-12, g["prior_sigma_translation"]  # with a given schedule too

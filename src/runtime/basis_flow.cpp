@@ -42,6 +42,11 @@ std::vector<Dof> pioneerDofs()
   return { Dof::Vx, Dof::Wy, Dof::Wz };
 }
 
+std::vector<Dof> groundVehicleDofs()
+{
+  return { Dof::Vx, Dof::Vz, Dof::Wx, Dof::Wy, Dof::Wz };
+}
+
 std::vector<Dof> allDofs()
 {
   return { Dof::Vx, Dof::Vy, Dof::Vz, Dof::Wx, Dof::Wy, Dof::Wz };
@@ -52,6 +57,10 @@ std::vector<Dof> parseDofs(const std::string& spec)
   if (spec == "pioneer")
   {
     return pioneerDofs();
+  }
+  if (spec == "ground_vehicle")
+  {
+    return groundVehicleDofs();
   }
   if (spec == "6dof" || spec == "all")
   {

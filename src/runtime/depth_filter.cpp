@@ -60,9 +60,17 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   const double median = positive[positive.size() / 2];
   for (double& r : rho_start_)
     r = (r > 0.0 && std::isfinite(r)) ? std::min(std::max(r, median / 20.0), median * 20.0) : median;
-  if (start_.translation_rel_var.size() == rho_start_.size())
-    for (float v : start_.translation_rel_var)
-      scale_weight_.push_back(1.0 / (std::max(0.0, static_cast<double>(v)) + 0.01));
+  // The anchors of the map's scale: the nodes the start is markedly surer of than the rest
+  // (holdMean); none when it is as sure of every node.
+  const std::vector<float>& v = start_.translation_rel_var;
+  if (v.size() == rho_start_.size())
+  {
+    const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
+    if (hi > 4.f * lo)
+      for (size_t n = 0; n < v.size(); ++n)
+        if (v[n] <= 4.f * lo)
+          anchors_.push_back(n);
+  }
   reset();
 }
 
@@ -296,18 +304,29 @@ void NodeDepthFilter::move(const MotionEstimate& e)
 
 void NodeDepthFilter::holdMean()
 {
-  // The map keeps the start's scale where the start is sure of it: the mean factor weighted by
-  // the start's certainty per node (1 / (relative variance + 0.01)). A start of one certainty
-  // everywhere (a constant depth) weighs all nodes alike; a ground-plane start is held by the
-  // ground, whose depth the mounting gives.
-  double sum = 0.0, wsum = 0.0;
-  for (size_t n = 0; n < f_.size(); ++n)
+  // The map keeps the start's scale where the start is sure of it. A start of one certainty
+  // everywhere (a constant depth) holds the mean factor of all nodes at 1. A start sure of some
+  // nodes only (the ground plane: the mounting gives the ground's depth) holds the median factor
+  // of those anchors at 1: an obstacle standing where the start put the ground (a parked car, a
+  // facade below the horizon) is measured nearer, and a median ignores it where a mean would
+  // scale the whole map by it.
+  double g = 0.0;
+  if (anchors_.empty())
   {
-    const double w = scale_weight_.empty() ? 1.0 : scale_weight_[n];
-    sum += w * f_[n];
-    wsum += w;
+    double sum = 0.0;
+    for (double f : f_)
+      sum += f;
+    g = static_cast<double>(f_.size()) / sum;
   }
-  const double g = wsum / sum;
+  else
+  {
+    anchor_f_.clear();
+    for (size_t n : anchors_)
+      anchor_f_.push_back(f_[n]);
+    const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(anchor_f_.size() / 2);
+    std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
+    g = 1.0 / *mid;
+  }
   if (!(g > 0.0) || !std::isfinite(g))
   {
     reset();

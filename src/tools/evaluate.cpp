@@ -31,7 +31,9 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --format F         render (default), 7scenes, tum, kitti or euroc
   --frames A:B       frames evaluated (inclusive; default all)
   --fps N            frame rate of formats without stamps (default 30)
-  --dof D            DOF of the estimator: 6dof (default), pioneer (vx, wy, wz) or a list
+  --dof D            DOF of the estimator: 6dof, pioneer (vx, wy, wz), ground_vehicle (all but
+                     the sideways slip vy) or a list. Default: ground_vehicle when the sequence
+                     says its base_link stands on the ground (base_on_ground), else 6dof
   --depth M          constant depth of the analytic translational basis, m (default 2.0)
   --depth-spread S   relative std of the inverse depth around it, a basis uncertainty that grows
                      with the translational flow (default 2.0; 0: none)
@@ -129,6 +131,15 @@ Frames readFrames(const FrameSource& seq, int lo, int hi, const std::string& wha
   return f;
 }
 
+/// "vx,vz,wx,wy,wz": the estimated DOF, as the JSON reports them.
+std::string dofNames(const std::vector<Dof>& dofs)
+{
+  std::string s;
+  for (Dof d : dofs)
+    s += (s.empty() ? "" : ",") + dofName(d);
+  return s;
+}
+
 struct MethodRun
 {
   std::vector<PairMotion> est;
@@ -192,6 +203,11 @@ int main(int argc, char** argv)
                              grid_cols < 2 || grid_rows < 2))
       throw std::invalid_argument("--grid expects COLSxROWS, each at least 2");
     // The basis: analytic rotation and constant-depth translation, never fitted to these frames.
+    // A base standing on the ground is a wheeled vehicle unless told otherwise: it does not
+    // slide sideways (on the street's tuning seed at 30 Hz, 6 DOF gave 0.049 deg / 1.6 deg
+    // rotation and direction medians, ground_vehicle 0.037 / 0.89; at 10 Hz 0.349 / 16.2 and
+    // 0.106 / 2.4, the yaw no longer traded against a sideways translation).
+    const std::string dof_default = info.base_on_ground ? "ground_vehicle" : "6dof";
     BasisFlowField basis;
     bool learned = false, ground_plane = false;  // the basis: learned; analytic on the ground plane
     if (args.has("train-frames"))
@@ -202,7 +218,7 @@ int main(int argc, char** argv)
         throw std::invalid_argument("--train-frames " + args.str("train-frames") + " overlap the evaluated frames " +
                                     std::to_string(a) + ":" + std::to_string(b));
       LearnerConfig lc;
-      lc.dofs = parseDofs(args.str("dof", "6dof"));
+      lc.dofs = parseDofs(args.str("dof", dof_default));
       const std::string method = args.str("learner", kDefaultLearner);
       const std::unique_ptr<BasisLearnerBase> learner = makeLearner(method, info.camera, info.T_base_camera, lc);
       cli::Progress progress("learning (" + method + ")", tb - ta);
@@ -237,7 +253,7 @@ int main(int argc, char** argv)
       if (!(depth > 0.0))
         throw std::invalid_argument("--depth must be > 0");
       AnalyticBasisConfig ac;
-      ac.dofs = args.str("dof", "6dof");
+      ac.dofs = args.str("dof", dof_default);
       const bool on_ground = info.base_on_ground && info.T_base_camera.translation().z() > 0.05;
       ac.translation_model = args.str("translation-model", on_ground ? "ground_plane" : "constant_depth");
       if (ac.translation_model != "constant_depth" && ac.translation_model != "ground_plane")
@@ -488,6 +504,7 @@ int main(int argc, char** argv)
         .set("frames", args.str("frames", std::to_string(a) + ":" + std::to_string(b)))
         .set("pairs", static_cast<int>(pairs.size()))
         .set("basis_provenance", basis.provenance)
+        .set("dofs", dofNames(basis.dofs()))
         .set("train_frames", args.str("train-frames", ""))
         .set("covariance_model", calibration ? calibrated_on : basis.covariance_model.source)
         .set("schedule", formatSchedule(config.schedule))

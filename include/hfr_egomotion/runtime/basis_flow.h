@@ -45,10 +45,14 @@ std::string dofName(Dof d);
 Dof dofFromName(const std::string& name);
 /// True for the translational DOF.
 bool isTranslation(Dof d);
-/// The Pioneer set of doc/design.md (forward velocity, pitch, yaw) and all six.
+/// The Pioneer set of doc/design.md (forward velocity, pitch, yaw), a wheeled ground vehicle's
+/// (ground_vehicle: all but the sideways slip vy, which is zero where base_link sits on a car's
+/// rear axle or a differential drive's wheel axis; the suspension's bounce, roll and pitch stay)
+/// and all six.
 std::vector<Dof> pioneerDofs();
+std::vector<Dof> groundVehicleDofs();
 std::vector<Dof> allDofs();
-/// Parses "pioneer", "6dof" or a comma list such as "vx,wy,wz".
+/// Parses "pioneer", "ground_vehicle", "6dof" or a comma list such as "vx,wy,wz".
 std::vector<Dof> parseDofs(const std::string& spec);
 /// The 6-DOF twist (v, ω) of a motion y over `dofs`, zero in the DOF not estimated.
 Vector6d embedDofs(const VectorK& y, const std::vector<Dof>& dofs);

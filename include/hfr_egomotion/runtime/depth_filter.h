@@ -101,7 +101,8 @@ private:
   NodeDepthFilterConfig config_;
   std::vector<int> rot_, trans_;     ///< DOF indices
   std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
-  std::vector<double> scale_weight_; ///< per node, its weight in the scale the map keeps (empty: 1)
+  std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: the mean of all)
+  std::vector<double> anchor_f_;     ///< holdMean's scratch
   std::vector<double> f_, var_;
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
