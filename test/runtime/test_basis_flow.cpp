@@ -237,6 +237,7 @@ TEST(BasisFlow, DofNamesParse)
 {
   EXPECT_EQ(parseDofs("pioneer"), (std::vector<Dof>{ Dof::Vx, Dof::Wy, Dof::Wz }));
   EXPECT_EQ(parseDofs("6dof").size(), 6u);
+  EXPECT_EQ(parseDofs("ground_vehicle"), (std::vector<Dof>{ Dof::Vx, Dof::Vz, Dof::Wx, Dof::Wy, Dof::Wz }));
   EXPECT_EQ(parseDofs("wz,vx"), (std::vector<Dof>{ Dof::Vx, Dof::Wz }));
   EXPECT_THROW(parseDofs("vx,vx"), std::invalid_argument);
   EXPECT_THROW(parseDofs("forward"), std::invalid_argument);

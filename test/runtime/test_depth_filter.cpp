@@ -1,10 +1,12 @@
 // The depth feedback: NodeDepthFilter's map against the rendered scene's depth, the estimator
 // with and without it, and its handling of bad input.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "hfr_egomotion/runtime/analytic_basis.h"
 #include "hfr_egomotion/runtime/depth_filter.h"
 #include "../test_support.h"
 
@@ -98,6 +100,62 @@ TEST(DepthFilter, MapLearnsTheShapeOfTheScenesDepthFromTheTrueMotion)
   for (double f : filter.factor())
     mean += f;
   EXPECT_NEAR(mean / static_cast<double>(filter.factor().size()), 1.0, 1e-9);
+}
+
+TEST(DepthFilter, AGroundPlaneStartKeepsTheScaleWithObstaclesWhereItPutTheGround)
+{
+  // The street from the car (512x160, 30 Hz): parked cars and the facades' lower floors stand
+  // below the horizon, where the ground-plane start puts the road, and are nearer. The map's
+  // scale is held by the anchor nodes' median, which the obstacles among them do not move.
+  RenderConfig c = RenderConfig::forScene(SceneType::Street);
+  c.width = 512;
+  c.height = 160;
+  c.fps = 30.0;
+  c.frames = 45;
+  c.seed = 1;
+  const auto frames = test::render(c, true);
+  AnalyticBasisConfig ac;
+  ac.translation_model = "ground_plane";
+  ac.depth_spread = 2.0;
+  const BasisFlowField start = makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
+  NodeDepthFilter filter(start, NodeDepthFilterConfig::from(EstimatorConfig::forFrameRate(30.0)));
+  EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, frames[0].image, prev);
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    buildSchedulePyramid(ec, frames[k].image, cur);
+    filter.update(prev, cur, trueMotion(frames[k]));
+    std::swap(prev, cur);
+  }
+  // Per node, the map's inverse depth over the scene's at the node's pixel in the last frame
+  // (the map is in its camera); the sky (no depth) left out. Anchors: the start's sure nodes.
+  const cv::Mat& depth = frames.back().depth;
+  const std::vector<double> rho = filter.inverseDepth(), rho0 = NodeDepthFilter(start, {}).inverseDepth();
+  std::vector<double> ratio;
+  int anchors = 0, obstacles = 0;
+  for (int j = 0; j < start.gridRows(); ++j)
+    for (int i = 0; i < start.gridCols(); ++i)
+    {
+      const size_t n = static_cast<size_t>(j) * start.gridCols() + i;
+      const int x = std::min(c.width - 1, static_cast<int>(std::lround(start.nodeX(i))));
+      const int y = std::min(c.height - 1, static_cast<int>(std::lround(start.nodeY(j))));
+      const float z = depth.at<float>(y, x);
+      if (!(z > 0.f))
+        continue;
+      ratio.push_back(rho[n] * z);
+      if (start.translation_rel_var[n] < 0.1f)
+      {
+        ++anchors;
+        obstacles += rho0[n] * z < 1.0 / 1.3 ? 1 : 0;  // the scene 30% nearer than the start's road
+      }
+    }
+  std::nth_element(ratio.begin(), ratio.begin() + static_cast<std::ptrdiff_t>(ratio.size() / 2), ratio.end());
+  const double scale = ratio[ratio.size() / 2];
+  std::cerr << "anchor nodes " << anchors << ", of them nearer than the road " << obstacles
+            << "; the map's inverse depth over the scene's, median over " << ratio.size() << " nodes: " << scale << "\n";
+  EXPECT_GT(obstacles, anchors / 20);  // the case this is about: obstacles among the anchors
+  EXPECT_NEAR(scale, 1.0, 0.1);
 }
 
 TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
