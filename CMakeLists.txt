@@ -319,6 +319,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/bad_params.test DEPENDENCIES egomotion_node ${PROJECT_NAME}_nodelets)
   add_rostest(test/bag_loop.test DEPENDENCIES render_sequence ${PROJECT_NAME}_nodelets)
   add_rostest(test/late_transform.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
+  add_rostest(test/schedule_from_bounds.test DEPENDENCIES ${PROJECT_NAME}_nodelets)
   add_rostest(test/malformed_input.test DEPENDENCIES render_sequence make_basis ${PROJECT_NAME}_nodelets)
   add_rostest(test/load_cycles.test DEPENDENCIES ${PROJECT_NAME}_nodelets ${PROJECT_NAME}_depth_nodelets
     ${PROJECT_NAME}_dds_nodelets)

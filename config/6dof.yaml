@@ -9,7 +9,7 @@ gradients:
   expected_min_rate: 100.0  # Hz; (0, inf): diagnostics warn below this input and output rate
   expected_max_rate: 200.0  # Hz; (0, inf): diagnostics warn above this rate (at least expected_min_rate)
 egomotion:
-  dofs: 6dof  # estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz
+  dofs: 6dof  # estimated DOF of base_link: pioneer (vx, wy, wz), ground_vehicle (all but vy), 6dof, or a list such as vx,wz
   # basis_file: set by the launch argument; empty = analytic bases from the parameters below
   translation_model: constant_depth  # one of constant_depth, ground_plane: scene of the analytic translational basis
   assumed_depth: 2.0  # m; (0, inf): depth of the constant_depth scene

@@ -4,7 +4,7 @@
 # DOF, the camera's mount from rt/tf_static (dds_play publishes a bag's). The estimator's keys
 # come from an estimator file: egomotion_dds --params config/egomotion_dds.yaml
 # --config config/estimator_120hz.yaml. Every key: parameter_table --markdown frontend_file.
-# estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz
+# estimated DOF of base_link: pioneer (vx, wy, wz), ground_vehicle (all but vy), 6dof, or a list such as vx,wz
 dofs: "pioneer"
 # one of constant_depth, ground_plane: scene of the analytic translational basis
 translation_model: "constant_depth"

@@ -58,6 +58,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "max_speed", motion_bounds_.max_speed);
   readChecked(pnh_, T, "max_yaw_rate", motion_bounds_.max_yaw_rate);
   readChecked(pnh_, T, "min_depth", motion_bounds_.min_depth);
+  readChecked(pnh_, T, "schedule_from_bounds", motion_bounds_.schedule_from_bounds);
   for (const ConfigField& f : estimatorConfigFields())  // the same names as config/estimator_*.yaml
   {
     if (f.real)
@@ -76,6 +77,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   config.loss = parseRobustLoss(loss);
   parseDofs(analytic_.dofs);  // a bad list is refused here, by name
   config.schedule = parseSchedule(schedule);
+  base_schedule_ = config.schedule;
   if (!(max_freq_ >= min_freq_))
     throw std::invalid_argument("~expected_max_rate must be at least ~expected_min_rate");
   // Validates what no single entry of the table can (the schedule's order, ...).
@@ -220,6 +222,8 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
       basis = makeAnalyticBasis(cam, T_bc, analytic_, "ROS parameters");
     }
     pipeline_->setBasis(basis.resampled(d));
+    if (motion_bounds_.schedule_from_bounds)
+      planSchedule(static_cast<int>(msg.levels.size()));
     const BasisFlowField& ready = pipeline_->estimator()->basis();
     basis_error_.clear();
     ROS_INFO_STREAM("hfr_egomotion egomotion: basis ready: " << ready.provenance << ", " << ready.numDofs() << " DOF");
@@ -236,6 +240,28 @@ bool EgomotionRos::ensureEstimator(const SpatioTemporalGradients& msg)
     drops_.drop("no basis", e.what());
     return false;
   }
+}
+
+void EgomotionRos::planSchedule(int levels)
+{
+  // The per-frame motion is largest at the lowest rate the chain is expected to run at.
+  const double fps = pipeline_config_.expected_rate > 0.0 ? pipeline_config_.expected_rate : min_freq_;
+  const PinholeCamera& cam = pipeline_->estimator()->basis().camera();  // the messages' level 0
+  const std::vector<LevelIterations> wanted = motionBoundSchedule(base_schedule_, motion_bounds_, cam, fps);
+  const std::vector<LevelIterations> planned = motionBoundSchedule(base_schedule_, motion_bounds_, cam, fps, levels - 1);
+  if (planned.front().level < wanted.front().level)
+    ROS_WARN("hfr_egomotion egomotion: the motion bounds (max_speed %g m/s at min_depth %g m, max_yaw_rate %g "
+             "rad/s, %g Hz) want the schedule to start at level %d, the gradient messages have %d levels: set "
+             "gradients/pyramid_levels to %d",
+             motion_bounds_.max_speed, motion_bounds_.min_depth, motion_bounds_.max_yaw_rate, fps,
+             wanted.front().level, levels, wanted.front().level + 1);
+  EstimatorConfig next = pipeline_->estimatorConfig();
+  if (formatSchedule(next.schedule) == formatSchedule(planned))
+    return;
+  next.schedule = planned;
+  pipeline_->setEstimatorConfig(next);
+  ROS_INFO("hfr_egomotion egomotion: schedule %s (from %s: the motion bounds at %dx%d and %g Hz)",
+           formatSchedule(planned).c_str(), formatSchedule(base_schedule_).c_str(), cam.width, cam.height, fps);
 }
 
 void EgomotionRos::onGradients(const SpatioTemporalGradients::ConstPtr& msg)
@@ -471,6 +497,7 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("restarts: time went back", n.restarts_backwards);
   stat.add("resets (~reset)", n.resets);
   stat.add("nominal frame period (s)", pipeline_->nominalPeriod());
+  stat.add("schedule", formatSchedule(pipeline_->estimatorConfig().schedule));
   stat.add("processing time (ms)", last_ms_);
   if (reconfigure_)
     stat.add("reconfigure requests refused", reconfigure_->refused());

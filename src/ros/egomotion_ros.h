@@ -48,6 +48,9 @@ private:
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
   /// A reconfigure request (already checked against the table): empty, or why it is refused.
   std::string onReconfigure(const EgomotionConfig& c);
+  /// With a basis for the camera: the schedule from ~schedule and the motion bounds, within the
+  /// `levels` the gradient messages have (a warning names the pyramid_levels the bounds want).
+  void planSchedule(int levels);
 
   ros::NodeHandle nh_, pnh_;
   // Parameters.
@@ -57,7 +60,8 @@ private:
   bool publish_tf_ = true, debug_pointers_ = false, have_mount_ = false;
   Eigen::Isometry3d mount_ = Eigen::Isometry3d::Identity();
   PipelineConfig pipeline_config_;
-  MotionBounds motion_bounds_;  ///< read and checked for the stages that plan with them
+  MotionBounds motion_bounds_;  ///< the coarse-to-fine start follows them (planSchedule)
+  std::vector<LevelIterations> base_schedule_;  ///< the ~schedule parameter, before planSchedule
 
   ros::Publisher twist_pub_, twist_cov_pub_, odom_pub_, path_pub_, camera_motion_pub_, debug_pub_;
   ros::ServiceServer reset_srv_;

@@ -9,7 +9,7 @@ std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& d)
   const double kInf = std::numeric_limits<double>::infinity();
   using T = ParameterType;
   return {
-    textParameter("dofs", d.dofs, {}, "estimated DOF of base_link: pioneer (vx, wy, wz), 6dof, or a list such as vx,wz"),
+    textParameter("dofs", d.dofs, {}, "estimated DOF of base_link: pioneer (vx, wy, wz), ground_vehicle (all but vy), 6dof, or a list such as vx,wz"),
     textParameter("translation_model", d.translation_model, { "constant_depth", "ground_plane" },
                   "scene of the analytic translational basis"),
     numberParameter("assumed_depth", T::Real, d.assumed_depth, "m", 0, kInf, true, true,

@@ -849,12 +849,12 @@ double largestFlowPx(const MotionBounds& b, const PinholeCamera& cam, double fps
 }
 
 std::vector<LevelIterations> motionBoundSchedule(const std::vector<LevelIterations>& base, const MotionBounds& b,
-                                                 const PinholeCamera& cam, double fps)
+                                                 const PinholeCamera& cam, double fps, int max_level)
 {
   if (base.empty())
     return base;
   int coarsest = 0;
-  while (coarsest < 6 && (std::min(cam.width, cam.height) >> (coarsest + 1)) >= 16)
+  while (coarsest < std::min(6, max_level) && (std::min(cam.width, cam.height) >> (coarsest + 1)) >= 16)
     ++coarsest;
   const double flow = largestFlowPx(b, cam, fps);
   const int wanted = std::isfinite(flow) ? static_cast<int>(std::ceil(std::log2(std::max(flow, 1.0) / kFirstLevelFlowPx)))

@@ -185,6 +185,9 @@ std::vector<ParameterSpec> motionBoundParameters()
     real("max_yaw_rate", d.max_yaw_rate, "rad/s", 0.0, inf, true, true, "motion bound: the largest yaw rate"),
     real("min_depth", d.min_depth, "m", 0.0, inf, true, true,
          "motion bound: the nearest depth at the image's side edges at max_speed"),
+    flagParameter("schedule_from_bounds", d.schedule_from_bounds,
+                  "start the schedule as coarse as the motion bounds need at the camera's size and the lowest "
+                  "frame rate (expected_rate, else expected_min_rate), within the gradient messages' levels"),
   };
 }
 

@@ -251,6 +251,9 @@ TEST(Estimator, TheCoarseToFineStartFollowsTheMotionBounds)
   EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 30.0)), "3:3,2:3,1:3");
   EXPECT_NEAR(largestFlowPx(bounds, car, 10.0), 361.0, 1.0);
   EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 10.0)), "4:3,3:3,2:3,1:3");
+  // Within the levels a pyramid has (the gradient messages' pyramid_levels - 1).
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 10.0, 3)), "3:3,2:3,1:3");
+  EXPECT_EQ(formatSchedule(motionBoundSchedule(at30, bounds, car, 10.0, 1)), "2:3,1:3");
   // Approaching the nearest depth within one frame: unbounded, the coarsest level allowed.
   MotionBounds reckless = bounds;
   reckless.min_depth = 1.0;

@@ -261,6 +261,9 @@ struct MotionBounds
   double max_speed = 15.0;                  ///< m/s, along the optical axis
   double max_yaw_rate = 30.0 * M_PI / 180;  ///< rad/s, about the image's vertical axis
   double min_depth = 4.0;                   ///< m, the nearest depth at the image's side edges
+  /// The egomotion nodelet puts the coarser levels the bounds need before its schedule at the
+  /// first frame (motionBoundSchedule); false: the schedule as given.
+  bool schedule_from_bounds = true;
 };
 
 /// The largest flow (full-resolution pixels per frame) the bounds produce at the image's side
@@ -277,10 +280,10 @@ constexpr double kFirstLevelFlowPx = 16.0;
 
 /// The schedule for a camera: `base`, preceded by three iterations at each coarser level up to
 /// the first level L = ceil(log2(largestFlowPx / kFirstLevelFlowPx)), at most the coarsest level
-/// whose smaller side keeps 16 pixels (and 6). `base` is kept as it is when it starts at L or
-/// coarser already.
+/// whose smaller side keeps 16 pixels (and 6, and `max_level`: the levels a pyramid has). `base`
+/// is kept as it is when it starts at L or coarser already.
 std::vector<LevelIterations> motionBoundSchedule(const std::vector<LevelIterations>& base, const MotionBounds& bounds,
-                                                 const PinholeCamera& camera, double fps);
+                                                 const PinholeCamera& camera, double fps, int max_level = 6);
 /// Reads an estimator parameter file (YAML, keys as in config/*.yaml); unknown keys and
 /// invalid values throw std::invalid_argument naming them.
 EstimatorConfig loadEstimatorConfig(const std::string& path);
