@@ -10,7 +10,8 @@
 /// warping gives r + (Dx·W^v y_v) Δf ≈ 0; the pixels nearest to a node give one measurement of
 /// f_n with variance inflation / Σ (Dx·W^v y_v)²/J, gated and fused. The map is then moved into
 /// the new frame with the estimated motion (each node's point re-projected) and its variance
-/// inflated. The mean of f is held at 1: the images fix the scene's shape but not its scale,
+/// inflated. The mean of f is held at 1 (for a start surer of some nodes, the ground plane's
+/// road, the median of those anchors): the images fix the scene's shape but not its scale,
 /// which stays the starting basis's.
 #pragma once
 
