@@ -60,16 +60,21 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   const double median = positive[positive.size() / 2];
   for (double& r : rho_start_)
     r = (r > 0.0 && std::isfinite(r)) ? std::min(std::max(r, median / 20.0), median * 20.0) : median;
-  // The anchors of the map's scale: the nodes the start is markedly surer of than the rest
-  // (holdMean); none when it is as sure of every node.
+  // The map's scale (holdMean): the anchors, when the start knows some nodes' depth and not the
+  // rest's (a relative std a tenth of the largest or less: the ground plane's 0.1 against 2), are
+  // the nodes within 4x the smallest variance; otherwise every node, weighted by the start's
+  // certainty (a learned basis's spread varies 16-fold on 7-Scenes and has no such nodes).
   const std::vector<float>& v = start_.translation_rel_var;
   if (v.size() == rho_start_.size())
   {
     const float lo = *std::min_element(v.begin(), v.end()), hi = *std::max_element(v.begin(), v.end());
-    if (hi > 4.f * lo)
+    if (hi >= 100.f * lo)
       for (size_t n = 0; n < v.size(); ++n)
         if (v[n] <= 4.f * lo)
           anchors_.push_back(n);
+    if (anchors_.empty())
+      for (float x : v)
+        scale_weight_.push_back(1.0 / (std::max(0.0, static_cast<double>(x)) + 0.01));
   }
   reset();
 }
@@ -304,19 +309,24 @@ void NodeDepthFilter::move(const MotionEstimate& e)
 
 void NodeDepthFilter::holdMean()
 {
-  // The map keeps the start's scale where the start is sure of it. A start of one certainty
-  // everywhere (a constant depth) holds the mean factor of all nodes at 1. A start sure of some
-  // nodes only (the ground plane: the mounting gives the ground's depth) holds the median factor
-  // of those anchors at 1: an obstacle standing where the start put the ground (a parked car, a
-  // facade below the horizon) is measured nearer, and a median ignores it where a mean would
-  // scale the whole map by it.
+  // The map keeps the start's scale where the start is sure of it. Without anchors, the mean
+  // factor weighted by the start's certainty per node (1 / (relative variance + 0.01); a start
+  // of one certainty everywhere, a constant depth, weighs all nodes alike) is held at 1. A start
+  // that knows some nodes only (the ground plane: the mounting gives the road's depth) holds the
+  // median factor of those anchors at 1: an obstacle standing where the start put the road (a
+  // parked car, a facade below the horizon) is measured nearer, and a median ignores it where a
+  // mean would scale the whole map by it.
   double g = 0.0;
   if (anchors_.empty())
   {
-    double sum = 0.0;
-    for (double f : f_)
-      sum += f;
-    g = static_cast<double>(f_.size()) / sum;
+    double sum = 0.0, wsum = 0.0;
+    for (size_t n = 0; n < f_.size(); ++n)
+    {
+      const double w = scale_weight_.empty() ? 1.0 : scale_weight_[n];
+      sum += w * f_[n];
+      wsum += w;
+    }
+    g = wsum / sum;
   }
   else
   {

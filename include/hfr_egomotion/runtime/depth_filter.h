@@ -102,7 +102,8 @@ private:
   NodeDepthFilterConfig config_;
   std::vector<int> rot_, trans_;     ///< DOF indices
   std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
-  std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: the mean of all)
+  std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: a weighted mean)
+  std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
   std::vector<double> anchor_f_;     ///< holdMean's scratch
   std::vector<double> f_, var_;
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
