@@ -7,7 +7,7 @@
   <arg name="image" default="image_raw" doc="image topic in that namespace"/>
   <arg name="manager" default="" doc="an existing nodelet manager to load into (e.g. the camera driver's); empty: start one"/>
   <arg name="rectify" default="false" doc="undistort with camera_info's D, R, P before the gradients (distorted lenses)"/>
-  <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml, config/pioneer.yaml (120 Hz sets) or config/6dof_30hz.yaml (a 30 Hz hand-held camera)"/>
+  <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml, config/pioneer.yaml (120 Hz sets), config/6dof_30hz.yaml (a 30 Hz hand-held camera) or config/car_30hz.yaml (a car outdoors)"/>
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="depth" default="false" doc="also run the depth stages (TranslationalFlowNodelet, DepthMapNodelet): depth/image, depth/points"/>
   <arg name="depth_config" default="$(find hfr_egomotion)/config/depth.yaml" doc="the depth stages' parameter file"/>

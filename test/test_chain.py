@@ -5,7 +5,8 @@ one odometry message with the image's stamp; the twist agrees with ground truth 
 core tests' tolerances; covariances are filled, finite and positive definite; frame ids follow
 REP 105; and the egomotion nodelet receives the very gradient message the gradient nodelet
 published (zero-copy, checked through the test-only debug_pointers topics). The 30 Hz parameter
-set (config/6dof_30hz.yaml, depth feedback on) runs the chain on a rendered 30 Hz bag."""
+set (config/6dof_30hz.yaml, depth feedback on) runs the chain on a rendered 30 Hz bag, and the car
+set (config/car_30hz.yaml) on a rendered street bag gives what scripts/evaluate gives there."""
 import json
 import math
 import os
@@ -143,6 +144,65 @@ class Chain(unittest.TestCase):
         # Measured 0.102 (0.14 of the nodes below a third of their starting uncertainty at this
         # 128x128 level); the same chain with depth_filter: false gave 0.129.
         self.assertLess(rel, 0.12)
+
+    def test_car_set_on_a_street_bag_gives_what_scripts_evaluate_gives(self):
+        # config/car_30hz.yaml on a rendered street (512x160, 80 deg, the camera 1.6 m above the
+        # road, mounted through the bag's tf_static): the nodelets find the ground-plane basis,
+        # the ground_vehicle DOF and the schedule from the mounting, the camera_info and the
+        # frame rate as `evaluate` does from the sequence folder with its defaults, so the chain's
+        # twists are evaluate's estimates, frame by frame.
+        frames = 40
+        seq, bag = self.tmp + "/street", self.tmp + "/street.bag"
+        run(["rosrun", "hfr_egomotion", "render_sequence", "--out", seq, "--scene", "street", "--fps", "30",
+             "--frames", str(frames), "--width", "512", "--height", "160", "--seed", "7", "--no-depth",
+             "--bag", bag])
+        run(["rosrun", "hfr_egomotion", "evaluate", seq, "--format", "render", "--methods", "hfr_egomotion",
+             "--json", self.tmp + "/street.json", "--pairs-csv", self.tmp + "/street.csv"])
+        with open(self.tmp + "/street.json") as f:
+            ev = json.load(f)
+        self.assertEqual(ev["dofs"], "vx,vz,wx,wy,wz")
+        self.assertIn("ground_plane", ev["basis_provenance"])
+        expected = {}
+        with open(self.tmp + "/street.csv") as f:
+            head = f.readline().strip().split(",")
+            for line in f:
+                row = dict(zip(head, line.strip().split(",")))
+                expected[int(row["frame"])] = [float(row[k]) for k in ("vx", "vy", "vz", "wx", "wy", "wz")]
+        schedule = []
+
+        def diagnostics(m):
+            for st in m.status:
+                if st.name.endswith("egomotion: estimator"):
+                    schedule.extend(kv.value for kv in st.values if kv.key == "schedule")
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics, queue_size=50)
+        chain = self.launch_chain([], basis="", config="car_30hz.yaml")
+        try:
+            self.replay(rate=0.5, bag=bag, frames=frames)
+            time.sleep(1.5)  # a diagnostics period
+        finally:
+            self.stop(chain)
+            sub.unregister()
+        g = self.got
+        image_stamps = [m.header.stamp for m in g["image"]]
+        self.assertEqual(len(image_stamps), frames)
+        self.assertEqual([m.header.stamp for m in g["twist"]], image_stamps[1:])
+        self.assertTrue(schedule)
+        self.assertEqual(schedule[-1], ev["schedule"])
+        t0 = image_stamps[0]
+        worst = 0.0
+        for m in g["twist"]:
+            k = int(round((m.header.stamp - t0).to_sec() * 30.0))
+            t = m.twist
+            got = [t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z]
+            self.assertEqual(got[1], 0.0)  # no sideways slip estimated
+            worst = max(worst, max(abs(a - b) for a, b in zip(got, expected[k])))
+        h = ev["methods"]["hfr_egomotion"]
+        print("[ measured ] car set on the street: largest difference to evaluate's estimates %.2e; evaluate: "
+              "rotation median %.3f deg, direction %.2f deg, forward speed relative RMSE %.3f"
+              % (worst, h["rotation_error_deg_median"], h["translation_direction_deg_median"],
+                 h["forward_velocity_rmse_rel"]))
+        self.assertLess(worst, 1e-4)
+        self.assertLess(h["rotation_error_deg_median"], 0.2)
 
     def test_chain_on_a_rendered_bag(self):
         chain = self.launch_chain(["debug_pointers:=true"])
