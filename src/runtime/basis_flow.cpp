@@ -389,6 +389,20 @@ T required(const cv::FileNode& root, const char* key, const std::string& path)
 
 cv::Mat requiredMat(const cv::FileNode& root, const char* key, int rows, int cols, int type, const std::string& path)
 {
+  // The declared size is checked before OpenCV allocates it: a corrupt file must not ask for a
+  // matrix of any size it likes (a fuzzed file asked for 64 GB).
+  const cv::FileNode n = root[key];
+  const cv::FileNode r = n.isMap() ? n["rows"] : cv::FileNode(), c = n.isMap() ? n["cols"] : cv::FileNode();
+  const cv::FileNode data = n.isMap() ? n["data"] : cv::FileNode();
+  if (!n.empty() && !n.isNone() &&
+      (!r.isInt() || !c.isInt() || static_cast<int>(r) != rows || static_cast<int>(c) != cols || !data.isSeq() ||
+       data.size() != static_cast<size_t>(rows) * static_cast<size_t>(cols) * CV_MAT_CN(type)))
+  {
+    std::ostringstream os;
+    os << "basis file '" << path << "': '" << key << "' is not a " << rows << "x" << cols << " matrix with "
+       << static_cast<size_t>(rows) * cols * CV_MAT_CN(type) << " values";
+    throw BasisFileError(os.str());
+  }
   cv::Mat m = required<cv::Mat>(root, key, path);
   if (m.rows != rows || m.cols != cols || m.type() != type)
   {

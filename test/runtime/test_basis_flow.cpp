@@ -230,6 +230,16 @@ TEST(BasisFlow, CorruptOrTruncatedFilesGiveClearErrors)
   std::ofstream(baddof) << bad_dof;
   expectError(baddof, "unknown degree of freedom");
 
+  // A matrix whose declared size is not the grid's is refused before anything is allocated (a
+  // fuzzed file asked OpenCV for 64 GB this way).
+  std::string huge = text;
+  const size_t wp = huge.find("\"rows\"", huge.find("\"W\""));
+  ASSERT_NE(wp, std::string::npos);
+  huge.replace(wp, huge.find(',', wp) - wp, "\"rows\": 1000000000");
+  const std::string huge_w = tempPath("huge_w_basis.json");
+  std::ofstream(huge_w) << huge;
+  expectError(huge_w, "'W' is not a 63x12 matrix");
+
   expectError(tempPath("does_not_exist.json"), "cannot open");
 }
 
