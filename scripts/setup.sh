@@ -40,7 +40,7 @@ HFR_PACKAGES=(
   python3-numpy python3-yaml           # Python readers of the basis and sequence files
   python3-matplotlib                   # plots of scripts/evaluate
   python3-opencv                       # the demo's depth scores (16-bit depth images)
-  rviz xvfb imagemagick                # test/rviz_displays.sh: rviz/egomotion.rviz on a virtual screen
+  rviz xvfb xauth imagemagick          # test/rviz_displays.sh: rviz/egomotion.rviz on a virtual screen
   libfastrtps-dev libfastcdr-dev fastddsgen  # the Fast DDS link to ROS 2 (fastddsgen compiles idl/)
   openssl                              # scripts/dds_security_example (DDS-Security files)
   clang-14 libclang-rt-14-dev libomp-14-dev  # scripts/fuzz: libFuzzer, ASan, UBSan; OpenMP for the core
