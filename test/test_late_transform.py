@@ -8,13 +8,10 @@ import unittest
 
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import TransformStamped
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import CameraInfo, Image
 from tf2_msgs.msg import TFMessage
 
-from camera_messages import camera_messages
+from camera_messages import CameraFeed, camera_messages
 from test_bad_input import H, W, texture
 
 PERIOD = 1.0 / 30.0
@@ -22,26 +19,13 @@ PERIOD = 1.0 / 30.0
 
 class LateTransform(unittest.TestCase):
     def test_the_last_frame_before_the_transform_starts_the_estimator(self):
-        img_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=50)
-        info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=50)
-        odom, diag = [], {}
-        rospy.Subscriber("/egomotion/odom", Odometry, odom.append, queue_size=200)
-
-        def on_diag(msg):
-            for s in msg.status:
-                diag[s.name] = {kv.key: kv.value for kv in s.values}
-        rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
-        deadline = time.time() + 30
-        while time.time() < deadline and (img_pub.get_num_connections() == 0 or info_pub.get_num_connections() == 0):
-            time.sleep(0.1)
-        self.assertGreater(img_pub.get_num_connections(), 0)
-        time.sleep(1.0)
+        feed = CameraFeed()
+        self.assertTrue(feed.connected())
         stamps = []
 
         def send(k):
             img, info = camera_messages(100.0 + k * PERIOD, texture(k * 0.5).tobytes(), W, H)
-            info_pub.publish(info)
-            img_pub.publish(img)
+            feed.send(img, info)
             stamps.append(img.header.stamp)
             time.sleep(0.1)
 
@@ -61,13 +45,13 @@ class LateTransform(unittest.TestCase):
         for k in range(5, 10):
             send(k)
         deadline = time.time() + 10
-        while time.time() < deadline and len(odom) < 5:
+        while time.time() < deadline and len(feed.odom) < 5:
             time.sleep(0.1)
         time.sleep(1.5)  # the diagnostics' next period
-        self.assertEqual([m.header.stamp for m in odom], stamps[5:],
+        self.assertEqual([m.header.stamp for m in feed.odom], stamps[5:],
                          "frame 4, kept while the transform was missing, starts the estimator")
-        drops = [v for k, v in diag.items() if k.endswith("egomotion: estimator")]
-        self.assertTrue(drops, sorted(diag))
+        drops = feed.status("egomotion: estimator")
+        self.assertTrue(drops, sorted(feed.diag))
         self.assertEqual(drops[0].get("dropped: no base-to-camera transform"), "4", drops[0])
 
 

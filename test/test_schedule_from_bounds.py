@@ -11,11 +11,8 @@ import unittest
 import numpy as np
 import rospy
 import rostest
-from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import CameraInfo, Image
 
-from camera_messages import camera_messages
+from camera_messages import CameraFeed, camera_messages
 
 W, H = 512, 160
 FX = (W / 2.0) / math.tan(math.radians(40.0))
@@ -36,32 +33,19 @@ def texture(shift):
 
 class ScheduleFromBounds(unittest.TestCase):
     def test_the_schedule_starts_where_the_bounds_need(self):
-        img_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=50)
-        info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=50)
-        odom, diag = [], {}
-        rospy.Subscriber("/egomotion/odom", Odometry, odom.append, queue_size=200)
-
-        def on_diag(msg):
-            for s in msg.status:
-                diag[s.name] = {kv.key: kv.value for kv in s.values}
-        rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=50)
-        deadline = time.time() + 30
-        while time.time() < deadline and (img_pub.get_num_connections() == 0 or info_pub.get_num_connections() == 0):
-            time.sleep(0.1)
-        self.assertGreater(img_pub.get_num_connections(), 0)
-        time.sleep(1.0)
+        feed = CameraFeed()
+        self.assertTrue(feed.connected())
         for k in range(6):
             img, info = camera_messages(50.0 + k * 0.1, texture(3.0 * k).tobytes(), W, H, fx=FX)
-            info_pub.publish(info)
-            img_pub.publish(img)
+            feed.send(img, info)
             time.sleep(0.1)
         deadline = time.time() + 10
-        while time.time() < deadline and len(odom) < 5:
+        while time.time() < deadline and len(feed.odom) < 5:
             time.sleep(0.1)
         time.sleep(1.5)  # the diagnostics' next period
-        self.assertEqual(len(odom), 5, "every frame after the first is estimated")
-        status = [v for k, v in diag.items() if k.endswith("egomotion: estimator")]
-        self.assertTrue(status, sorted(diag))
+        self.assertEqual(len(feed.odom), 5, "every frame after the first is estimated")
+        status = feed.status("egomotion: estimator")
+        self.assertTrue(status, sorted(feed.diag))
         self.assertEqual(status[0].get("schedule"), "3:3,2:3,1:2", status[0])
 
 
