@@ -97,6 +97,25 @@ class Chain(unittest.TestCase):
             time.sleep(0.1)
         time.sleep(0.5)
 
+    def replay_analytic(self, bag, frames, config, on_diagnostics, reported):
+        """`bag` through the chain with `config` and no basis file, /diagnostics to
+        `on_diagnostics`, waiting up to 5 s after the replay until `reported()` holds; checks one
+        twist per image after the first and returns the images' stamps."""
+        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, on_diagnostics, queue_size=50)
+        chain = self.launch_chain([], basis="", config=config)
+        try:
+            self.replay(rate=0.5, bag=bag, frames=frames)
+            deadline = time.time() + 5
+            while not reported() and time.time() < deadline:
+                time.sleep(0.1)
+        finally:
+            self.stop(chain)
+            sub.unregister()
+        image_stamps = [m.header.stamp for m in self.got["image"]]
+        self.assertEqual(len(image_stamps), frames)
+        self.assertEqual([m.header.stamp for m in self.got["twist"]], image_stamps[1:])
+        return image_stamps
+
     def test_30hz_set_with_depth_feedback(self):
         # config/6dof_30hz.yaml on a rendered 30 Hz hand-held bag, analytic constant-depth basis:
         # one twist per image after the first, the depth feedback reporting in the diagnostics,
@@ -116,20 +135,8 @@ class Chain(unittest.TestCase):
                         measured.append(float(kv.value))
                     if kv.key == "covariance model":
                         covariance_model.append(kv.value)
-        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics, queue_size=50)
-        chain = self.launch_chain([], basis="", config="6dof_30hz.yaml")
-        try:
-            self.replay(rate=0.5, bag=bag, frames=frames)
-            deadline = time.time() + 5
-            while not measured and time.time() < deadline:
-                time.sleep(0.1)
-        finally:
-            self.stop(chain)
-            sub.unregister()
+        image_stamps = self.replay_analytic(bag, frames, "6dof_30hz.yaml", diagnostics, lambda: measured)
         g = self.got
-        image_stamps = [m.header.stamp for m in g["image"]]
-        self.assertEqual(len(image_stamps), frames)
-        self.assertEqual([m.header.stamp for m in g["twist"]], image_stamps[1:])
         self.assertTrue(measured, "no depth feedback in the diagnostics")
         self.assertGreater(measured[-1], 0.0)
         self.assertEqual(covariance_model[-1], "default")  # the analytic basis: uncalibrated, and said so
@@ -174,18 +181,8 @@ class Chain(unittest.TestCase):
             for st in m.status:
                 if st.name.endswith("egomotion: estimator"):
                     schedule.extend(kv.value for kv in st.values if kv.key == "schedule")
-        sub = rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics, queue_size=50)
-        chain = self.launch_chain([], basis="", config="car_30hz.yaml")
-        try:
-            self.replay(rate=0.5, bag=bag, frames=frames)
-            time.sleep(1.5)  # a diagnostics period
-        finally:
-            self.stop(chain)
-            sub.unregister()
+        image_stamps = self.replay_analytic(bag, frames, "car_30hz.yaml", diagnostics, lambda: schedule)
         g = self.got
-        image_stamps = [m.header.stamp for m in g["image"]]
-        self.assertEqual(len(image_stamps), frames)
-        self.assertEqual([m.header.stamp for m in g["twist"]], image_stamps[1:])
         self.assertTrue(schedule)
         self.assertEqual(schedule[-1], ev["schedule"])
         t0 = image_stamps[0]
