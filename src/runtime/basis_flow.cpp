@@ -407,8 +407,8 @@ cv::Mat requiredMat(const cv::FileNode& root, const char* key, int rows, int col
   if (m.rows != rows || m.cols != cols || m.type() != type)
   {
     std::ostringstream os;
-    os << "basis file '" << path << "': '" << key << "' is " << m.rows << "x" << m.cols << ", expected " << rows
-       << "x" << cols;
+    os << "basis file '" << path << "': '" << key << "' is " << m.rows << "x" << m.cols << " of OpenCV type "
+       << m.type() << ", expected " << rows << "x" << cols << " of type " << type;
     throw BasisFileError(os.str());
   }
   return m;
