@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Cholesky>
+
 #include "hfr_egomotion/runtime/camera.h"
 #include "hfr_egomotion/runtime/geometry.h"
 #include "hfr_egomotion/runtime/scalar_kalman.h"
@@ -13,6 +15,12 @@ namespace hfr_egomotion
 namespace
 {
 constexpr int kBorder = 2;  ///< pixels left out at each border of the measured level
+/// The ground scale: at most this many measurements of it (each a pass over the level with the
+/// translation scaled by the scale so far: a ratio far from 1 is linearised too far out), until
+/// a step below kGroundScaleTolerance; and the range it is held to.
+constexpr int kGroundScalePasses = 3;
+constexpr double kGroundScaleTolerance = 0.003;
+constexpr double kGroundScaleMin = 0.1, kGroundScaleMax = 10.0;
 }  // namespace
 
 NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
@@ -104,6 +112,8 @@ std::vector<double> NodeDepthFilter::inverseDepth() const
 
 void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
 {
+  ground_scale_ = 1.0;
+  ground_scale_var_ = 0.0;
   const int l = config_.level;
   const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
                       l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
@@ -240,6 +250,15 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
 void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
 {
   accumulate(prev, cur, e);
+  if (config_.depth_filter_ground_speed && !anchors_.empty())
+  {
+    // Its further passes overwrite h_ and b_: the map is measured with this pair's own.
+    h0_ = h_;
+    b0_ = b_;
+    measureGroundScale(prev, cur, e);
+    h_.swap(h0_);
+    b_.swap(b0_);
+  }
   for (size_t n = 0; n < f_.size(); ++n)
   {
     if (!(h_[n] > 0.0) || !std::isfinite(b_[n]))
@@ -251,6 +270,87 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     scalar_kalman::update(f_[n], var_[n], z, R);
     f_[n] = std::min(std::max(f_[n], 0.02), 20.0);
   }
+}
+
+bool NodeDepthFilter::anchorRatio(double& median, double& variance)
+{
+  // Each anchor's measured factor over the map's: the factor the pair's translation needs there.
+  anchor_f_.clear();
+  for (size_t n : anchors_)
+    if (h_[n] > 0.0 && std::isfinite(b_[n]))
+      anchor_f_.push_back(1.0 + b_[n] / (h_[n] * f_[n]));
+  const size_t need = std::max<size_t>(3, std::min<size_t>(20, anchors_.size() / 2));
+  if (anchor_f_.size() < need)
+    return false;  // too little ground seen (occluded, or no texture)
+  const size_t m = anchor_f_.size();
+  const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(m / 2);
+  std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
+  median = *mid;
+  // The median's variance from the spread (1.4826 MAD, a normal's σ): π/2 σ² / m.
+  for (double& r : anchor_f_)
+    r = std::abs(r - median);
+  std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
+  const double sigma = 1.4826 * *mid;
+  variance = 1.5707963 * sigma * sigma / static_cast<double>(m);
+  return median > 0.0 && std::isfinite(median) && std::isfinite(variance);
+}
+
+void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+{
+  // The ground is where the start puts it (the mounting gives its depth), so the anchors' median
+  // ratio is the true translation over the estimated one; the far scene, whose depth the map
+  // only guesses, has no say in it. A median, since obstacles stand on some anchors (measured
+  // nearer). h_ and b_ hold the pass with e's own translation.
+  double S = 1.0, ratio = 1.0, var = 0.0;
+  for (int pass = 0; pass < kGroundScalePasses; ++pass)
+  {
+    if (pass > 0)
+    {
+      scaled_.y = e.y;
+      for (int d : trans_)
+        scaled_.y[d] *= S;
+      scaled_.quality = e.quality;
+      accumulate(prev, cur, scaled_);
+    }
+    if (!anchorRatio(ratio, var))
+      break;
+    const double before = S;
+    S = std::min(std::max(S * ratio, kGroundScaleMin), kGroundScaleMax);
+    ground_scale_ = S;
+    ground_scale_var_ = var * before * before;
+    if (std::abs(ratio - 1.0) < kGroundScaleTolerance)
+      break;
+  }
+}
+
+void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const
+{
+  if ((ground_scale_ == 1.0 && ground_scale_var_ == 0.0) || e.y.size() != start_.numDofs())
+    return;
+  // v' = s v: Cov(v') = s² Cov(v) + var(s) v vᵀ, Cov(v', ω) = s Cov(v, ω); the same for the
+  // data's own covariance, the information's inverse.
+  const double s = ground_scale_;
+  const int k = static_cast<int>(e.y.size());
+  VectorK v = VectorK::Zero(k), J = VectorK::Ones(k);
+  for (int d : trans_)
+  {
+    v[d] = e.y[d];
+    J[d] = s;
+  }
+  auto scaled = [&](const MatrixK& C) -> MatrixK {
+    return MatrixK(J.asDiagonal() * C * J.asDiagonal() + ground_scale_var_ * v * v.transpose());
+  };
+  e.covariance = scaled(e.covariance);
+  const Eigen::LDLT<MatrixK> info(e.information);
+  if (info.info() == Eigen::Success && info.isPositive())
+  {
+    const MatrixK data_cov = scaled(info.solve(MatrixK::Identity(k, k)));
+    const Eigen::LDLT<MatrixK> back(data_cov);
+    if (back.info() == Eigen::Success)
+      e.information = back.solve(MatrixK::Identity(k, k));
+  }
+  for (int d : trans_)
+    e.y[d] *= s;
 }
 
 void NodeDepthFilter::move(const MotionEstimate& e)

@@ -61,6 +61,7 @@ NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
   d.depth_filter_prior = c.depth_filter_prior;
   d.depth_filter_floor = c.depth_filter_floor;
   d.depth_filter_pixel_step = c.depth_filter_pixel_step;
+  d.depth_filter_ground_speed = c.depth_filter_ground_speed;
   return d;
 }
 
@@ -755,6 +756,7 @@ MotionEstimate EgomotionEstimator::estimate(const FramePyramid& prev, const Fram
     // The next frame's basis follows the depth this pair measured (a flagged pair only makes
     // the map less certain).
     depth_->update(prev, cur, out);
+    depth_->applyGroundScale(out);  // the speed's scale from the ground (a ground-plane start)
     depth_->writeBasis(basis_);
     prepareBasis();
   }
@@ -925,6 +927,9 @@ const std::vector<ConfigField>& estimatorConfigFields()
          "uncertainty of each node's depth that the basis keeps at least", true),
     integer("depth_filter_pixel_step", &C::depth_filter_pixel_step, "px", 1, 8,
             "every n-th row and column of the level is measured by the depth feedback"),
+    flag("depth_filter_ground_speed", &C::depth_filter_ground_speed,
+         "ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over "
+         "the map's"),
   };
   return fields;
 }

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "hfr_egomotion/runtime/analytic_basis.h"
+#include "hfr_egomotion/runtime/depth_filter.h"
 #include "../test_support.h"
 
 extern "C" void* __libc_malloc(size_t);
@@ -113,6 +115,13 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
       slow);
   ASSERT_NE(est.depthFilter(), nullptr);
   EXPECT_EQ(steadyFrameAllocations(est, slow), 0) << "30 Hz set with depth feedback";
+  // A ground-plane start: the feedback's ground scale and its passes too.
+  AnalyticBasisConfig ac;
+  ac.translation_model = "ground_plane";
+  ac.depth_spread = 2.0;
+  EgomotionEstimator ground(makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test"), slow);
+  EXPECT_EQ(steadyFrameAllocations(ground, slow), 0) << "30 Hz set, ground-plane start";
+  EXPECT_GT(ground.depthFilter()->groundScaleVariance(), 0.0);  // the scale was measured
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;
   counting = true;

@@ -12,7 +12,9 @@
 /// the new frame with the estimated motion (each node's point re-projected) and its variance
 /// inflated. The mean of f is held at 1 (for a start surer of some nodes, the ground plane's
 /// road, the median of those anchors): the images fix the scene's shape but not its scale,
-/// which stays the starting basis's.
+/// which stays the starting basis's. With anchors, the same measurements also give the
+/// estimate's speed: the anchors' median measured factor over the map's is the true
+/// translation over the estimated one (applyGroundScale).
 #pragma once
 
 #include <vector>
@@ -44,6 +46,8 @@ struct NodeDepthFilterConfig
   double min_gradient = 2.0 * EstimatorConfig{}.texture_gradient;
   /// Every n-th row and column of the level is measured.
   int depth_filter_pixel_step = EstimatorConfig{}.depth_filter_pixel_step;
+  /// With anchors (a start that knows the ground): the estimate's translation from the ground.
+  bool depth_filter_ground_speed = EstimatorConfig{}.depth_filter_ground_speed;
 
   /// The depth feedback's parameters of an estimator configuration.
   static NodeDepthFilterConfig from(const EstimatorConfig& c);
@@ -61,7 +65,14 @@ public:
   /// Measures the map with the motion `e` from `prev` to `cur` (pyramids of the two frames,
   /// both holding config.level, with gradients in `prev`), then moves it into `cur`'s frame. A
   /// flagged estimate (e.valid false) or pyramids without that level only inflate the variance.
+  /// With depth_filter_ground_speed and a start that knows the ground, it also measures the
+  /// ground scale of e's translation (groundScale()); the map is measured and moved with e as
+  /// given.
   void update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e);
+  /// e (the estimate the last update was given) with its translation scaled by the ground
+  /// scale, and that scale's uncertainty added to its covariance and information: Cov(s v) =
+  /// s² Cov(v) + var(s) v vᵀ. Leaves e as it is when the last update measured no scale.
+  void applyGroundScale(MotionEstimate& e) const;
 
   /// The starting basis with each node's translational flows scaled by its factor, and the
   /// relative variance of that factor per node (plus the configured floor).
@@ -75,6 +86,11 @@ public:
   const std::vector<double>& factor() const { return f_; }
   const std::vector<double>& variance() const { return var_; }
   std::vector<double> inverseDepth() const;
+  /// The last update's ground scale: the median over the measured anchors of their measured
+  /// factor over the map's (the true translation over the estimated, if the ground is where the
+  /// start puts it), and its variance; 1 and 0 when it was not applied.
+  double groundScale() const { return ground_scale_; }
+  double groundScaleVariance() const { return ground_scale_var_; }
   /// Share of the nodes whose factor is known to better than its starting uncertainty / √10.
   double measuredFraction() const;
   /// Back to the starting basis's map (after a jump or a lost track).
@@ -84,6 +100,12 @@ public:
 
 private:
   void measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  /// ground_scale_ and ground_scale_var_ from the anchors' measurements of this pair (h_, b_
+  /// with e's translation, then further passes with it scaled).
+  void measureGroundScale(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  /// The anchors' median measured factor over the map's in h_, b_, and its variance; false
+  /// when too few anchors were measured.
+  bool anchorRatio(double& median, double& variance);
   /// h_, b_: per node, Σ w g²/J and −Σ w g r/J of the pixels nearest to it.
   void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
   void move(const MotionEstimate& e);
@@ -104,7 +126,10 @@ private:
   std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
   std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: a weighted mean)
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
-  std::vector<double> anchor_f_;     ///< holdMean's scratch
+  std::vector<double> anchor_f_;     ///< holdMean's and measureGroundScale's scratch
+  double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
+  std::vector<double> h0_, b0_;      ///< the pair's own accumulation while the ground scale's passes run
+  MotionEstimate scaled_;            ///< the estimate with its translation scaled (those passes)
   std::vector<double> f_, var_;
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat

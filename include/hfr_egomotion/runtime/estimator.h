@@ -94,6 +94,10 @@ struct EstimatorConfig
   double depth_filter_prior = 2.0;          ///< relative std of the starting basis's inverse depth
   double depth_filter_floor = 0.3;          ///< relative std of each node's depth the basis keeps at least
   int depth_filter_pixel_step = 1;          ///< every n-th row and column of the level is measured
+  /// With a start that knows the ground's depth (the ground-plane basis's anchors): each
+  /// estimate's translation is scaled by the median, over the ground's nodes, of their measured
+  /// inverse depth over the map's (the forward speed from the ground, not from the far scene).
+  bool depth_filter_ground_speed = true;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
