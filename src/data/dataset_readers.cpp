@@ -3,6 +3,7 @@
 // interpolation at the image stamps, and undistortion to a pinhole camera.
 #include "hfr_egomotion/data/sequence_io.h"
 #include "hfr_egomotion/runtime/rectification.h"
+#include "reader_numbers.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -616,13 +617,12 @@ EurocReader::EurocReader(const std::string& dir, const std::string& ground_truth
       throw SequenceError(yaml_path + ": distortion_coefficients needs 4 numbers (k1, k2, p1, p2)");
   }
   PinholeCamera& c = info_.camera;
-  c.width = static_cast<int>(res[0]);
-  c.height = static_cast<int>(res[1]);
+  const bool whole = wholeNumber(res[0], 1, INT_MAX, c.width) && wholeNumber(res[1], 1, INT_MAX, c.height);
   c.fx = in[0];
   c.fy = in[1];
   c.cx = in[2];
   c.cy = in[3];
-  if (!c.valid() || res[0] != c.width || res[1] != c.height)
+  if (!whole || !c.valid())
     throw SequenceError(yaml_path + " holds an invalid resolution or intrinsics");
   info_.T_base_camera = fromRowMajor3x4(T);
 

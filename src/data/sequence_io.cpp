@@ -1,4 +1,5 @@
 #include "hfr_egomotion/data/sequence_io.h"
+#include "reader_numbers.h"
 
 #include <cmath>
 #include <cstdio>
@@ -217,7 +218,8 @@ SequenceReader::SequenceReader(const std::string& dir) : dir_(dir)
     if (v.size() != 15)
       throw SequenceError(dir + "/frames.csv line " + std::to_string(lineno) + ": expected 15 columns");
     SequenceFrame f;
-    f.index = static_cast<int>(v[0]);
+    if (!wholeNumber(v[0], 0, INT_MAX, f.index))
+      throw SequenceError(dir + "/frames.csv line " + std::to_string(lineno) + ": the frame index is not a whole number");
     f.stamp = v[1];
     f.T_odom_base.translation() = Eigen::Vector3d(v[2], v[3], v[4]);
     f.T_odom_base.linear() = Eigen::Quaterniond(v[8], v[5], v[6], v[7]).normalized().toRotationMatrix();

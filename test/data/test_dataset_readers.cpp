@@ -535,5 +535,17 @@ TEST(DatasetReaders, EurocMalformedFilesAreNamed)
   std::ofstream(f.mav0 + "/cam0/sensor.yaml")
       << "%YAML:1.0\nT_BS:\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\nresolution: [64, 48]\n";
   expectError([&] { EurocReader r(f.dir); }, { "sensor.yaml has no 'intrinsics'" });
+  // A resolution beyond int's range was converted to int (undefined; UBSan stopped the sequence
+  // fuzz harness there, fuzz/corpus/sequence/euroc_resolution_3e12), as was a fractional one.
+  const double K[4] = { 64.5, 63.5, 31.75, 24.25 };
+  for (const auto& wh : { std::pair<double, double>{ 3333333333752.0, 60.0 }, { 64.5, 48.0 }, { -64.0, 48.0 } })
+  {
+    std::ofstream y(f.mav0 + "/cam0/sensor.yaml");
+    y.precision(17);
+    y << "%YAML:1.0\nT_BS:\n  data: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]\nresolution: [" << wh.first
+      << ", " << wh.second << "]\nintrinsics: [" << K[0] << ", " << K[1] << ", " << K[2] << ", " << K[3] << "]\n";
+    y.close();
+    expectError([&] { EurocReader r(f.dir); }, { "sensor.yaml holds an invalid resolution or intrinsics" });
+  }
   expectError([&] { EurocReader r(testing::TempDir() + "/no_such_euroc"); }, { "mav0/cam0/data.csv" });
 }

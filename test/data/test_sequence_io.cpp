@@ -100,6 +100,26 @@ TEST(SequenceIo, MissingOrCorruptFoldersGiveClearErrors)
   {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
+  // A frame index beyond int's range (it was converted to int: undefined) or a fraction.
+  for (const char* index : { "1e12", "0.5", "nan" })
+  {
+    {
+      SequenceWriter w(dir, info);
+      SequenceFrame sf;
+      w.add(sf, frames[0].image);
+    }
+    std::ofstream(dir + "/frames.csv", std::ios::app) << index << ",0.1,0,0,0,0,0,0,1,0,0,0,0,0,0\n";
+    try
+    {
+      SequenceReader r(dir);
+      ADD_FAILURE() << index;
+    }
+    catch (const SequenceError& e)
+    {
+      EXPECT_NE(std::string(e.what()).find("line 3: the frame index is not a whole number"), std::string::npos)
+          << e.what();
+    }
+  }
 }
 
 TEST(SequenceIo, SevenScenesFolderIsReadWithItsConventions)
