@@ -80,6 +80,8 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
       for (size_t n = 0; n < v.size(); ++n)
         if (v[n] <= 4.f * lo)
           anchors_.push_back(n);
+    if (!anchors_.empty())
+      anchor_row0_ = static_cast<int>(anchors_.front() / static_cast<size_t>(cols));
     if (anchors_.empty())
       for (float x : v)
         scale_weight_.push_back(1.0 / (std::max(0.0, static_cast<double>(x)) + 0.01));
@@ -169,7 +171,8 @@ void NodeDepthFilter::prepareLevel(int w, int h)
         std::min(near_begin_[static_cast<size_t>(i)], near_begin_[static_cast<size_t>(i) + 1]);
 }
 
-void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
+void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
+                                 int first_node_row)
 {
   const int w = prev.blurred.cols, h = prev.blurred.rows;  // the basis's size at this level (update)
   const double s = std::ldexp(1.0, config_.level);
@@ -211,6 +214,8 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
     const float* gxr = prev.gx.ptr<float>(r);
     const float* gyr = prev.gy.ptr<float>(r);
     const Tap& rt = row_taps_[static_cast<size_t>(r)];
+    if (rt.nearest < first_node_row)
+      continue;
     const float b = static_cast<float>(rt.frac);
     const float* n0 = &node_uv_[static_cast<size_t>(rt.node) * cols * 4];
     const float* n1 = n0 + static_cast<size_t>(cols) * 4;
@@ -310,7 +315,7 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
       for (int d : trans_)
         scaled_.y[d] *= S;
       scaled_.quality = e.quality;
-      accumulate(prev, cur, scaled_);
+      accumulate(prev, cur, scaled_, anchor_row0_);  // the rows the anchors' sums come from
     }
     if (!anchorRatio(ratio, var))
       break;

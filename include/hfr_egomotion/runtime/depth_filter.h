@@ -106,8 +106,10 @@ private:
   /// The anchors' median measured factor over the map's in h_, b_, and its variance; false
   /// when too few anchors were measured.
   bool anchorRatio(double& median, double& variance);
-  /// h_, b_: per node, Σ w g²/J and −Σ w g r/J of the pixels nearest to it.
-  void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
+  /// h_, b_: per node, Σ w g²/J and −Σ w g r/J of the pixels nearest to it (of the nodes from
+  /// grid row first_node_row on; the others' are left at 0).
+  void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
+                  int first_node_row = 0);
   void move(const MotionEstimate& e);
   void holdMean();
   void prepareLevel(int w, int h);
@@ -128,6 +130,7 @@ private:
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
   std::vector<double> anchor_f_;     ///< holdMean's and measureGroundScale's scratch
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
+  int anchor_row0_ = 0;              ///< the first grid row with an anchor
   std::vector<double> h0_, b0_;      ///< the pair's own accumulation while the ground scale's passes run
   MotionEstimate scaled_;            ///< the estimate with its translation scaled (those passes)
   std::vector<double> f_, var_;
