@@ -21,6 +21,10 @@ constexpr int kBorder = 2;  ///< pixels left out at each border of the measured 
 constexpr int kGroundScalePasses = 3;
 constexpr double kGroundScaleTolerance = 0.003;
 constexpr double kGroundScaleMin = 0.1, kGroundScaleMax = 10.0;
+/// The vertical speed from the ground: at most this many passes, until a step below this (m).
+constexpr int kGroundVerticalPasses = 2;
+constexpr double kGroundVerticalTolerance = 1e-4;
+constexpr double kGroundVerticalMaxScaleStep = 0.25;
 }  // namespace
 
 NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
@@ -35,7 +39,11 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
                                 "depth_filter_inflation and depth_filter_prior > 0; the others >= 0; all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
+  {
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
+    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Vz)
+      vz_ = d;
+  }
   if (trans_.empty())
     throw std::invalid_argument("the depth filter needs a basis with translational DOF");
 
@@ -116,6 +124,8 @@ void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, 
 {
   ground_scale_ = 1.0;
   ground_scale_var_ = 0.0;
+  ground_vz_ = 0.0;
+  ground_vz_var_ = 0.0;
   const int l = config_.level;
   const bool usable = e.valid && e.y.size() == start_.numDofs() && e.y.allFinite() && l < prev.levels() &&
                       l < cur.levels() && !prev.level(l).gx.empty() && !cur.level(l).blurred.empty() &&
@@ -171,16 +181,21 @@ void NodeDepthFilter::prepareLevel(int w, int h)
         std::min(near_begin_[static_cast<size_t>(i)], near_begin_[static_cast<size_t>(i) + 1]);
 }
 
-void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
-                                 int first_node_row)
+template <bool kGround>
+void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
+                                     int first_node_row)
 {
   const int w = prev.blurred.cols, h = prev.blurred.rows;  // the basis's size at this level (update)
   const double s = std::ldexp(1.0, config_.level);
   prepareLevel(w, h);
   const int cols = start_.gridCols(), rows = start_.gridRows();
-  // Per node, in this level's pixels: the flow of the estimate with the current map (U) and the
-  // flow of its translation alone (V); between nodes both are bilinear, as the estimator's W.
-  node_uv_.resize(static_cast<size_t>(cols) * rows * 4);
+  // Per node, in this level's pixels: the flow of the estimate with the current map (U), then
+  // the map's pass: the flow of its translation at unit factor (V); the ground's: the flow of
+  // its translation at the map's factor (f V) and of one m of vertical speed (f W_vz). Between
+  // nodes all are bilinear, as the estimator's W.
+  constexpr int S = kGround ? 6 : 4;
+  constexpr int M = kGround ? 5 : 2;  // sums per node
+  node_uv_.resize(static_cast<size_t>(cols) * rows * S);
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
     {
@@ -191,16 +206,25 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
         uw += W.col(d).cast<double>() * e.y[d];
       for (int d : trans_)
         uv += W.col(d).cast<double>() * e.y[d];
-      float* o = &node_uv_[n * 4];
+      float* o = &node_uv_[n * S];
       o[0] = static_cast<float>((uw.x() + f_[n] * uv.x()) / s);
       o[1] = static_cast<float>((uw.y() + f_[n] * uv.y()) / s);
-      o[2] = static_cast<float>(uv.x() / s);
-      o[3] = static_cast<float>(uv.y() / s);
+      const double k = kGround ? f_[n] : 1.0;
+      o[2] = static_cast<float>(k * uv.x() / s);
+      o[3] = static_cast<float>(k * uv.y() / s);
+      if constexpr (kGround)
+      {
+        const Eigen::Vector2d uz = vz_ >= 0 ? Eigen::Vector2d(W.col(vz_).cast<double>()) : Eigen::Vector2d::Zero();
+        o[4] = static_cast<float>(f_[n] * uz.x() / s);
+        o[5] = static_cast<float>(f_[n] * uz.y() / s);
+      }
     }
-  h_.assign(f_.size(), 0.0);
-  b_.assign(f_.size(), 0.0);
+  std::vector<double>& sums = kGround ? ground_sums_ : h_;
+  sums.assign(f_.size() * (kGround ? M : 1), 0.0);
+  if constexpr (!kGround)
+    b_.assign(f_.size(), 0.0);
 
-  row_uv_.resize(static_cast<size_t>(cols) * 4);
+  row_uv_.resize(static_cast<size_t>(cols) * S);
   const float su2 = static_cast<float>(std::pow(config_.sigma_flow_px / s, 2));
   const float si2 = static_cast<float>(config_.sigma_intensity * config_.sigma_intensity);
   const float inv_c2 = static_cast<float>(1.0 / (config_.loss_scale * config_.loss_scale));
@@ -210,22 +234,22 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
   const int step = config_.depth_filter_pixel_step;
   for (int r = kBorder; r < h - kBorder; r += step)
   {
-    const float* i1 = prev.blurred.ptr<float>(r);
-    const float* gxr = prev.gx.ptr<float>(r);
-    const float* gyr = prev.gy.ptr<float>(r);
     const Tap& rt = row_taps_[static_cast<size_t>(r)];
     if (rt.nearest < first_node_row)
       continue;
+    const float* i1 = prev.blurred.ptr<float>(r);
+    const float* gxr = prev.gx.ptr<float>(r);
+    const float* gyr = prev.gy.ptr<float>(r);
     const float b = static_cast<float>(rt.frac);
-    const float* n0 = &node_uv_[static_cast<size_t>(rt.node) * cols * 4];
-    const float* n1 = n0 + static_cast<size_t>(cols) * 4;
-    for (int q = 0; q < cols * 4; ++q)
+    const float* n0 = &node_uv_[static_cast<size_t>(rt.node) * cols * S];
+    const float* n1 = n0 + static_cast<size_t>(cols) * S;
+    for (int q = 0; q < cols * S; ++q)
       row_uv_[static_cast<size_t>(q)] = (1.f - b) * n0[q] + b * n1[q];
     const size_t near_row = static_cast<size_t>(rt.nearest) * cols;
     // Column runs that share their nearest node: the sums stay in registers along a run.
     for (int i = 0; i < cols; ++i)
     {
-      float hs = 0.f, bs = 0.f;
+      float acc[M] = {};
       for (int c = near_begin_[static_cast<size_t>(i)]; c < near_begin_[static_cast<size_t>(i) + 1]; c += step)
       {
         const float dx = gxr[c], dy = gyr[c];
@@ -233,23 +257,44 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
         if (g2 < min_g2)
           continue;  // no texture: no information on the depth, and most of a scene's pixels
         const float a = col_frac_[static_cast<size_t>(c)];
-        const float* p = &row_uv_[static_cast<size_t>(col_node_[static_cast<size_t>(c)]) * 4];
-        const float ux = p[0] + a * (p[4] - p[0]), uy = p[1] + a * (p[5] - p[1]);
-        const float vx = p[2] + a * (p[6] - p[2]), vy = p[3] + a * (p[7] - p[3]);
-        const float xw = c + ux, yw = r + uy;
+        const float* p = &row_uv_[static_cast<size_t>(col_node_[static_cast<size_t>(c)]) * S];
+        float v[S];
+        for (int q = 0; q < S; ++q)
+          v[q] = p[q] + a * (p[S + q] - p[q]);
+        const float xw = c + v[0], yw = r + v[1];
         if (!(xw >= 0.f && yw >= 0.f && xw <= xmax && yw <= ymax))
           continue;
-        const float g = dx * vx + dy * vy;
+        const float g = dx * v[2] + dy * v[3];
         const float res = bilinear(cur.blurred, xw, yw) - (gain * i1[c] + offset);
         // Cauchy weight over J: (1/J) / (1 + res²/(c² J)) = 1 / (J + res²/c²).
         const float wj = 1.f / (si2 + su2 * g2 + res * res * inv_c2);
-        hs += wj * g * g;
-        bs -= wj * g * res;
+        acc[0] += wj * g * g;
+        acc[1] -= wj * g * res;
+        if constexpr (kGround)
+        {
+          const float gz = dx * v[4] + dy * v[5];
+          acc[2] += wj * g * gz;
+          acc[3] += wj * gz * gz;
+          acc[4] -= wj * gz * res;
+        }
       }
-      h_[near_row + static_cast<size_t>(i)] += hs;
-      b_[near_row + static_cast<size_t>(i)] += bs;
+      const size_t n = near_row + static_cast<size_t>(i);
+      if constexpr (kGround)
+        for (int q = 0; q < M; ++q)
+          ground_sums_[n * M + static_cast<size_t>(q)] += acc[q];
+      else
+      {
+        h_[n] += acc[0];
+        b_[n] += acc[1];
+      }
     }
   }
+}
+
+void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
+                                 int first_node_row)
+{
+  accumulatePass<false>(prev, cur, e, first_node_row);
 }
 
 void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
@@ -326,24 +371,111 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
     if (std::abs(ratio - 1.0) < kGroundScaleTolerance)
       break;
   }
+  // The vertical speed from the ground too: the map's ground can tilt (its nodes start as
+  // unsure as the rest), and a tilted ground trades the vertical speed against the forward one.
+  // Solved with a scale step (the two flows are alike on the ground), of which only the
+  // vertical speed is kept: the scale is the median's above. Only where that scale is near 1:
+  // after a larger correction the map's ground, which the step is measured against, was built
+  // with a translation that far off (5.6 mm per frame of vertical error added in the test).
+  if (vz_ < 0 || ground_scale_var_ == 0.0 || std::abs(ground_scale_ - 1.0) > kGroundVerticalMaxScaleStep)
+    return;
+  scaled_.y = e.y;
+  for (int d : trans_)
+    scaled_.y[d] *= ground_scale_;
+  scaled_.quality = e.quality;
+  for (int pass = 0; pass < kGroundVerticalPasses; ++pass)
+  {
+    accumulatePass<true>(prev, cur, scaled_, anchor_row0_);
+    double dz = 0.0, var = 0.0;
+    if (!solveGroundVertical(dz, var))
+      break;
+    scaled_.y[vz_] += dz;
+    ground_vz_ = scaled_.y[vz_] - ground_scale_ * e.y[vz_];
+    ground_vz_var_ = var;
+    if (std::abs(dz) < kGroundVerticalTolerance)
+      break;
+  }
+}
+
+bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
+{
+  // Per anchor n, the sums of its pixels for a relative scale step ds and a vertical step dz
+  // (a_ss, b_s, a_sz, a_zz, b_z). Weighted least squares over the anchors, each weighted by a
+  // Cauchy weight of its own scale step given dz (an obstacle's is far off), from the median.
+  constexpr size_t M = 5;
+  auto ownScale = [this](size_t n, double z) {
+    const double* g = &ground_sums_[n * M];
+    return (g[1] - g[2] * z) / g[0];
+  };
+  auto measured = [this](size_t n) {
+    const double* g = &ground_sums_[n * M];
+    return g[0] > 0.0 && g[3] > 0.0 && std::isfinite(g[1]) && std::isfinite(g[4]);
+  };
+  double ds = 0.0;
+  dz = 0.0;
+  // The spread of the anchors' own scale steps around ds (1.4826 MAD), and their count.
+  auto spread = [&]() {
+    anchor_f_.clear();
+    for (size_t n : anchors_)
+      if (measured(n))
+        anchor_f_.push_back(std::abs(ownScale(n, dz) - ds));
+    if (anchor_f_.empty())
+      return 0.0;
+    const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(anchor_f_.size() / 2);
+    std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
+    return 1.4826 * *mid;
+  };
+  if (spread() == 0.0 || anchor_f_.size() < std::max<size_t>(3, std::min<size_t>(20, anchors_.size() / 2)))
+    return false;
+  Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+  for (int it = 0; it < 4; ++it)
+  {
+    const double c = 2.385 * std::max(spread(), 1e-9);
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    A.setZero();
+    for (size_t n : anchors_)
+    {
+      if (!measured(n))
+        continue;
+      const double* g = &ground_sums_[n * M];
+      const double u = (ownScale(n, dz) - ds) / c;
+      const double w = 1.0 / (1.0 + u * u);
+      A(0, 0) += w * g[0];
+      A(0, 1) += w * g[2];
+      A(1, 1) += w * g[3];
+      rhs += w * Eigen::Vector2d(g[1], g[4]);
+    }
+    A(1, 0) = A(0, 1);
+    if (!(A.determinant() > 1e-9 * A(0, 0) * A(1, 1)))
+      return false;  // the ground does not tell the two apart (no vertical flow seen)
+    const Eigen::Vector2d x = A.ldlt().solve(rhs);
+    ds = x[0];
+    dz = x[1];
+  }
+  // The measurement variance convention of the map (inflation over the information).
+  variance = config_.depth_filter_inflation * A.inverse()(1, 1);
+  return std::isfinite(dz) && std::isfinite(variance);
 }
 
 void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const
 {
   if ((ground_scale_ == 1.0 && ground_scale_var_ == 0.0) || e.y.size() != start_.numDofs())
     return;
-  // v' = s v: Cov(v') = s² Cov(v) + var(s) v vᵀ, Cov(v', ω) = s Cov(v, ω); the same for the
-  // data's own covariance, the information's inverse.
+  // v' = s v + dz e_z: Cov(v') = s² Cov(v) + var(s) v vᵀ + var(dz) e_z e_zᵀ, Cov(v', ω) =
+  // s Cov(v, ω); the same for the data's own covariance, the information's inverse.
   const double s = ground_scale_;
   const int k = static_cast<int>(e.y.size());
-  VectorK v = VectorK::Zero(k), J = VectorK::Ones(k);
+  VectorK v = VectorK::Zero(k), J = VectorK::Ones(k), z = VectorK::Zero(k);
   for (int d : trans_)
   {
     v[d] = e.y[d];
     J[d] = s;
   }
+  if (vz_ >= 0)
+    z[vz_] = 1.0;
   auto scaled = [&](const MatrixK& C) -> MatrixK {
-    return MatrixK(J.asDiagonal() * C * J.asDiagonal() + ground_scale_var_ * v * v.transpose());
+    return MatrixK(J.asDiagonal() * C * J.asDiagonal() + ground_scale_var_ * v * v.transpose() +
+                   ground_vz_var_ * z * z.transpose());
   };
   e.covariance = scaled(e.covariance);
   const Eigen::LDLT<MatrixK> info(e.information);
@@ -356,6 +488,8 @@ void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const
   }
   for (int d : trans_)
     e.y[d] *= s;
+  if (vz_ >= 0)
+    e.y[vz_] += ground_vz_;
 }
 
 void NodeDepthFilter::move(const MotionEstimate& e)

@@ -929,7 +929,7 @@ const std::vector<ConfigField>& estimatorConfigFields()
             "every n-th row and column of the level is measured by the depth feedback"),
     flag("depth_filter_ground_speed", &C::depth_filter_ground_speed,
          "ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over "
-         "the map's"),
+         "the map's, and its vertical speed measured on the ground"),
   };
   return fields;
 }

@@ -160,8 +160,9 @@ TEST(DepthFilter, AGroundPlaneStartKeepsTheScaleWithObstaclesWhereItPutTheGround
 
 TEST(DepthFilter, TheGroundGivesTheSpeedOfAnEstimateShortOfIt)
 {
-  // The street from the car as above, each pair's true motion with its translation at 60 %: the
-  // far scene would let an estimator explain the flow so, the road below the camera does not.
+  // The street from the car as above, each pair's true motion with its translation at 60 %, or
+  // at its scale with ±5 mm per frame of vertical speed it does not have: the far scene would
+  // let an estimator explain the flow so, the road below the camera does not.
   RenderConfig c = RenderConfig::forScene(SceneType::Street);
   c.width = 512;
   c.height = 160;
@@ -179,50 +180,74 @@ TEST(DepthFilter, TheGroundGivesTheSpeedOfAnEstimateShortOfIt)
   NodeDepthFilterConfig off = NodeDepthFilterConfig::from(ec);
   ASSERT_TRUE(off.depth_filter_ground_speed);  // the default
   off.depth_filter_ground_speed = false;
-  NodeDepthFilter filter(ground, NodeDepthFilterConfig::from(ec)), without(ground, off),
-      no_anchors(constant, NodeDepthFilterConfig::from(ec));
   ASSERT_EQ(ground.numDofs(), 6);  // vx, vy, vz, then the rotation
   ASSERT_EQ(ground.dofs()[0], Dof::Vx);
-  FramePyramid prev, cur;
-  buildSchedulePyramid(ec, frames[0].image, prev);
-  std::vector<double> ratio;  // corrected forward speed over the true one
-  for (size_t k = 1; k < frames.size(); ++k)
+  ASSERT_EQ(ground.dofs()[2], Dof::Vz);
+  struct Result
   {
-    buildSchedulePyramid(ec, frames[k].image, cur);
-    MotionEstimate e = trueMotion(frames[k]);
-    for (int d = 0; d < 3; ++d)
-      e.y[d] *= 0.6;
-    e.covariance = MatrixK::Identity(6, 6) * 1e-6;
-    e.information = MatrixK::Identity(6, 6) * 1e6;
-    const MotionEstimate given = e;
-    filter.update(prev, cur, e);
-    without.update(prev, cur, e);
-    no_anchors.update(prev, cur, e);
-    MotionEstimate same = e;
-    without.applyGroundScale(same);
-    no_anchors.applyGroundScale(same);
-    EXPECT_EQ(same.y, given.y);
-    EXPECT_EQ(same.covariance, given.covariance);
-    EXPECT_EQ(without.groundScale(), 1.0);
-    EXPECT_EQ(no_anchors.groundScale(), 1.0);
-    filter.applyGroundScale(e);
-    ASSERT_TRUE(e.y.allFinite() && e.covariance.allFinite() && e.information.allFinite());
-    for (int d = 3; d < 6; ++d)
-      EXPECT_EQ(e.y[d], given.y[d]);  // the rotation as it was
-    EXPECT_NEAR(e.y[0] / given.y[0], filter.groundScale(), 1e-12);
-    // The speed's variance grew by more than s² (the scale's own uncertainty); the rotation's not.
-    EXPECT_GT(e.covariance(0, 0), filter.groundScale() * filter.groundScale() * 1e-6);
-    EXPECT_GT(filter.groundScaleVariance(), 0.0);
-    EXPECT_EQ(e.covariance(5, 5), 1e-6);
-    ratio.push_back(e.y[0] / frames[k].motion[0]);
-    std::swap(prev, cur);
+    std::vector<double> ratio;     // corrected forward speed over the true one
+    std::vector<double> vertical;  // the corrected vertical speed's error, m per frame
+  };
+  auto run = [&](double scale, double vz_bias) {
+    NodeDepthFilter filter(ground, NodeDepthFilterConfig::from(ec)), without(ground, off),
+        no_anchors(constant, NodeDepthFilterConfig::from(ec));
+    Result out;
+    FramePyramid prev, cur;
+    buildSchedulePyramid(ec, frames[0].image, prev);
+    for (size_t k = 1; k < frames.size(); ++k)
+    {
+      buildSchedulePyramid(ec, frames[k].image, cur);
+      MotionEstimate e = trueMotion(frames[k]);
+      for (int d = 0; d < 3; ++d)
+        e.y[d] *= scale;
+      e.y[2] += vz_bias;
+      e.covariance = MatrixK::Identity(6, 6) * 1e-6;
+      e.information = MatrixK::Identity(6, 6) * 1e6;
+      const MotionEstimate given = e;
+      filter.update(prev, cur, e);
+      without.update(prev, cur, e);
+      no_anchors.update(prev, cur, e);
+      MotionEstimate same = e;
+      without.applyGroundScale(same);
+      no_anchors.applyGroundScale(same);
+      EXPECT_EQ(same.y, given.y);
+      EXPECT_EQ(same.covariance, given.covariance);
+      EXPECT_EQ(without.groundScale(), 1.0);
+      EXPECT_EQ(no_anchors.groundScale(), 1.0);
+      filter.applyGroundScale(e);
+      EXPECT_TRUE(e.y.allFinite() && e.covariance.allFinite() && e.information.allFinite());
+      for (int d = 3; d < 6; ++d)
+        EXPECT_EQ(e.y[d], given.y[d]);  // the rotation as it was
+      EXPECT_NEAR(e.y[0] / given.y[0], filter.groundScale(), 1e-12);
+      EXPECT_NEAR(e.y[2], given.y[2] * filter.groundScale() + filter.groundVerticalStep(), 1e-12);
+      // The speed's variance grew by more than s² (the scale's own uncertainty); the rotation's not.
+      EXPECT_GT(e.covariance(0, 0), filter.groundScale() * filter.groundScale() * 1e-6);
+      EXPECT_GT(filter.groundScaleVariance(), 0.0);
+      EXPECT_EQ(e.covariance(5, 5), 1e-6);
+      out.ratio.push_back(e.y[0] / frames[k].motion[0]);
+      out.vertical.push_back(std::abs(e.y[2] - frames[k].motion[2]));
+      std::swap(prev, cur);
+    }
+    std::sort(out.ratio.begin(), out.ratio.end());
+    std::sort(out.vertical.begin(), out.vertical.end());
+    std::cerr << "translation at " << scale << ", vertical speed " << vz_bias << " m per frame off: forward speed over "
+              << "the truth " << out.ratio.front() << " to " << out.ratio.back() << ", median "
+              << out.ratio[out.ratio.size() / 2] << "; vertical error median " << out.vertical[out.vertical.size() / 2]
+              << " m\n";
+    return out;
+  };
+  const Result short_of_it = run(0.6, 0.0);
+  EXPECT_NEAR(short_of_it.ratio[short_of_it.ratio.size() / 2], 1.0, 0.1);  // 1.06 (obstacles among the anchors)
+  EXPECT_GT(short_of_it.ratio.front(), 0.85);
+  EXPECT_LT(short_of_it.ratio.back(), 1.15);
+  // A scale correction that large leaves the vertical speed as it was (its true value, ~0).
+  EXPECT_LT(short_of_it.vertical[short_of_it.vertical.size() / 2], 0.001);
+  for (double bias : { 0.005, -0.005 })
+  {
+    const Result r = run(1.0, bias);
+    EXPECT_LT(r.vertical[r.vertical.size() / 2], 0.6 * std::abs(bias)) << bias;  // 2.3 and 1.8 mm
+    EXPECT_NEAR(r.ratio[r.ratio.size() / 2], 1.0, 0.15) << bias;
   }
-  std::sort(ratio.begin(), ratio.end());
-  std::cerr << "forward speed over the truth, from 0.6: min " << ratio.front() << ", median "
-            << ratio[ratio.size() / 2] << ", max " << ratio.back() << "\n";
-  EXPECT_NEAR(ratio[ratio.size() / 2], 1.0, 0.1);  // 1.06 (obstacles among the anchors pull it up)
-  EXPECT_GT(ratio.front(), 0.85);
-  EXPECT_LT(ratio.back(), 1.15);
 }
 
 TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)

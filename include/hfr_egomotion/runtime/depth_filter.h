@@ -70,9 +70,12 @@ public:
   /// given.
   void update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e);
   /// e (the estimate the last update was given) with its translation scaled by the ground
-  /// scale, and that scale's uncertainty added to its covariance and information: Cov(s v) =
-  /// s² Cov(v) + var(s) v vᵀ. Leaves e as it is when the last update measured no scale.
+  /// scale and, with a vz DOF, the ground's vertical speed step added, and their uncertainty
+  /// added to its covariance and information: Cov(s v + dz e_z) = s² Cov(v) + var(s) v vᵀ +
+  /// var(dz) e_z e_zᵀ. Leaves e as it is when the last update measured no scale.
   void applyGroundScale(MotionEstimate& e) const;
+  /// The last update's vertical speed step from the ground (m per frame; 0 when not measured).
+  double groundVerticalStep() const { return ground_vz_; }
 
   /// The starting basis with each node's translational flows scaled by its factor, and the
   /// relative variance of that factor per node (plus the configured floor).
@@ -110,6 +113,14 @@ private:
   /// grid row first_node_row on; the others' are left at 0).
   void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
                   int first_node_row = 0);
+  /// The map's pass (accumulate) or, kGround, the ground's: per node into ground_sums_, the
+  /// normal equations of a relative scale step of the translation and a vertical step.
+  template <bool kGround>
+  void accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
+                      int first_node_row);
+  /// The vertical step the anchors' ground_sums_ give (with a scale step, left out), and its
+  /// variance; false when too few anchors were measured or the two are not told apart.
+  bool solveGroundVertical(double& dz, double& variance);
   void move(const MotionEstimate& e);
   void holdMean();
   void prepareLevel(int w, int h);
@@ -130,6 +141,9 @@ private:
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
   std::vector<double> anchor_f_;     ///< holdMean's and measureGroundScale's scratch
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
+  double ground_vz_ = 0.0, ground_vz_var_ = 0.0;  ///< the vertical speed step from the ground (m per frame)
+  int vz_ = -1;                      ///< the DOF index of vz, or -1
+  std::vector<double> ground_sums_;  ///< per node, the ground pass's five sums
   int anchor_row0_ = 0;              ///< the first grid row with an anchor
   std::vector<double> h0_, b0_;      ///< the pair's own accumulation while the ground scale's passes run
   MotionEstimate scaled_;            ///< the estimate with its translation scaled (those passes)
@@ -140,6 +154,6 @@ private:
   std::vector<Tap> row_taps_;
   std::vector<int> col_node_, near_begin_;  ///< per column its cell; per node its first nearest column (+ end)
   std::vector<float> col_frac_;
-  std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): U and V flows
+  std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): the pass's flows
 };
 }  // namespace hfr_egomotion

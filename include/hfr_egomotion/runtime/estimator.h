@@ -96,7 +96,8 @@ struct EstimatorConfig
   int depth_filter_pixel_step = 1;          ///< every n-th row and column of the level is measured
   /// With a start that knows the ground's depth (the ground-plane basis's anchors): each
   /// estimate's translation is scaled by the median, over the ground's nodes, of their measured
-  /// inverse depth over the map's (the forward speed from the ground, not from the far scene).
+  /// inverse depth over the map's (the forward speed from the ground, not from the far scene),
+  /// and, with a vz DOF, its vertical speed is measured on the ground (NodeDepthFilter).
   bool depth_filter_ground_speed = true;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
