@@ -94,6 +94,5 @@ depth_filter_prior: 2.0
 depth_filter_floor: 0.3
 # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
 depth_filter_pixel_step: 1
-# true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's
 # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground
 depth_filter_ground_speed: 1
