@@ -25,6 +25,21 @@ constexpr double kGroundScaleMin = 0.1, kGroundScaleMax = 10.0;
 constexpr int kGroundVerticalPasses = 2;
 constexpr double kGroundVerticalTolerance = 1e-4;
 constexpr double kGroundVerticalMaxScaleStep = 0.25;
+
+/// The fewest measured anchors the ground's scale or vertical speed is taken from: 20, or half
+/// of the anchors when there are fewer than 40 (at least 3).
+size_t minGroundNodes(size_t anchors)
+{
+  return std::max<size_t>(3, std::min<size_t>(20, anchors / 2));
+}
+
+/// The median of `v`, which it reorders (not empty).
+double medianInPlace(std::vector<double>& v)
+{
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
 }  // namespace
 
 NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
@@ -72,8 +87,7 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
     }
   if (positive.empty())
     throw std::invalid_argument("the basis's translational flows imply no positive inverse depth");
-  std::nth_element(positive.begin(), positive.begin() + positive.size() / 2, positive.end());
-  const double median = positive[positive.size() / 2];
+  const double median = medianInPlace(positive);
   for (double& r : rho_start_)
     r = (r > 0.0 && std::isfinite(r)) ? std::min(std::max(r, median / 20.0), median * 20.0) : median;
   // The map's scale (holdMean): the anchors, when the start knows some nodes' depth and not the
@@ -122,6 +136,7 @@ std::vector<double> NodeDepthFilter::inverseDepth() const
 
 void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
 {
+  ground_measured_ = false;
   ground_scale_ = 1.0;
   ground_scale_var_ = 0.0;
   ground_vz_ = 0.0;
@@ -329,18 +344,14 @@ bool NodeDepthFilter::anchorRatio(double& median, double& variance)
   for (size_t n : anchors_)
     if (h_[n] > 0.0 && std::isfinite(b_[n]))
       anchor_f_.push_back(1.0 + b_[n] / (h_[n] * f_[n]));
-  const size_t need = std::max<size_t>(3, std::min<size_t>(20, anchors_.size() / 2));
-  if (anchor_f_.size() < need)
+  if (anchor_f_.size() < minGroundNodes(anchors_.size()))
     return false;  // too little ground seen (occluded, or no texture)
   const size_t m = anchor_f_.size();
-  const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(m / 2);
-  std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
-  median = *mid;
+  median = medianInPlace(anchor_f_);
   // The median's variance from the spread (1.4826 MAD, a normal's σ): π/2 σ² / m.
   for (double& r : anchor_f_)
     r = std::abs(r - median);
-  std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
-  const double sigma = 1.4826 * *mid;
+  const double sigma = 1.4826 * medianInPlace(anchor_f_);
   variance = 1.5707963 * sigma * sigma / static_cast<double>(m);
   return median > 0.0 && std::isfinite(median) && std::isfinite(variance);
 }
@@ -366,6 +377,7 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
       break;
     const double before = S;
     S = std::min(std::max(S * ratio, kGroundScaleMin), kGroundScaleMax);
+    ground_measured_ = true;
     ground_scale_ = S;
     ground_scale_var_ = var * before * before;
     if (std::abs(ratio - 1.0) < kGroundScaleTolerance)
@@ -377,7 +389,7 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
   // vertical speed is kept: the scale is the median's above. Only where that scale is near 1:
   // after a larger correction the map's ground, which the step is measured against, was built
   // with a translation that far off (5.6 mm per frame of vertical error added in the test).
-  if (vz_ < 0 || ground_scale_var_ == 0.0 || std::abs(ground_scale_ - 1.0) > kGroundVerticalMaxScaleStep)
+  if (vz_ < 0 || !ground_measured_ || std::abs(ground_scale_ - 1.0) > kGroundVerticalMaxScaleStep)
     return;
   scaled_.y = e.y;
   for (int d : trans_)
@@ -419,13 +431,9 @@ bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
     for (size_t n : anchors_)
       if (measured(n))
         anchor_f_.push_back(std::abs(ownScale(n, dz) - ds));
-    if (anchor_f_.empty())
-      return 0.0;
-    const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(anchor_f_.size() / 2);
-    std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
-    return 1.4826 * *mid;
+    return anchor_f_.empty() ? 0.0 : 1.4826 * medianInPlace(anchor_f_);
   };
-  if (spread() == 0.0 || anchor_f_.size() < std::max<size_t>(3, std::min<size_t>(20, anchors_.size() / 2)))
+  if (spread() == 0.0 || anchor_f_.size() < minGroundNodes(anchors_.size()))
     return false;
   Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
   for (int it = 0; it < 4; ++it)
@@ -459,7 +467,7 @@ bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
 
 void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const
 {
-  if ((ground_scale_ == 1.0 && ground_scale_var_ == 0.0) || e.y.size() != start_.numDofs())
+  if (!ground_measured_ || e.y.size() != start_.numDofs())
     return;
   // v' = s v + dz e_z: Cov(v') = s² Cov(v) + var(s) v vᵀ + var(dz) e_z e_zᵀ, Cov(v', ω) =
   // s Cov(v, ω); the same for the data's own covariance, the information's inverse.
@@ -572,9 +580,7 @@ void NodeDepthFilter::holdMean()
     anchor_f_.clear();
     for (size_t n : anchors_)
       anchor_f_.push_back(f_[n]);
-    const auto mid = anchor_f_.begin() + static_cast<std::ptrdiff_t>(anchor_f_.size() / 2);
-    std::nth_element(anchor_f_.begin(), mid, anchor_f_.end());
-    g = 1.0 / *mid;
+    g = 1.0 / medianInPlace(anchor_f_);
   }
   if (!(g > 0.0) || !std::isfinite(g))
   {
