@@ -61,6 +61,27 @@ BasisFlowField farStart(const RenderConfig& c)
   return b;
 }
 
+/// The street from the car at 512x160, 30 Hz, seed 1, and an analytic start for it (the
+/// translation model `model`, a relative spread of 2 where it does not know the depth).
+RenderConfig streetConfig(int frames)
+{
+  RenderConfig c = RenderConfig::forScene(SceneType::Street);
+  c.width = 512;
+  c.height = 160;
+  c.fps = 30.0;
+  c.frames = frames;
+  c.seed = 1;
+  return c;
+}
+
+BasisFlowField streetStart(const RenderConfig& c, const std::string& model)
+{
+  AnalyticBasisConfig ac;
+  ac.translation_model = model;
+  ac.depth_spread = 2.0;
+  return makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
+}
+
 MotionEstimate trueMotion(const RenderedFrame& f)
 {
   MotionEstimate e;
@@ -107,17 +128,9 @@ TEST(DepthFilter, AGroundPlaneStartKeepsTheScaleWithObstaclesWhereItPutTheGround
   // The street from the car (512x160, 30 Hz): parked cars and the facades' lower floors stand
   // below the horizon, where the ground-plane start puts the road, and are nearer. The map's
   // scale is held by the anchor nodes' median, which the obstacles among them do not move.
-  RenderConfig c = RenderConfig::forScene(SceneType::Street);
-  c.width = 512;
-  c.height = 160;
-  c.fps = 30.0;
-  c.frames = 45;
-  c.seed = 1;
+  const RenderConfig c = streetConfig(45);
   const auto frames = test::render(c, true);
-  AnalyticBasisConfig ac;
-  ac.translation_model = "ground_plane";
-  ac.depth_spread = 2.0;
-  const BasisFlowField start = makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
+  const BasisFlowField start = streetStart(c, "ground_plane");
   NodeDepthFilter filter(start, NodeDepthFilterConfig::from(EstimatorConfig::forFrameRate(30.0)));
   EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
   FramePyramid prev, cur;
@@ -163,19 +176,9 @@ TEST(DepthFilter, TheGroundGivesTheSpeedOfAnEstimateShortOfIt)
   // The street from the car as above, each pair's true motion with its translation at 60 %, or
   // at its scale with ±5 mm per frame of vertical speed it does not have: the far scene would
   // let an estimator explain the flow so, the road below the camera does not.
-  RenderConfig c = RenderConfig::forScene(SceneType::Street);
-  c.width = 512;
-  c.height = 160;
-  c.fps = 30.0;
-  c.frames = 30;
-  c.seed = 1;
+  const RenderConfig c = streetConfig(30);
   const auto frames = test::render(c, false);
-  AnalyticBasisConfig ac;
-  ac.translation_model = "ground_plane";
-  ac.depth_spread = 2.0;
-  const BasisFlowField ground = makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
-  ac.translation_model = "constant_depth";
-  const BasisFlowField constant = makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
+  const BasisFlowField ground = streetStart(c, "ground_plane"), constant = streetStart(c, "constant_depth");
   const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
   NodeDepthFilterConfig off = NodeDepthFilterConfig::from(ec);
   ASSERT_TRUE(off.depth_filter_ground_speed);  // the default
