@@ -139,7 +139,7 @@ private:
   std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
   std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: a weighted mean)
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
-  std::vector<double> anchor_f_;     ///< holdMean's and measureGroundScale's scratch
+  std::vector<double> anchor_f_;     ///< scratch of holdMean, anchorRatio and solveGroundVertical
   bool ground_measured_ = false;     ///< the last update measured the ground scale
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
   double ground_vz_ = 0.0, ground_vz_var_ = 0.0;  ///< the vertical speed step from the ground (m per frame)
