@@ -1,10 +1,11 @@
 %YAML:1.0
 # The shipped depth configuration: the one scripts/demo, the tests and the CPU figure use.
-# DIS FAST at finest scale 1 on the gradient message's level 1 (256x256 for a 512x512 camera),
-# updated once the median translational flow is predicted to reach 1.2 px, at the latest every
-# 4 frames (120 Hz corridor: every 4th frame; 30 Hz room: every 2nd or 3rd). The choice and
-# the alternatives measured (measurement: direct among them): doc/depth.md. Every parameter:
-# doc/ros_api.md.
+# DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 0
+# (flow at every pixel of the level) with patches every 5 px and no variational refinement
+# (its smoothing blurs depth edges), updated once the median translational flow is predicted
+# to reach 1.2 px, at the latest every 4 frames (120 Hz corridor: every 4th frame; 30 Hz room:
+# every 2nd or 3rd). The choice and the alternatives measured (measurement: direct among
+# them): doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1
 # one of flow, direct: how a pixel's inverse depth is measured: flow (dense flow minus the rotational flow, TranslationalFlowNodelet) or direct (its brightness searched along its epipolar line in the reference frame, from its predicted depth; DepthMapNodelet reads the gradients itself)
@@ -14,10 +15,18 @@ flow_method: "dis"
 # one of ultrafast, fast, medium: DIS preset (speed against accuracy)
 dis_preset: "fast"
 # [-1, 6]: DIS finest scale (0: flow at every pixel of the level; -1: the preset's)
-dis_finest_scale: 1
+dis_finest_scale: 0
+# px; [-1, 64]: DIS patch stride (-1: the preset's)
+dis_patch_stride: 5
+# [-1, 100]: DIS variational refinement iterations (-1: the preset's)
+dis_refinement_iterations: 0
 # 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
 min_gradient: 0.002
 # frames; [1, 60]: frames between the reference frame and the current one (the most, with target_parallax_px): the map is updated against the frame that many estimates back
 reference_gap: 4
 # px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
 target_parallax_px: 1.2
+# px; (0, inf]: std of one component of the dense flow (level pixels)
+flow_sigma_px: 0.08
+# px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)
+flow_sigma_rel: 0.06

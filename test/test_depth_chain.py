@@ -106,7 +106,7 @@ class DepthChain(unittest.TestCase):
         err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] direct: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f over %d "
               "maps" % (err, err_aligned, frac, maps))
-        # Measured 0.193 (the same basis's estimates as the flow's 0.157 below), 0.711 confident;
+        # Measured 0.193 (the same basis's estimates as the flow's 0.145 below), 0.711 confident;
         # held, not a goal.
         self.assertLess(err, 0.25)
         self.assertLess(err_aligned, 0.25)
@@ -163,8 +163,8 @@ class DepthChain(unittest.TestCase):
         err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] depth chain: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f "
               "over %d maps" % (err, err_aligned, frac, maps))
-        # Measured 0.157 (scale-aligned 0.156), 0.848 confident, on the estimates of the analytic
-        # ground-plane basis of pioneer.yaml; the core test on a mean-depth basis reaches 0.023
+        # Measured 0.145 (scale-aligned 0.137), 0.822 confident, on the estimates of the analytic
+        # ground-plane basis of pioneer.yaml; the core test on a mean-depth basis reaches 0.022
         # (test_depth, CorridorOwnEstimates). The chain's figure is held here, not a goal.
         self.assertLess(err, 0.20)
         self.assertLess(err_aligned, 0.20)

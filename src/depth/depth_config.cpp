@@ -65,6 +65,10 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
                        "0: every reference_gap frames"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
+  real(&DepthConfig::flow_sigma_rel,
+       numberParameter("flow_sigma_rel", T::Real, d.flow_sigma_rel, "px/px", 0, kInf, false, false,
+                       "the dense flow's std that grows with the translational flow, per px of it: a pixel's "
+                       "flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)"));
   real(&DepthConfig::min_gradient,
        numberParameter("min_gradient", T::Real, d.min_gradient, "1/px", 0, kInf, false, false,
                        "image gradient along the epipolar line (intensity in [0, 1] per level pixel) below "

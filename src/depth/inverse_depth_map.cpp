@@ -19,7 +19,7 @@ namespace
 /// camera) and m = K t: the per-pixel loop computes both incrementally.
 inline bool measureFromDirection(const PinholeCamera& cam, const Eigen::Vector3d& Rx, const Eigen::Vector3d& t,
                                  const Eigen::Vector3d& m, double flow_x, double flow_y, const Matrix6d& covariance,
-                                 double sigma_flow_px, InverseDepthMeasurement& out)
+                                 double flow_var_px2, InverseDepthMeasurement& out)
 {
   // The reference pixel of a current pixel at inverse depth ρ is p = (q + ρ m) / (q₃ + ρ m₃),
   // q = K R x̄, m = K t: p (q₃ + ρ m₃) = q + ρ m is linear in ρ, a ρ = b per image axis, solved by
@@ -43,7 +43,7 @@ inline bool measureFromDirection(const PinholeCamera& cam, const Eigen::Vector3d
   // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
   const double is = 1.0 / s;
   const double jx = ax * is, jy = ay * is, inv_jj = s * s * inv_aa;
-  out.flow_variance = sigma_flow_px * sigma_flow_px * inv_jj;
+  out.flow_variance = flow_var_px2 * inv_jj;
   out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) * std::sqrt(inv_aa);
   // Motion: the point X_ref = R x̄ / ρ + t moves with a perturbation δ = (δv, δω) by
   // δv + δω × X_ref; its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|².
@@ -78,7 +78,7 @@ bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double fl
 {
   const Eigen::Vector3d Rx = rotationTimesKinv(cam, T_ref_cur.linear()) * Eigen::Vector3d(u, v, 1.0);
   return measureFromDirection(cam, Rx, T_ref_cur.translation(), pixelTimesK(cam, T_ref_cur.translation()), flow_x,
-                              flow_y, covariance, sigma_flow_px, out);
+                              flow_y, covariance, sigma_flow_px * sigma_flow_px, out);
 }
 
 InverseDepthMap::InverseDepthMap(DepthConfig config) : config_(std::move(config))
@@ -228,6 +228,10 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
   const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T_ref_cur.linear());
   const Eigen::Vector3d& t = T_ref_cur.translation();
   const Eigen::Vector3d m = pixelTimesK(cam, t);
+  // The dense flow's variance per pixel: a constant part and one that grows with the flow
+  // (doc/depth.md, "The dense flow's noise grows with the flow").
+  const double var0 = config_.flow_sigma_px * config_.flow_sigma_px,
+               rel2 = config_.flow_sigma_rel * config_.flow_sigma_rel;
   for (int v = 0; v < cam.height; ++v)
   {
     const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
@@ -241,7 +245,9 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
       {
         ++n.measurements;
         const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
-        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, sp ? sp[u] : config_.flow_sigma_px, z) ||
+        const double flow_var =
+            sp ? static_cast<double>(sp[u]) * sp[u] : var0 + rel2 * (f[u][0] * f[u][0] + f[u][1] * f[u][1]);
+        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, flow_var, z) ||
             z.rho < rho_min || z.rho > rho_max || !std::isfinite(z.variance))
           ++n.out_of_range;
         else if (z.variance > max_rel2 * z.rho * z.rho)

@@ -123,15 +123,16 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 }
 
 /// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
-// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1; updates at
-// 1.2 px of translational flow, every 4th frame at most) does not reach yet are held at today's
-// figure, so they cannot get worse; each says both. The figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.03;  // measured 0.0243
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.035;         // measured 0.0275
-constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;        // measured 0.993: met
-constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.16;                // measured 0.143
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 8.0;                    // measured 6.33
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.20;                      // measured 0.178
+// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 0, patches every
+// 5 px, no variational refinement; a flow noise growing with the flow; updates at 1.2 px of
+// translational flow, every 4th frame at most) does not reach yet are held at today's figure,
+// so they cannot get worse; each says both. The figures: doc/depth.md.
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.026;  // measured 0.0224
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.027;          // measured 0.0226
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.991: met
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.091: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.60: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.015: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
@@ -390,6 +391,69 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
   const auto ms = medianAndRobustSigma(errors(tflow));
   std::printf("[ direct   ] dense flow (DIS) beside it: error median %.4f px, robust std %.4f px\n", ms.first,
               ms.second);
+}
+
+// The dense flow's error along the true translational flow, binned by that flow's length, on
+// corridor pairs 1 to 8 frames apart (the shipped DIS settings): its spread grows with the
+// flow, as the shipped noise model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
+// model's own growth must not exceed the measured one, and the model must not claim less noise
+// than one pair shows at an update's flow (its excess stands for the errors' correlation from
+// update to update, which one pair cannot show). Figures: doc/depth.md.
+TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const DepthConfig dc = shippedDepth();
+  ASSERT_GT(dc.flow_sigma_rel, 0.0);
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  const std::vector<double> edges = { 0.2, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0 };
+  std::vector<std::vector<double>> bins(edges.size() - 1);
+  DenseFlow dis(dc);
+  for (int gap : { 1, 2, 4, 8 })
+    for (int a = 5; a + gap <= 120; a += 20)
+    {
+      const int b = a + gap;
+      FramePyramid pa, pb;
+      pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
+      pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
+      const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+      const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
+      cv::Mat a8, b8, dense, tflow;
+      toFlowImage(pa.level(dc.level).blurred, a8);
+      toFlowImage(pb.level(dc.level).blurred, b8);
+      dis.compute(b8, a8, dense);
+      translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow);
+      for (int v = 0; v < gt.rows; ++v)
+        for (int u = 0; u < gt.cols; ++u)
+        {
+          const float z = gt.at<float>(v, u);
+          const cv::Vec2f f = tflow.at<cv::Vec2f>(v, u);
+          if (!(z > 0) || !std::isfinite(f[0]))
+            continue;
+          const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
+          const Eigen::Vector3d Xr = T * X, Rx = T.linear() * X;
+          const double tu = cam.fx * (Xr.x() / Xr.z() - Rx.x() / Rx.z());
+          const double tv = cam.fy * (Xr.y() / Xr.z() - Rx.y() / Rx.z());
+          const double n = std::hypot(tu, tv);
+          const auto k = std::upper_bound(edges.begin(), edges.end(), n) - edges.begin() - 1;
+          if (k >= 0 && k < static_cast<long>(bins.size()))
+            bins[static_cast<size_t>(k)].push_back(((f[0] - tu) * tu + (f[1] - tv) * tv) / n);
+        }
+    }
+  auto model = [&](double n) { return std::hypot(dc.flow_sigma_px, dc.flow_sigma_rel * n); };
+  std::vector<double> mid, measured;
+  for (size_t k = 0; k < bins.size(); ++k)
+  {
+    ASSERT_GT(bins[k].size(), 1000u) << "bin " << k;
+    const auto ms = medianAndRobustSigma(bins[k]);
+    mid.push_back(0.5 * (edges[k] + edges[k + 1]));
+    measured.push_back(ms.second);
+    std::printf("[ noise    ] |flow| [%.1f, %.1f) px: %zu px, error median %+.4f, robust std %.4f; model %.4f\n",
+                edges[k], edges[k + 1], bins[k].size(), ms.first, ms.second, model(mid.back()));
+  }
+  EXPECT_GE(measured.back() / measured.front(), model(mid.back()) / model(mid.front()));
+  EXPECT_GE(model(1.25), measured[2]);  // [1, 1.5) px: the shipped target_parallax_px of 1.2
 }
 
 // The shipped configuration reads, and a bad one is refused by name.

@@ -26,6 +26,7 @@ struct DepthConfig
   double target_parallax_px = 0.0;  ///< update once the translational flow reaches this (0: every reference_gap)
   int reference_gap = 4;            ///< frames between the reference frame and the current one
   double flow_sigma_px = 0.1;       ///< std of a dense-flow component
+  double flow_sigma_rel = 0.0;      ///< and its part that grows with the translational flow (std per px of flow)
   double min_gradient = 0.02;       ///< |∇I·ê| below which a pixel has no texture along its epipolar line
   double max_epipolar_px = 0.5;     ///< flow further than this from its epipolar line: an outlier
   double max_measurement_rel_std = 0.5;  ///< a measurement less certain than this: near the focus of expansion

@@ -60,7 +60,7 @@ public:
   /// Moves the map (in the reference frame, or empty) into the current frame with T_ref_cur,
   /// inflates its variance, then fuses the measurements of `translational_flow` (CV_32FC2,
   /// NaN: none) with the motion's covariance. A camera of another size restarts the map.
-  /// `sigma_px` (CV_32F, optional): each pixel's flow std instead of flow_sigma_px.
+  /// `sigma_px` (CV_32F, optional): each pixel's flow std instead of flow_sigma_px and flow_sigma_rel.
   DepthCounts update(const cv::Mat& translational_flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
                      const Matrix6d& covariance, const cv::Mat& sigma_px = cv::Mat());
   /// The update's second half alone: the map is already in the current frame (predict).
