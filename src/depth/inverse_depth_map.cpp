@@ -15,47 +15,89 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 namespace
 {
-/// measureInverseDepth with R x̄ given (`Rx`, the current pixel's direction in the reference
-/// camera) and m = K t: the per-pixel loop computes both incrementally.
-inline bool measureFromDirection(const PinholeCamera& cam, const Eigen::Vector3d& Rx, const Eigen::Vector3d& t,
-                                 const Eigen::Vector3d& m, double flow_x, double flow_y, const Matrix6d& covariance,
-                                 double flow_var_px2, InverseDepthMeasurement& out)
+/// One pixel's measurement, the arithmetic of measureInverseDepth without a branch, so that a
+/// row of pixels vectorises (T = float, fuse) and a single pixel is exact (T = double).
+/// `r0..r2`: the current pixel's direction in the reference camera, R x̄; `t0, t1`: the
+/// translation's first two components; `m0..m2`: K t (m₂ = t₂); `sigma`: Σ of the motion
+/// (row-major 6×6). `ok` false, `rho` NaN: no answer (behind a camera, no translation along the
+/// pixel's line).
+template <typename T>
+struct Measured
+{
+  T rho, variance, flow_variance;
+  bool ok;
+};
+
+template <typename T>
+inline Measured<T> measureKernel(T fx, T fy, T cx, T cy, T r0, T r1, T r2, T t0, T t1, T m0, T m1, T m2,
+                                 T flow_x, T flow_y, T flow_var_px2, const T* sigma)
 {
   // The reference pixel of a current pixel at inverse depth ρ is p = (q + ρ m) / (q₃ + ρ m₃),
   // q = K R x̄, m = K t: p (q₃ + ρ m₃) = q + ρ m is linear in ρ, a ρ = b per image axis, solved by
-  // least squares (the projection of the flow on the direction the translation predicts).
-  if (!(Rx.z() > 0.0))
-    return false;  // the direction points behind the reference camera
-  const double q1 = cam.fx * Rx.x() + cam.cx * Rx.z(), q2 = cam.fy * Rx.y() + cam.cy * Rx.z(), q3 = Rx.z();
-  const double iq3 = 1.0 / q3;
-  const double px = q1 * iq3 + flow_x, py = q2 * iq3 + flow_y;  // observed reference pixel
-  const double ax = m.x() - px * m.z(), ay = m.y() - py * m.z();
-  const double bx = px * q3 - q1, by = py * q3 - q2;
-  const double aa = ax * ax + ay * ay, ab = ax * bx + ay * by;
-  if (!(aa > 0.0))
-    return false;
-  const double inv_aa = 1.0 / aa;
-  const double rho = ab * inv_aa;
-  out.rho = rho;
-  const double s = q3 + rho * m.z();  // Z_ref / Z_cur
-  if (!(s > 0.0) || !(rho > 0.0))
-    return false;
+  // least squares (the projection of the flow on the direction the translation predicts);
+  // b = p q₃ − q = flow q₃.
+  const T q1 = fx * r0 + cx * r2, q2 = fy * r1 + cy * r2, q3 = r2;
+  const T iq3 = T(1) / q3;
+  const T px = q1 * iq3 + flow_x, py = q2 * iq3 + flow_y;  // observed reference pixel
+  const T ax = m0 - px * m2, ay = m1 - py * m2;
+  const T bx = flow_x * q3, by = flow_y * q3;
+  const T aa = ax * ax + ay * ay, ab = ax * bx + ay * by;
+  const T inv_aa = T(1) / aa;
+  const T rho = ab * inv_aa;
+  const T s = q3 + rho * m2;  // Z_ref / Z_cur, and the third component of Y = R x̄ + ρ t = ρ X_ref
+  const T is = T(1) / s;
   // dp/dρ = a / s; a flow error of σ per axis moves ρ by σ s / |a| along it.
-  const double is = 1.0 / s;
-  const double jx = ax * is, jy = ay * is, inv_jj = s * s * inv_aa;
+  const T jx = ax * is, jy = ay * is, inv_jj = s * s * inv_aa;
+  Measured<T> out;
+  out.rho = rho;
   out.flow_variance = flow_var_px2 * inv_jj;
-  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) * std::sqrt(inv_aa);
-  // Motion: the point X_ref = R x̄ / ρ + t moves with a perturbation δ = (δv, δω) by
-  // δv + δω × X_ref; its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|².
-  const Eigen::Vector3d X = Rx * (aa / ab) + t;
-  const double iz = 1.0 / X.z();
-  const Eigen::Vector3d w(cam.fx * iz * jx, cam.fy * iz * jy, -(cam.fx * X.x() * jx + cam.fy * X.y() * jy) * iz * iz);
-  Vector6d g;
-  g.head<3>() = w;
-  g.tail<3>() = X.cross(w);
-  g *= inv_jj;
-  out.variance = out.flow_variance + g.dot(covariance * g);
-  return true;
+  // Motion: the point X_ref = Y / ρ moves with a perturbation δ = (δv, δω) by δv + δω × X_ref;
+  // its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|². With 1/X₃ = ρ / s and X₁,₂ / X₃² =
+  // Y₁,₂ / (s X₃).
+  const T Yx = r0 + rho * t0, Yy = r1 + rho * t1;
+  const T iz = rho * is, inv_rho = aa / ab;
+  const T w0 = fx * iz * jx, w1 = fy * iz * jy, w2 = -(fx * Yx * jx + fy * Yy * jy) * is * iz;
+  const T Xx = Yx * inv_rho, Xy = Yy * inv_rho, Xz = s * inv_rho;
+  const T g[6] = { w0 * inv_jj,
+                   w1 * inv_jj,
+                   w2 * inv_jj,
+                   (Xy * w2 - Xz * w1) * inv_jj,
+                   (Xz * w0 - Xx * w2) * inv_jj,
+                   (Xx * w1 - Xy * w0) * inv_jj };
+  T quad = 0;
+  for (int i = 0; i < 6; ++i)
+  {
+    T h = 0;
+    for (int j = 0; j < 6; ++j)
+      h += sigma[6 * i + j] * g[j];
+    quad += g[i] * h;
+  }
+  out.variance = out.flow_variance + quad;
+  // No answer: NaN (a select, not a branch, so that the row vectorises).
+  out.ok = q3 > T(0) && aa > T(0) && s > T(0) && rho > T(0);
+  if (!out.ok)
+    out.rho = std::numeric_limits<T>::quiet_NaN();
+  return out;
+}
+
+/// measureKernel over a row of `width` pixels: `flow` interleaved (x, y), `sigma_px` each pixel's
+/// flow std (kPerPixel) or var0 + rel2 |flow|²; inverse depth (NaN: no answer) and variance out.
+/// Scalars by value and restrict pointers, so that the loop vectorises.
+template <bool kPerPixel>
+void measureRow(int width, float fx, float fy, float cx, float cy, float a0, float a1, float a2, float d0, float d1,
+                float d2, float t0, float t1, float m0, float m1, float m2, float var0, float rel2,
+                const float* __restrict sigma, const float* __restrict flow, const float* __restrict sigma_px,
+                float* __restrict rho_out, float* __restrict var_out)
+{
+  for (int u = 0; u < width; ++u)
+  {
+    const float fu = flow[2 * u], fv = flow[2 * u + 1];
+    const float fvar = kPerPixel ? sigma_px[u] * sigma_px[u] : var0 + rel2 * (fu * fu + fv * fv);
+    const Measured<float> z = measureKernel<float>(fx, fy, cx, cy, a0 + u * d0, a1 + u * d1, a2 + u * d2, t0, t1,
+                                                   m0, m1, m2, fu, fv, fvar, sigma);
+    rho_out[u] = z.rho;
+    var_out[u] = z.variance;
+  }
 }
 
 Eigen::Vector3d pixelTimesK(const PinholeCamera& cam, const Eigen::Vector3d& t)
@@ -77,8 +119,21 @@ bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double fl
                          InverseDepthMeasurement& out)
 {
   const Eigen::Vector3d Rx = rotationTimesKinv(cam, T_ref_cur.linear()) * Eigen::Vector3d(u, v, 1.0);
-  return measureFromDirection(cam, Rx, T_ref_cur.translation(), pixelTimesK(cam, T_ref_cur.translation()), flow_x,
-                              flow_y, covariance, sigma_flow_px * sigma_flow_px, out);
+  const Eigen::Vector3d& t = T_ref_cur.translation();
+  const Eigen::Vector3d m = pixelTimesK(cam, t);
+  const Eigen::Matrix<double, 6, 6, Eigen::RowMajor> sigma = covariance;
+  const Measured<double> z =
+      measureKernel<double>(cam.fx, cam.fy, cam.cx, cam.cy, Rx.x(), Rx.y(), Rx.z(), t.x(), t.y(), m.x(), m.y(),
+                            m.z(), flow_x, flow_y, sigma_flow_px * sigma_flow_px, sigma.data());
+  out.rho = z.rho;
+  if (!z.ok)
+    return false;
+  out.variance = z.variance;
+  out.flow_variance = z.flow_variance;
+  const double ax = m.x() - (cam.fx * Rx.x() / Rx.z() + cam.cx + flow_x) * m.z(),
+               ay = m.y() - (cam.fy * Rx.y() / Rx.z() + cam.cy + flow_y) * m.z();
+  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) / std::hypot(ax, ay);
+  return true;
 }
 
 InverseDepthMap::InverseDepthMap(DepthConfig config) : config_(std::move(config))
@@ -224,18 +279,34 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
   const double rho_min = 1.0 / config_.max_depth, rho_max = 1.0 / config_.min_depth;
   const double max_rel2 = config_.max_measurement_rel_std * config_.max_measurement_rel_std;
   const double conf2 = config_.confident_rel_std * config_.confident_rel_std;
-  InverseDepthMeasurement z;
   const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T_ref_cur.linear());
   const Eigen::Vector3d& t = T_ref_cur.translation();
   const Eigen::Vector3d m = pixelTimesK(cam, t);
+  // The measurement in single precision, a row at a time (it vectorises), then the filter.
+  const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy), cx = static_cast<float>(cam.cx),
+              cy = static_cast<float>(cam.cy);
+  const float tf[2] = { static_cast<float>(t.x()), static_cast<float>(t.y()) };
+  const float mf[3] = { static_cast<float>(m.x()), static_cast<float>(m.y()), static_cast<float>(m.z()) };
+  float sigma[36];
+  for (int i = 0; i < 36; ++i)
+    sigma[i] = static_cast<float>(covariance(i / 6, i % 6));
+  const Eigen::Vector3f du = RKinv.col(0).cast<float>();
   // The dense flow's variance per pixel: a constant part and one that grows with the flow
-  // (doc/depth.md, "The dense flow's noise grows with the flow").
-  const double var0 = config_.flow_sigma_px * config_.flow_sigma_px,
-               rel2 = config_.flow_sigma_rel * config_.flow_sigma_rel;
+  // (doc/depth.md, "The dense flow's noise grows with the flow"), or the caller's.
+  const float var0 = static_cast<float>(config_.flow_sigma_px * config_.flow_sigma_px),
+              rel2 = static_cast<float>(config_.flow_sigma_rel * config_.flow_sigma_rel);
+  row_rho_.resize(static_cast<size_t>(cam.width));
+  row_var_.resize(static_cast<size_t>(cam.width));
+  float* zr = row_rho_.data();
+  float* zv = row_var_.data();
   for (int v = 0; v < cam.height; ++v)
   {
     const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
     const float* sp = sigma_px.empty() ? nullptr : sigma_px.ptr<float>(v);
+    const Eigen::Vector3f r0 = (RKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
+    (sp ? measureRow<true> : measureRow<false>)(cam.width, fx, fy, cx, cy, r0.x(), r0.y(), r0.z(), du.x(), du.y(),
+                                                du.z(), tf[0], tf[1], mf[0], mf[1], mf[2], var0, rel2, sigma,
+                                                &f[0][0], sp, zr, zv);
     float* r = rho_.ptr<float>(v);
     float* s = var_.ptr<float>(v);
     uint8_t* mi = misses_.ptr<uint8_t>(v);
@@ -244,11 +315,8 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
       if (std::isfinite(f[u][0]) && std::isfinite(f[u][1]))
       {
         ++n.measurements;
-        const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
-        const double flow_var =
-            sp ? static_cast<double>(sp[u]) * sp[u] : var0 + rel2 * (f[u][0] * f[u][0] + f[u][1] * f[u][1]);
-        if (!measureFromDirection(cam, Rx, t, m, f[u][0], f[u][1], covariance, flow_var, z) ||
-            z.rho < rho_min || z.rho > rho_max || !std::isfinite(z.variance))
+        const InverseDepthMeasurement z{ zr[u], zv[u], 0.0, 0.0 };
+        if (!(z.rho >= rho_min && z.rho <= rho_max) || !std::isfinite(z.variance))
           ++n.out_of_range;
         else if (z.variance > max_rel2 * z.rho * z.rho)
           ++n.near_focus;
