@@ -112,8 +112,9 @@ target_link_libraries(${PROJECT_NAME}_evaluation PUBLIC ${PROJECT_NAME}_runtime 
 add_library(${PROJECT_NAME}_depth src/depth/depth_config.cpp src/depth/depth_pipeline.cpp
   src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp)
 target_link_libraries(${PROJECT_NAME}_depth PUBLIC ${PROJECT_NAME}_runtime opencv_video opencv_optflow)
+# -fno-math-errno: sqrt without errno, so that the per-pixel rows vectorise (nothing reads errno).
 set_source_files_properties(src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp
-  src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+  src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
 
 # dds: the Fast DDS link to ROS 2 (doc/dds.md), ROS-free. The ROS 2 message types of idl/ are
 # compiled by fastddsgen at build time (-typeros2: ROS 2's type names); the participant is

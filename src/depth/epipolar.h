@@ -25,26 +25,33 @@ inline void setup(const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur, 
 }
 
 /// A pixel's rotational position and the unit direction ê of dp/dρ there; `rate` = |dp/dρ| at
-/// ρ = 0 (0 at the epipole, where ê is zero).
-struct Ray
+/// ρ = 0 (0 at the epipole, where ê is zero). Without a branch, so that a row of it vectorises
+/// (T = float, translational_flow.cpp).
+template <typename T>
+struct RayT
 {
-  double p0x = 0.0, p0y = 0.0, ex = 0.0, ey = 0.0, rate = 0.0;
+  T p0x = 0, p0y = 0, ex = 0, ey = 0, rate = 0;
 };
+using Ray = RayT<double>;
+
+template <typename T>
+inline RayT<T> ray(T q0, T q1, T q2, T m0, T m1, T m2)
+{
+  RayT<T> r;
+  const T iz = T(1) / q2;
+  r.p0x = q0 * iz;
+  r.p0y = q1 * iz;
+  const T ex = (m0 - r.p0x * m2) * iz, ey = (m1 - r.p0y * m2) * iz;
+  r.rate = std::sqrt(ex * ex + ey * ey);
+  const T inv = T(1) / (r.rate + T(1e-30));  // ê = 0 where the rate is 0 (no branch)
+  r.ex = ex * inv;
+  r.ey = ey * inv;
+  return r;
+}
 
 inline Ray ray(const Eigen::Vector3d& q, const Eigen::Vector3d& m)
 {
-  Ray r;
-  const double iz = 1.0 / q.z();
-  r.p0x = q.x() * iz;
-  r.p0y = q.y() * iz;
-  const double ex = (m.x() - r.p0x * m.z()) * iz, ey = (m.y() - r.p0y * m.z()) * iz;
-  r.rate = std::sqrt(ex * ex + ey * ey);
-  if (r.rate > 0.0)
-  {
-    r.ex = ex / r.rate;
-    r.ey = ey / r.rate;
-  }
-  return r;
+  return ray<double>(q.x(), q.y(), q.z(), m.x(), m.y(), m.z());
 }
 }  // namespace epipolar
 }  // namespace hfr_egomotion

@@ -93,6 +93,26 @@ void toFlowImage(const cv::Mat& blurred, cv::Mat& out8)
   blurred.convertTo(out8, CV_8U, 255.0);
 }
 
+namespace
+{
+/// A row's rotational positions, epipolar directions and gradients along them (float, every
+/// argument by value or restrict pointer, so that the loop vectorises): q = (q0, q1, q2) + u dq.
+void rayRow(int width, float q0, float q1, float q2, float d0, float d1, float d2, float m0, float m1, float m2,
+            const float* __restrict gx, const float* __restrict gy, float* __restrict rot, float* __restrict dir,
+            float* __restrict j)
+{
+  for (int u = 0; u < width; ++u)
+  {
+    const epipolar::RayT<float> e = epipolar::ray<float>(q0 + u * d0, q1 + u * d1, q2 + u * d2, m0, m1, m2);
+    rot[2 * u] = e.p0x;
+    rot[2 * u + 1] = e.p0y;
+    dir[2 * u] = e.ex;
+    dir[2 * u + 1] = e.ey;
+    j[u] = gx[u] * e.ex + gy[u] * e.ey;
+  }
+}
+}  // namespace
+
 FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, const PinholeCamera& cam,
                              const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out)
 {
@@ -119,23 +139,16 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
   rot.create(H, W, CV_32FC2);
   dir.create(H, W, CV_32FC2);
   J.create(H, W, CV_32F);
+  const Eigen::Vector3f dq = KRKinv.col(0).cast<float>(), mf = m.cast<float>();
   for (int v = 0; v < H; ++v)
   {
     const float* gxr = cur.gx.ptr<float>(v);
     const float* gyr = cur.gy.ptr<float>(v);
-    cv::Vec2f* ro = rot.ptr<cv::Vec2f>(v);
-    cv::Vec2f* di = dir.ptr<cv::Vec2f>(v);
-    float* j = J.ptr<float>(v);
     // q = K R K⁻¹ (u, v, 1) grows by the first column along the row.
-    Eigen::Vector3d q = KRKinv * Eigen::Vector3d(0.0, v, 1.0);
-    const Eigen::Vector3d dq = KRKinv.col(0);
-    for (int u = 0; u < W; ++u, q += dq)
-    {
-      const epipolar::Ray e = epipolar::ray(q, m);
-      ro[u] = cv::Vec2f(static_cast<float>(e.p0x), static_cast<float>(e.p0y));
-      di[u] = cv::Vec2f(static_cast<float>(e.ex), static_cast<float>(e.ey));
-      j[u] = static_cast<float>(gxr[u] * e.ex + gyr[u] * e.ey);
-    }
+    const Eigen::Vector3f q = (KRKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
+    rayRow(W, q.x(), q.y(), q.z(), dq.x(), dq.y(), dq.z(), mf.x(), mf.y(), mf.z(), gxr, gyr,
+           reinterpret_cast<float*>(rot.ptr<cv::Vec2f>(v)), reinterpret_cast<float*>(dir.ptr<cv::Vec2f>(v)),
+           J.ptr<float>(v));
   }
   const cv::Mat& f = flow_in;
   const double min_g = config.min_gradient, max_perp = config.max_epipolar_px;
