@@ -100,6 +100,34 @@ void measureRow(int width, float fx, float fy, float cx, float cy, float a0, flo
   }
 }
 
+/// The move of a row of the map: where each pixel's point lands in the current camera (the
+/// nearest pixel's index in a W×H image, −1: none), its inverse depth there and its variance
+/// carried through dρ_cur/dρ_ref and inflated by the process noise (scalar_kalman's
+/// predictVariance, q2 = its relative variance). The row's direction is (a0, a1, a2) + u d;
+/// t: the translation from the map's camera into the current one. Vectorises (restrict
+/// pointers, no branch).
+void moveRow(int W, int H, float fx, float fy, float cx, float cy, float a0, float a1, float a2, float d0, float d1,
+             float d2, float t0, float t1, float t2, float q2, const float* __restrict rho, const float* __restrict var,
+             int* __restrict index, float* __restrict rho_out, float* __restrict var_out)
+{
+  const float width = static_cast<float>(W), height = static_cast<float>(H);
+  for (int u = 0; u < W; ++u)
+  {
+    const float r = rho[u];
+    const float x0 = a0 + u * d0, x1 = a1 + u * d1, x2 = a2 + u * d2;
+    // ρ X_cur = R' x̄ + ρ t'
+    const float y3 = x2 + r * t2;
+    const float iy3 = 1.0f / y3;
+    const float fu = fx * (x0 + r * t0) * iy3 + cx + 0.5f, fv = fy * (x1 + r * t1) * iy3 + cy + 0.5f;
+    const bool ok = (r > 0.0f) & (y3 > 0.0f) & (fu >= 0.0f) & (fv >= 0.0f) & (fu < width) & (fv < height);
+    const int tu = static_cast<int>(ok ? fu : 0.0f), tv = static_cast<int>(ok ? fv : 0.0f);  // the nearest pixel
+    index[u] = ok ? tv * W + tu : -1;
+    const float rn = r * iy3, dd = x2 * iy3 * iy3;  // dρ_cur / dρ_ref
+    rho_out[u] = rn;
+    var_out[u] = dd * dd * var[u] + q2 * rn * rn;
+  }
+}
+
 Eigen::Vector3d pixelTimesK(const PinholeCamera& cam, const Eigen::Vector3d& t)
 {
   return Eigen::Vector3d(cam.fx * t.x() + cam.cx * t.z(), cam.fy * t.y() + cam.cy * t.z(), t.z());
@@ -181,34 +209,30 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
   const Eigen::Isometry3d T = T_ref_cur.inverse();
   const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T.linear());
   const Eigen::Vector3d& t = T.translation();
-  const double q = config_.process_noise;
+  const float q2 = static_cast<float>(config_.process_noise * config_.process_noise);
+  const Eigen::Vector3f du = RKinv.col(0).cast<float>(), tf = t.cast<float>();
+  move_index_.resize(static_cast<size_t>(W));
+  row_rho_.resize(static_cast<size_t>(W));
+  row_var_.resize(static_cast<size_t>(W));
   for (int v = 0; v < H; ++v)
   {
     const float* r = rho_.ptr<float>(v);
-    const float* s = var_.ptr<float>(v);
     const uint8_t* mi = misses_.ptr<uint8_t>(v);
+    const Eigen::Vector3f r0 = (RKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
+    moveRow(W, H, static_cast<float>(cam.fx), static_cast<float>(cam.fy), static_cast<float>(cam.cx),
+            static_cast<float>(cam.cy), r0.x(), r0.y(), r0.z(), du.x(), du.y(), du.z(), tf.x(), tf.y(), tf.z(), q2, r,
+            var_.ptr<float>(v), move_index_.data(), row_rho_.data(), row_var_.data());
+    float* target_rho = rho_next_.ptr<float>();
+    float* target_var = var_next_.ptr<float>();
+    uint8_t* target_misses = misses_next_.ptr<uint8_t>();
     for (int u = 0; u < W; ++u)
     {
-      if (!(r[u] > 0.0f))
+      const int k = move_index_[static_cast<size_t>(u)];
+      if (k < 0 || target_rho[k] >= row_rho_[static_cast<size_t>(u)])
         continue;
-      const Eigen::Vector3d Rx = RKinv * Eigen::Vector3d(u, v, 1.0);
-      const double Y3 = Rx.z() + r[u] * t.z();
-      if (!(Y3 > 0.0))
-        continue;
-      const Eigen::Vector3d Y = Rx + static_cast<double>(r[u]) * t;
-      const double iY3 = 1.0 / Y3;
-      const double fu = cam.fx * Y.x() * iY3 + cam.cx + 0.5, fv = cam.fy * Y.y() * iY3 + cam.cy + 0.5;
-      if (!(fu >= 0.0 && fv >= 0.0 && fu < W && fv < H))
-        continue;
-      const int tu = static_cast<int>(fu), tv = static_cast<int>(fv);  // the nearest pixel
-      const double rho = r[u] * iY3;
-      float& target = rho_next_.at<float>(tv, tu);
-      if (target >= rho)
-        continue;
-      const double d = Rx.z() * iY3 * iY3;  // dρ_cur / dρ_ref
-      target = static_cast<float>(rho);
-      var_next_.at<float>(tv, tu) = static_cast<float>(scalar_kalman::predictVariance(rho, d * d * s[u], q));
-      misses_next_.at<uint8_t>(tv, tu) = mi[u];
+      target_rho[k] = row_rho_[static_cast<size_t>(u)];
+      target_var[k] = row_var_[static_cast<size_t>(u)];
+      target_misses[k] = mi[u];
     }
   }
   // Holes the splat leaves where the image expands: a pixel with two or more direct neighbours
