@@ -395,6 +395,7 @@ void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
   depth.create(rho_.size(), CV_32F);
   if (depth_variance)
     depth_variance->create(rho_.size(), CV_32F);
+  const double c = config_.confident_rel_std;
   for (int v = 0; v < rho_.rows; ++v)
   {
     const float* r = rho_.ptr<float>(v);
@@ -404,7 +405,7 @@ void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
     for (int u = 0; u < rho_.cols; ++u)
     {
       const bool has = r[u] > 0.0f;
-      d[u] = has && confident(v, u) ? 1.0f / r[u] : kNaN;
+      d[u] = has && s[u] <= c * c * r[u] * r[u] ? 1.0f / r[u] : kNaN;  // confident(v, u)
       if (dv)
         dv[u] = has ? s[u] / (r[u] * r[u] * r[u] * r[u]) : kNaN;  // var z = var ρ / ρ⁴
     }

@@ -111,6 +111,32 @@ void rayRow(int width, float q0, float q1, float q2, float d0, float d1, float d
     j[u] = gx[u] * e.ex + gy[u] * e.ey;
   }
 }
+/// One row of the translational flow: the dense flow minus the rotational position; NaN where
+/// the image gradient along the epipolar line is under `min_g` (textureless, also at the
+/// epipole) or the flow lies further than `max_perp` from that line (off it, or not finite).
+/// Adds to both counts and returns the row's measured pixels. Vectorises (no branch).
+int subtractRow(int width, float v, const float* __restrict flow, const float* __restrict rot,
+                const float* __restrict dir, const float* __restrict j, float min_g, float max_perp,
+                float* __restrict out, int& textureless, int& off_epipolar)
+{
+  const float nan = std::numeric_limits<float>::quiet_NaN(), big = std::numeric_limits<float>::max();
+  int no_texture = 0, off = 0;
+  for (int u = 0; u < width; ++u)
+  {
+    const float tx = u + flow[2 * u] - rot[2 * u], ty = v + flow[2 * u + 1] - rot[2 * u + 1];
+    const float perp = std::abs(tx * dir[2 * u + 1] - ty * dir[2 * u]);
+    const int texture = std::abs(j[u]) >= min_g;  // false for NaN: at the epipole there is no line
+    const int on = (std::abs(tx) <= big) & (std::abs(ty) <= big) & (perp <= max_perp);
+    no_texture += 1 - texture;
+    off += texture & (1 - on);
+    const bool ok = (texture & on) != 0;
+    out[2 * u] = ok ? tx : nan;
+    out[2 * u + 1] = ok ? ty : nan;
+  }
+  textureless += no_texture;
+  off_epipolar += off;
+  return width - no_texture - off;
+}
 }  // namespace
 
 FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, const PinholeCamera& cam,
@@ -150,36 +176,21 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
            reinterpret_cast<float*>(rot.ptr<cv::Vec2f>(v)), reinterpret_cast<float*>(dir.ptr<cv::Vec2f>(v)),
            J.ptr<float>(v));
   }
-  const cv::Mat& f = flow_in;
-  const double min_g = config.min_gradient, max_perp = config.max_epipolar_px;
+  const float min_g = static_cast<float>(config.min_gradient), max_perp = static_cast<float>(config.max_epipolar_px);
   std::vector<float> lengths;
   lengths.reserve(static_cast<size_t>(n.pixels / 16 + 1));
   for (int v = 0; v < H; ++v)
   {
-    const cv::Vec2f* fr = f.ptr<cv::Vec2f>(v);
-    const cv::Vec2f* ro = rot.ptr<cv::Vec2f>(v);
-    const cv::Vec2f* di = dir.ptr<cv::Vec2f>(v);
-    const float* j = J.ptr<float>(v);
-    cv::Vec2f* o = out.ptr<cv::Vec2f>(v);
-    for (int u = 0; u < W; ++u)
-    {
-      o[u] = cv::Vec2f(nan, nan);
-      if (!(std::abs(j[u]) >= min_g))
-      {
-        ++n.textureless;  // also at the epipole itself: no direction to measure along
-        continue;
-      }
-      const double tx = u + fr[u][0] - ro[u][0], ty = v + fr[u][1] - ro[u][1];
-      if (!std::isfinite(tx) || !std::isfinite(ty) || std::abs(tx * di[u][1] - ty * di[u][0]) > max_perp)
-      {
-        ++n.off_epipolar;
-        continue;
-      }
-      o[u] = cv::Vec2f(static_cast<float>(tx), static_cast<float>(ty));
-      ++n.measured;
-      if ((u & 3) == 0 && (v & 3) == 0)
-        lengths.push_back(static_cast<float>(std::sqrt(tx * tx + ty * ty)));
-    }
+    float* o = reinterpret_cast<float*>(out.ptr<cv::Vec2f>(v));
+    const int row_measured = subtractRow(W, static_cast<float>(v), reinterpret_cast<const float*>(flow_in.ptr<cv::Vec2f>(v)),
+                                         reinterpret_cast<const float*>(rot.ptr<cv::Vec2f>(v)),
+                                         reinterpret_cast<const float*>(dir.ptr<cv::Vec2f>(v)), J.ptr<float>(v), min_g,
+                                         max_perp, o, n.textureless, n.off_epipolar);
+    n.measured += row_measured;
+    if ((v & 3) == 0)  // the median's sample: every 4th pixel of every 4th row
+      for (int u = 0; u < W; u += 4)
+        if (std::isfinite(o[2 * u]))
+          lengths.push_back(std::sqrt(o[2 * u] * o[2 * u] + o[2 * u + 1] * o[2 * u + 1]));
   }
   if (!lengths.empty())
   {
