@@ -411,6 +411,13 @@ int main(int argc, char** argv)
                                [&](int) { voxels = benchmarkVoxelCloud(d, v, lcam, 0.05f); }));
         std::cerr << "the cloud: " << points << " points, " << voxels << " after the voxel grid\n";
       }
+      // The same with config/depth_light.yaml (DIS at finest scale 1 as the preset has it).
+      {
+        DepthPipeline light(loadDepthConfig(HFR_CONFIG_DIR "/depth_light.yaml"));
+        std::vector<double> light_ms;
+        perCameraFrame(light, "depth_light_stages_per_camera_frame",
+                       "depth, config/depth_light.yaml: all stages per camera frame", light_ms);
+      }
       // The same with measurement: direct (no dense flow; each pixel matched along its epipolar
       // line from its predicted depth), and its measurement alone per update.
       DepthConfig direct_cfg = dcfg;
@@ -469,10 +476,13 @@ int main(int argc, char** argv)
               << std::setprecision(3) << chain_k3 << " + " << depth_mean << " ms = " << std::setprecision(1)
               << 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0 << "% of one core (the core estimate and the depth "
               << "stages only; the nodelets' own work is in scripts/demo's figure)\n";
-    const double direct_mean = get("depth_direct_stages_per_camera_frame_mean_ms_median");
-    std::cout << "the same with measurement direct: " << std::setprecision(3) << chain_k3 << " + " << direct_mean
-              << " ms = " << std::setprecision(1) << 100.0 * (chain_k3 + direct_mean) * 120.0 / 1000.0
-              << "% of one core\n";
+    const double light_mean = get("depth_light_stages_per_camera_frame_mean_ms_median"),
+                 direct_mean = get("depth_direct_stages_per_camera_frame_mean_ms_median");
+    for (const auto& variant : { std::make_pair("config/depth_light.yaml", light_mean),
+                                 std::make_pair("measurement direct", direct_mean) })
+      std::cout << "the same with " << variant.first << ": " << std::setprecision(3) << chain_k3 << " + "
+                << variant.second << " ms = " << std::setprecision(1)
+                << 100.0 * (chain_k3 + variant.second) * 120.0 / 1000.0 << "% of one core\n";
     std::cout << "\ncore 512x512 K=6, one thread: " << std::setprecision(3) << c << " ms; "
               << std::setprecision(1) << ratio_dense << "x faster than DIS ULTRAFAST + fit, " << ratio_orb
               << "x faster than ORB + essential matrix, " << c / get("floor_ms_median") << "x the floor\n";
@@ -499,6 +509,7 @@ int main(int argc, char** argv)
           .set("repeat", repeat)
           .set("schedule_120hz", formatSchedule(hz120.schedule))
           .set("chain_with_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0)
+          .set("chain_with_light_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + light_mean) * 120.0 / 1000.0)
           .set("chain_with_direct_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + direct_mean) * 120.0 / 1000.0);
       std::ofstream js(args.str("json"));
       j.write(js);

@@ -461,6 +461,8 @@ TEST(DepthConfig, ShippedFileReadsAndBadValuesAreNamed)
 {
   const DepthConfig c = shippedDepth();
   EXPECT_TRUE(c.validate().empty());
+  for (const char* other : { "depth_light.yaml", "depth_30hz.yaml", "depth_30hz_direct.yaml" })
+    EXPECT_TRUE(loadDepthConfig(std::string(HFR_CONFIG_DIR) + "/" + other).validate().empty()) << other;
   DepthConfig bad = c;
   EXPECT_NE(setDepthParameter(bad, "reference_gap", 0.0).find("reference_gap"), std::string::npos);
   EXPECT_NE(setDepthParameter(bad, "dis_preset", std::string("slow")).find("dis_preset"), std::string::npos);

@@ -1,0 +1,31 @@
+%YAML:1.0
+# The depth stages for a robot that needs the CPU more than the depth edges: config/depth.yaml
+# with DIS FAST at finest scale 1 as its preset has it (patches every 4 px, 5 refinement
+# iterations), the flow's noise set for it. On scripts/benchmark's 120 Hz drive the chain with
+# depth takes about 25% of one core against the shipped file's 39%; its maps are smoother across
+# depth edges (the rendered room's edges 14% against 9%, a 20 px pillar 18% too far against
+# 1.5%). Figures: doc/depth.md. Every parameter: doc/ros_api.md.
+# [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
+level: 1
+# one of flow, direct: how a pixel's inverse depth is measured: flow (dense flow minus the rotational flow, TranslationalFlowNodelet) or direct (its brightness searched along its epipolar line in the reference frame, from its predicted depth; DepthMapNodelet reads the gradients itself)
+measurement: "flow"
+# one of dis, tvl1: dense flow: dis (OpenCV DIS, real time) or tvl1 (TV-L1, about a second a frame: offline)
+flow_method: "dis"
+# one of ultrafast, fast, medium: DIS preset (speed against accuracy)
+dis_preset: "fast"
+# [-1, 6]: DIS finest scale (0: flow at every pixel of the level; -1: the preset's)
+dis_finest_scale: 1
+# px; [-1, 64]: DIS patch stride (-1: the preset's)
+dis_patch_stride: -1
+# [-1, 100]: DIS variational refinement iterations (-1: the preset's)
+dis_refinement_iterations: -1
+# 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
+min_gradient: 0.002
+# frames; [1, 60]: frames between the reference frame and the current one (the most, with target_parallax_px): the map is updated against the frame that many estimates back
+reference_gap: 4
+# px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
+target_parallax_px: 1.2
+# px; (0, inf]: std of one component of the dense flow (level pixels)
+flow_sigma_px: 0.1
+# px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)
+flow_sigma_rel: 0.07
