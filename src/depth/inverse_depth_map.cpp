@@ -102,12 +102,11 @@ void measureRow(int width, float fx, float fy, float cx, float cy, float a0, flo
 
 /// The move of a row of the map: where each pixel's point lands in the current camera (the
 /// nearest pixel's index in a W×H image, −1: none), its inverse depth there and its variance
-/// carried through dρ_cur/dρ_ref and inflated by the process noise (scalar_kalman's
-/// predictVariance, q2 = its relative variance). The row's direction is (a0, a1, a2) + u d;
-/// t: the translation from the map's camera into the current one. Vectorises (restrict
-/// pointers, no branch).
+/// carried through dρ_cur/dρ_ref and inflated by the process noise (`q`, relative std). The
+/// row's direction is (a0, a1, a2) + u d; t: the translation from the map's camera into the
+/// current one. Vectorises (restrict pointers, no branch).
 void moveRow(int W, int H, float fx, float fy, float cx, float cy, float a0, float a1, float a2, float d0, float d1,
-             float d2, float t0, float t1, float t2, float q2, const float* __restrict rho, const float* __restrict var,
+             float d2, float t0, float t1, float t2, float q, const float* __restrict rho, const float* __restrict var,
              int* __restrict index, float* __restrict rho_out, float* __restrict var_out)
 {
   const float width = static_cast<float>(W), height = static_cast<float>(H);
@@ -124,8 +123,15 @@ void moveRow(int W, int H, float fx, float fy, float cx, float cy, float a0, flo
     index[u] = ok ? tv * W + tu : -1;
     const float rn = r * iy3, dd = x2 * iy3 * iy3;  // dρ_cur / dρ_ref
     rho_out[u] = rn;
-    var_out[u] = dd * dd * var[u] + q2 * rn * rn;
+    var_out[u] = scalar_kalman::predictVariance(rn, dd * dd * var[u], q);
   }
+}
+
+/// A pixel whose inverse depth `r` has the variance `s` is confident when it is known to the
+/// relative std `c`.
+inline bool isConfident(float r, float s, double c)
+{
+  return r > 0.0f && s <= c * c * r * r;
 }
 
 Eigen::Vector3d pixelTimesK(const PinholeCamera& cam, const Eigen::Vector3d& t)
@@ -209,7 +215,7 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
   const Eigen::Isometry3d T = T_ref_cur.inverse();
   const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T.linear());
   const Eigen::Vector3d& t = T.translation();
-  const float q2 = static_cast<float>(config_.process_noise * config_.process_noise);
+  const float q = static_cast<float>(config_.process_noise);
   const Eigen::Vector3f du = RKinv.col(0).cast<float>(), tf = t.cast<float>();
   move_index_.resize(static_cast<size_t>(W));
   row_rho_.resize(static_cast<size_t>(W));
@@ -220,7 +226,7 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
     const uint8_t* mi = misses_.ptr<uint8_t>(v);
     const Eigen::Vector3f r0 = (RKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
     moveRow(W, H, static_cast<float>(cam.fx), static_cast<float>(cam.fy), static_cast<float>(cam.cx),
-            static_cast<float>(cam.cy), r0.x(), r0.y(), r0.z(), du.x(), du.y(), du.z(), tf.x(), tf.y(), tf.z(), q2, r,
+            static_cast<float>(cam.cy), r0.x(), r0.y(), r0.z(), du.x(), du.y(), du.z(), tf.x(), tf.y(), tf.z(), q, r,
             var_.ptr<float>(v), move_index_.data(), row_rho_.data(), row_var_.data());
     float* target_rho = rho_next_.ptr<float>();
     float* target_var = var_next_.ptr<float>();
@@ -302,7 +308,6 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
   n.pixels = cam.width * cam.height;
   const double rho_min = 1.0 / config_.max_depth, rho_max = 1.0 / config_.min_depth;
   const double max_rel2 = config_.max_measurement_rel_std * config_.max_measurement_rel_std;
-  const double conf2 = config_.confident_rel_std * config_.confident_rel_std;
   const Eigen::Matrix3d RKinv = rotationTimesKinv(cam, T_ref_cur.linear());
   const Eigen::Vector3d& t = T_ref_cur.translation();
   const Eigen::Vector3d m = pixelTimesK(cam, t);
@@ -376,7 +381,7 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
       if (r[u] > 0.0f)
       {
         ++n.with_state;
-        n.confident += s[u] <= conf2 * r[u] * r[u] ? 1 : 0;
+        n.confident += isConfident(r[u], s[u], config_.confident_rel_std) ? 1 : 0;
       }
     }
   }
@@ -385,9 +390,7 @@ DepthCounts InverseDepthMap::fuse(const cv::Mat& flow, const PinholeCamera& cam,
 
 bool InverseDepthMap::confident(int row, int col) const
 {
-  const float r = rho_.at<float>(row, col);
-  const double c = config_.confident_rel_std;
-  return r > 0.0f && var_.at<float>(row, col) <= c * c * r * r;
+  return isConfident(rho_.at<float>(row, col), var_.at<float>(row, col), config_.confident_rel_std);
 }
 
 void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
@@ -405,7 +408,7 @@ void InverseDepthMap::depthImage(cv::Mat& depth, cv::Mat* depth_variance) const
     for (int u = 0; u < rho_.cols; ++u)
     {
       const bool has = r[u] > 0.0f;
-      d[u] = has && s[u] <= c * c * r[u] * r[u] ? 1.0f / r[u] : kNaN;  // confident(v, u)
+      d[u] = isConfident(r[u], s[u], c) ? 1.0f / r[u] : kNaN;
       if (dv)
         dv[u] = has ? s[u] / (r[u] * r[u] * r[u] * r[u]) : kNaN;  // var z = var ρ / ρ⁴
     }

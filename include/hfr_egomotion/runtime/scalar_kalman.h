@@ -11,7 +11,8 @@ namespace scalar_kalman
 {
 /// Predict: the variance of a state `mean` grows by a relative process noise (std `rel_std` of
 /// the state per step).
-inline double predictVariance(double mean, double var, double rel_std)
+template <typename T>
+inline T predictVariance(T mean, T var, T rel_std)
 {
   return var + rel_std * rel_std * mean * mean;
 }
