@@ -326,6 +326,30 @@ std::pair<double, double> medianAndRobustSigma(std::vector<double> x)
   return { med, 1.4826 * ad[ad.size() / 2] };
 }
 
+/// For each pixel with a rendered depth and a finite translational flow in `flow`: `fn(n, e)`,
+/// n the length of its true translational flow (px, from the depth `gt` and the motion T), e
+/// the flow's error along it.
+template <typename Fn>
+void forEachFlowError(const cv::Mat& gt, const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T,
+                      Fn fn)
+{
+  for (int v = 0; v < gt.rows; ++v)
+    for (int u = 0; u < gt.cols; ++u)
+    {
+      const float z = gt.at<float>(v, u);
+      const cv::Vec2f f = flow.at<cv::Vec2f>(v, u);
+      if (!(z > 0) || !std::isfinite(f[0]))
+        continue;
+      const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
+      const Eigen::Vector3d Xr = T * X, Rx = T.linear() * X;
+      const double tu = cam.fx * (Xr.x() / Xr.z() - Rx.x() / Rx.z());
+      const double tv = cam.fy * (Xr.y() / Xr.z() - Rx.y() / Rx.z());
+      const double n = std::hypot(tu, tv);
+      if (n > 0.0)
+        fn(n, ((f[0] - tu) * tu + (f[1] - tv) * tv) / n);
+    }
+}
+
 // One corridor pair 4 frames apart with the true motion: the direct translational flow's error
 // along the epipolar line against the rendered depth's, from the true inverse depth, from one
 // 10% off and from none (the search); the dense flow's (DIS, the shipped config) beside it.
@@ -345,21 +369,10 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
   // Error along the true translational flow (px), at pixels whose flow is 0.2 px or more.
   auto errors = [&](const cv::Mat& F) {
     std::vector<double> err;
-    for (int v = 0; v < gt.rows; ++v)
-      for (int u = 0; u < gt.cols; ++u)
-      {
-        const float z = gt.at<float>(v, u);
-        const cv::Vec2f f = F.at<cv::Vec2f>(v, u);
-        if (!(z > 0) || !std::isfinite(f[0]))
-          continue;
-        const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
-        const Eigen::Vector3d Xr = T * X, Rx = T.linear() * X;
-        const double tu = cam.fx * (Xr.x() / Xr.z() - Rx.x() / Rx.z());
-        const double tv = cam.fy * (Xr.y() / Xr.z() - Rx.y() / Rx.z());
-        const double n = std::hypot(tu, tv);
-        if (n >= 0.2)
-          err.push_back(((f[0] - tu) * tu + (f[1] - tv) * tv) / n);
-      }
+    forEachFlowError(gt, F, cam, T, [&](double n, double e) {
+      if (n >= 0.2)
+        err.push_back(e);
+    });
     return err;
   };
   for (const float off : { 1.0f, 1.1f, 0.0f })
@@ -424,22 +437,11 @@ TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
       toFlowImage(pb.level(dc.level).blurred, b8);
       dis.compute(b8, a8, dense);
       translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow);
-      for (int v = 0; v < gt.rows; ++v)
-        for (int u = 0; u < gt.cols; ++u)
-        {
-          const float z = gt.at<float>(v, u);
-          const cv::Vec2f f = tflow.at<cv::Vec2f>(v, u);
-          if (!(z > 0) || !std::isfinite(f[0]))
-            continue;
-          const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z);
-          const Eigen::Vector3d Xr = T * X, Rx = T.linear() * X;
-          const double tu = cam.fx * (Xr.x() / Xr.z() - Rx.x() / Rx.z());
-          const double tv = cam.fy * (Xr.y() / Xr.z() - Rx.y() / Rx.z());
-          const double n = std::hypot(tu, tv);
-          const auto k = std::upper_bound(edges.begin(), edges.end(), n) - edges.begin() - 1;
-          if (k >= 0 && k < static_cast<long>(bins.size()))
-            bins[static_cast<size_t>(k)].push_back(((f[0] - tu) * tu + (f[1] - tv) * tv) / n);
-        }
+      forEachFlowError(gt, tflow, cam, T, [&](double n, double e) {
+        const auto k = std::upper_bound(edges.begin(), edges.end(), n) - edges.begin() - 1;
+        if (k >= 0 && k < static_cast<long>(bins.size()))
+          bins[static_cast<size_t>(k)].push_back(e);
+      });
     }
   auto model = [&](double n) { return std::hypot(dc.flow_sigma_px, dc.flow_sigma_rel * n); };
   std::vector<double> mid, measured;
