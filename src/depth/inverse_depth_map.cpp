@@ -24,7 +24,7 @@ namespace
 template <typename T>
 struct Measured
 {
-  T rho, variance, flow_variance;
+  T rho, variance, flow_variance, epipolar_px;
   bool ok;
 };
 
@@ -51,6 +51,7 @@ inline Measured<T> measureKernel(T fx, T fy, T cx, T cy, T r0, T r1, T r2, T t0,
   Measured<T> out;
   out.rho = rho;
   out.flow_variance = flow_var_px2 * inv_jj;
+  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) * std::sqrt(inv_aa);  // the rows do not read it
   // Motion: the point X_ref = Y / ρ moves with a perturbation δ = (δv, δω) by δv + δω × X_ref;
   // its pixel by J_π of that; ρ by −(J_ρ · J_π δX) / |J_ρ|². With 1/X₃ = ρ / s and X₁,₂ / X₃² =
   // Y₁,₂ / (s X₃).
@@ -164,9 +165,7 @@ bool measureInverseDepth(const PinholeCamera& cam, double u, double v, double fl
     return false;
   out.variance = z.variance;
   out.flow_variance = z.flow_variance;
-  const double ax = m.x() - (cam.fx * Rx.x() / Rx.z() + cam.cx + flow_x) * m.z(),
-               ay = m.y() - (cam.fy * Rx.y() / Rx.z() + cam.cy + flow_y) * m.z();
-  out.epipolar_px = std::abs(flow_x * ay - flow_y * ax) / std::hypot(ax, ay);
+  out.epipolar_px = z.epipolar_px;
   return true;
 }
 

@@ -182,11 +182,10 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
   for (int v = 0; v < H; ++v)
   {
     float* o = reinterpret_cast<float*>(out.ptr<cv::Vec2f>(v));
-    const int row_measured = subtractRow(W, static_cast<float>(v), reinterpret_cast<const float*>(flow_in.ptr<cv::Vec2f>(v)),
-                                         reinterpret_cast<const float*>(rot.ptr<cv::Vec2f>(v)),
-                                         reinterpret_cast<const float*>(dir.ptr<cv::Vec2f>(v)), J.ptr<float>(v), min_g,
-                                         max_perp, o, n.textureless, n.off_epipolar);
-    n.measured += row_measured;
+    n.measured += subtractRow(W, static_cast<float>(v), reinterpret_cast<const float*>(flow_in.ptr<cv::Vec2f>(v)),
+                              reinterpret_cast<const float*>(rot.ptr<cv::Vec2f>(v)),
+                              reinterpret_cast<const float*>(dir.ptr<cv::Vec2f>(v)), J.ptr<float>(v), min_g, max_perp,
+                              o, n.textureless, n.off_epipolar);
     if ((v & 3) == 0)  // the median's sample: every 4th pixel of every 4th row
       for (int u = 0; u < W; u += 4)
         if (std::isfinite(o[2 * u]))

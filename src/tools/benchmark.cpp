@@ -472,9 +472,11 @@ int main(int argc, char** argv)
     const double ratio_dense = get("dense_flow_baseline_ms_median") / c, ratio_orb = get("feature_baseline_ms_median") / c;
     const double depth_mean = get("depth_stages_per_camera_frame_mean_ms_median"),
                  chain_k3 = get("core_512_k3_1thread_ms_median");
+    // The core estimate and the depth stages per camera frame (ms) as a share of one core at 120 Hz.
+    const auto chainPercent = [&](double depth_ms) { return 100.0 * (chain_k3 + depth_ms) * 120.0 / 1000.0; };
     std::cout << "\nchain with depth at 120 Hz, 512x512 (core K=3 + depth stages per camera frame): "
               << std::setprecision(3) << chain_k3 << " + " << depth_mean << " ms = " << std::setprecision(1)
-              << 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0 << "% of one core (the core estimate and the depth "
+              << chainPercent(depth_mean) << "% of one core (the core estimate and the depth "
               << "stages only; the nodelets' own work is in scripts/demo's figure)\n";
     const double light_mean = get("depth_light_stages_per_camera_frame_mean_ms_median"),
                  direct_mean = get("depth_direct_stages_per_camera_frame_mean_ms_median");
@@ -482,7 +484,7 @@ int main(int argc, char** argv)
                                  std::make_pair("measurement direct", direct_mean) })
       std::cout << "the same with " << variant.first << ": " << std::setprecision(3) << chain_k3 << " + "
                 << variant.second << " ms = " << std::setprecision(1)
-                << 100.0 * (chain_k3 + variant.second) * 120.0 / 1000.0 << "% of one core\n";
+                << chainPercent(variant.second) << "% of one core\n";
     std::cout << "\ncore 512x512 K=6, one thread: " << std::setprecision(3) << c << " ms; "
               << std::setprecision(1) << ratio_dense << "x faster than DIS ULTRAFAST + fit, " << ratio_orb
               << "x faster than ORB + essential matrix, " << c / get("floor_ms_median") << "x the floor\n";
@@ -508,9 +510,9 @@ int main(int argc, char** argv)
           .set("frames", n)
           .set("repeat", repeat)
           .set("schedule_120hz", formatSchedule(hz120.schedule))
-          .set("chain_with_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + depth_mean) * 120.0 / 1000.0)
-          .set("chain_with_light_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + light_mean) * 120.0 / 1000.0)
-          .set("chain_with_direct_depth_120hz_percent_of_one_core", 100.0 * (chain_k3 + direct_mean) * 120.0 / 1000.0);
+          .set("chain_with_depth_120hz_percent_of_one_core", chainPercent(depth_mean))
+          .set("chain_with_light_depth_120hz_percent_of_one_core", chainPercent(light_mean))
+          .set("chain_with_direct_depth_120hz_percent_of_one_core", chainPercent(direct_mean));
       std::ofstream js(args.str("json"));
       j.write(js);
       js << "\n";
