@@ -22,9 +22,11 @@ dis_refinement_iterations: -1
 # 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
 min_gradient: 0.002
 # frames; [1, 60]: frames between the reference frame and the current one (the most, with target_parallax_px): the map is updated against the frame that many estimates back
-reference_gap: 4
+reference_gap: 12
 # px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
 target_parallax_px: 1.2
+# Hz; [0, inf]: the map is updated at most this often (the next update waits until 1/max_update_rate has passed since the reference frame, whatever reference_gap and target_parallax_px say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound
+max_update_rate: 12
 # px; (0, inf]: std of one component of the dense flow (level pixels)
 flow_sigma_px: 0.1
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)

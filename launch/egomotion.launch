@@ -10,10 +10,10 @@
   <arg name="config" default="$(find hfr_egomotion)/config/6dof.yaml" doc="parameter set: config/6dof.yaml, config/pioneer.yaml (120 Hz sets), config/6dof_30hz.yaml (a 30 Hz hand-held camera) or config/car_30hz.yaml (a car outdoors)"/>
   <arg name="basis_file" default="" doc="basis flow file; empty: analytic bases from the parameters"/>
   <arg name="depth" default="false" doc="also run the depth stages (TranslationalFlowNodelet, DepthMapNodelet): depth/image, depth/points"/>
-  <arg name="depth_config" default="$(find hfr_egomotion)/config/depth.yaml" doc="the depth stages' parameter file"/>
+  <arg name="depth_measurement" default="flow" doc="flow (dense flow: TranslationalFlowNodelet, then DepthMapNodelet) or direct (DepthMapNodelet alone, from the gradients); overrides the file's"/>
+  <arg name="depth_config" default="$(eval find('hfr_egomotion') + ('/config/depth_direct.yaml' if depth_measurement == 'direct' else '/config/depth.yaml'))" doc="the depth stages' parameter file (default: config/depth.yaml; with depth_measurement:=direct, config/depth_direct.yaml)"/>
   <arg name="dds" default="false" doc="also bridge the twist, odometry and tf to Fast DDS under ROS 2's names (DdsBridgeNodelet; loopback only)"/>
   <arg name="dds_domain" default="0" doc="the DDS domain of the bridge (ROS 2's ROS_DOMAIN_ID)"/>
-  <arg name="depth_measurement" default="flow" doc="flow (dense flow: TranslationalFlowNodelet, then DepthMapNodelet) or direct (DepthMapNodelet alone, from the gradients); overrides the file's"/>
   <arg name="rviz" default="false" doc="open rviz/egomotion.rviz"/>
   <arg name="debug_pointers" default="false" doc="test only: publish message addresses on debug/*"/>
   <arg name="standalone" default="false" doc="run the same classes as two separate nodes instead of nodelets"/>

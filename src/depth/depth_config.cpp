@@ -63,6 +63,11 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
                        "update as soon as the median translational flow is predicted to reach this (from the "
                        "last update's flow per metre of translation), at the latest every reference_gap frames; "
                        "0: every reference_gap frames"));
+  real(&DepthConfig::max_update_rate,
+       numberParameter("max_update_rate", T::Real, d.max_update_rate, "Hz", 0, kInf, false, false,
+                       "the map is updated at most this often (the next update waits until 1/max_update_rate "
+                       "has passed since the reference frame, whatever reference_gap and target_parallax_px "
+                       "say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
   real(&DepthConfig::flow_sigma_rel,

@@ -45,9 +45,16 @@ bool ReferencePolicy::due(const ReferenceChain& chain) const
 {
   if (!chain.started() || chain.motion().frames < 1)
     return false;
-  if (chain.motion().frames >= gap_)
+  const RelativeMotion& m = chain.motion();
+  if (max_rate_ > 0.0 && m.dt < 1.0 / max_rate_ - 0.25 * m.dt / m.frames)
+    return false;
+  if (m.frames >= gap_)
     return true;
-  return target_ > 0.0 && px_per_m_ > 0.0 && px_per_m_ * chain.motion().T.translation().norm() >= target_;
+  if (!(target_ > 0.0))
+    return false;
+  if (!(px_per_m_ > 0.0))  // no flow measured yet: as soon as the rate allows (with no bound, the gap)
+    return max_rate_ > 0.0;
+  return px_per_m_ * m.T.translation().norm() >= target_;
 }
 
 void ReferencePolicy::measured(double median_px, const RelativeMotion& motion)

@@ -418,11 +418,9 @@ int main(int argc, char** argv)
         perCameraFrame(light, "depth_light_stages_per_camera_frame",
                        "depth, config/depth_light.yaml: all stages per camera frame", light_ms);
       }
-      // The same with measurement: direct (no dense flow; each pixel matched along its epipolar
+      // The same with config/depth_direct.yaml (no dense flow; each pixel matched along its epipolar
       // line from its predicted depth), and its measurement alone per update.
-      DepthConfig direct_cfg = dcfg;
-      direct_cfg.measurement = "direct";
-      DepthPipeline direct(direct_cfg);
+      DepthPipeline direct(loadDepthConfig(HFR_CONFIG_DIR "/depth_direct.yaml"));
       std::vector<double> direct_ms;
       const Figure direct_all = perCameraFrame(direct, "depth_direct_stages_per_camera_frame",
                                                "depth, direct: all stages per camera frame", direct_ms);
@@ -481,7 +479,7 @@ int main(int argc, char** argv)
     const double light_mean = get("depth_light_stages_per_camera_frame_mean_ms_median"),
                  direct_mean = get("depth_direct_stages_per_camera_frame_mean_ms_median");
     for (const auto& variant : { std::make_pair("config/depth_light.yaml", light_mean),
-                                 std::make_pair("measurement direct", direct_mean) })
+                                 std::make_pair("config/depth_direct.yaml", direct_mean) })
       std::cout << "the same with " << variant.first << ": " << std::setprecision(3) << chain_k3 << " + "
                 << variant.second << " ms = " << std::setprecision(1)
                 << chainPercent(variant.second) << "% of one core\n";

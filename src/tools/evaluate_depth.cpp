@@ -24,7 +24,8 @@ const char* const kUsage = R"(usage: evaluate_depth SEQUENCE_DIR --depth-config 
   --format F             render (default) or 7scenes (any format with depth images)
   --fps F                frame rate of formats without stamps (default 30)
   --segments A,B,...     segment start frames (default 0)
-  --frames N             frames per segment; the map is scored at its last (default 100)
+  --frames N             frames per segment; the map is scored after its last, against the ground truth
+                         of the frame of its last update (default 100)
   --motion truth|estimates   the sequence's poses (default) or the package's own estimates
   --estimator-config F   estimator parameters for --motion estimates (default: forFrameRate)
   --assumed-depth M      depth of the analytic constant-depth basis of --motion estimates (2 m)
@@ -131,7 +132,7 @@ int main(int argc, char** argv)
                                                "evaluate_depth constant depth"));
       }
       FramePyramid p, e;
-      int skipped = 0, restarts = 0;
+      int skipped = 0, restarts = 0, map_frame = last;
       for (int k = s0; k <= last; ++k)
       {
         const cv::Mat img = seq->image(k);
@@ -163,12 +164,14 @@ int main(int argc, char** argv)
           m.dt = f1.stamp - f0.stamp;
         }
         m.frames = 1;
-        restarts += dp.process(info.frames[static_cast<size_t>(k)].stamp, p.level(dc.level), lcam, have ? &m : nullptr)
-                        .restarted && k > s0
-                        ? 1
-                        : 0;
+        const DepthFrameResult r =
+            dp.process(info.frames[static_cast<size_t>(k)].stamp, p.level(dc.level), lcam, have ? &m : nullptr);
+        restarts += r.restarted && k > s0 ? 1 : 0;
+        if (r.updated)
+          map_frame = k;
       }
-      cv::Mat gt = seq->depth(last);
+      // The map is in the frame of its last update (its depth image is stamped with that frame).
+      cv::Mat gt = seq->depth(map_frame);
       if (args.has("register-7scenes"))
         gt = registerSevenScenes(gt);
       gt = depthAtLevel(gt, 1 << dc.level);

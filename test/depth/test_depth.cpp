@@ -50,7 +50,8 @@ struct DepthRun
 };
 
 /// Runs the depth pipeline over frames 0..last with `motion(k)` (null for k = 0) and scores the
-/// map of frame `last` against its ground truth at the depth level.
+/// map after frame `last` against the ground truth of the frame it is in (the last update's: the
+/// map moves at updates, and the depth image is stamped with that frame) at the depth level.
 DepthRun runDepth(const RenderConfig& rc, const std::vector<RenderedFrame>& frames, const DepthConfig& dc, int last,
                   const std::function<RelativeMotion(int)>& motion)
 {
@@ -58,15 +59,20 @@ DepthRun runDepth(const RenderConfig& rc, const std::vector<RenderedFrame>& fram
   const PinholeCamera cam = rc.camera().atLevel(dc.level);
   DepthRun run;
   FramePyramid p;
+  int map_frame = last;
   for (int k = 0; k <= last; ++k)
   {
     p.build(frames[k].intensity, dc.level + 1, dc.level, dc.level);
     const RelativeMotion m = k > 0 ? motion(k) : RelativeMotion();
     run.results.push_back(dp.process(frames[k].stamp, p.level(dc.level), cam, k > 0 ? &m : nullptr));
-    run.updates += run.results.back().updated ? 1 : 0;
+    if (run.results.back().updated)
+    {
+      run.updates += 1;
+      map_frame = k;
+    }
   }
   dp.map().depthImage(run.depth, &run.depth_var);
-  run.gt = depthAtLevel(frames[last].depth, 1 << dc.level);
+  run.gt = depthAtLevel(frames[map_frame].depth, 1 << dc.level);
   run.score = scoreDepth(run.depth, run.gt, dp.map().inverseDepth(), dp.map().variance());
   const DepthScore& s = run.score;
   double median_px = 0;
@@ -150,9 +156,9 @@ TEST(DepthMap, CorridorTrueMotion)
   EXPECT_GE(run.score.confident_fraction, 0.90);
   EXPECT_GE(run.score.nees_mean, 0.5);
   EXPECT_LE(run.score.nees_mean, 3.0);
-  // Here the flow stays under target_parallax_px for a whole reference gap: one update per gap;
-  // the first frame is a start.
-  EXPECT_EQ(run.updates, 120 / shippedDepth().reference_gap);
+  // The first frame is a start; the flow reaches target_parallax_px before 1/max_update_rate has
+  // passed: an update every 120 / max_update_rate frames.
+  EXPECT_EQ(run.updates, 120 / std::lround(120 / shippedDepth().max_update_rate));
   EXPECT_TRUE(run.results.front().restarted);
 }
 
@@ -264,11 +270,10 @@ TEST(DepthMap, RoomTrueMotionResolvesAPillar)
 constexpr double kDirectCorridorRelErrorToday = 0.032, kDirectCorridorConfidentToday = 0.6;
 constexpr double kDirectRoomRelErrorToday = 0.035, kDirectRoomConfidentToday = 0.65;
 
+/// config/depth_direct.yaml: the shipped file with measurement direct, an update every 4 frames.
 DepthConfig directDepth()
 {
-  DepthConfig c = shippedDepth();
-  c.measurement = "direct";
-  return c;
+  return loadDepthConfig(std::string(HFR_CONFIG_DIR) + "/depth_direct.yaml");
 }
 
 TEST(DirectDepthMap, CorridorTrueMotion)
@@ -281,7 +286,7 @@ TEST(DirectDepthMap, CorridorTrueMotion)
   EXPECT_GE(run.score.confident_fraction, kDirectCorridorConfidentToday);
   EXPECT_GE(run.score.nees_mean, 0.5);
   EXPECT_LE(run.score.nees_mean, 3.0);
-  EXPECT_EQ(run.updates, 120 / shippedDepth().reference_gap);
+  EXPECT_EQ(run.updates, 120 / directDepth().reference_gap);
   for (const auto& x : run.results)
     if (x.measured)
     {
@@ -463,7 +468,7 @@ TEST(DepthConfig, ShippedFileReadsAndBadValuesAreNamed)
 {
   const DepthConfig c = shippedDepth();
   EXPECT_TRUE(c.validate().empty());
-  for (const char* other : { "depth_light.yaml", "depth_30hz.yaml", "depth_30hz_direct.yaml" })
+  for (const char* other : { "depth_light.yaml", "depth_direct.yaml", "depth_30hz.yaml", "depth_30hz_direct.yaml" })
     EXPECT_TRUE(loadDepthConfig(std::string(HFR_CONFIG_DIR) + "/" + other).validate().empty()) << other;
   DepthConfig bad = c;
   EXPECT_NE(setDepthParameter(bad, "reference_gap", 0.0).find("reference_gap"), std::string::npos);
@@ -483,6 +488,8 @@ TEST(DepthPipeline, MissingEstimateRestarts)
   const SequenceRenderer r(rc);
   const auto& frames = corridorFrames();
   DepthConfig dc = shippedDepth();
+  dc.max_update_rate = 0.0;  // an update every 4 frames: frame 4 is one
+  dc.reference_gap = 4;
   DepthPipeline dp(dc);
   const PinholeCamera cam = rc.camera().atLevel(dc.level);
   FramePyramid p;
@@ -503,6 +510,51 @@ TEST(DepthPipeline, MissingEstimateRestarts)
       EXPECT_TRUE(dp.map().empty());
     }
   }
+}
+
+// The update policy: with max_update_rate no update comes sooner than 1/rate after the
+// reference frame (to the nearest frame, whatever the stamps' jitter), however soon
+// target_parallax_px is reached; the reference gap still ends a wait when the flow stays small.
+TEST(ReferencePolicy, MaxUpdateRateBoundsTheUpdates)
+{
+  DepthConfig dc;
+  dc.reference_gap = 12;
+  dc.target_parallax_px = 1.2;
+  dc.max_update_rate = 12.0;
+  // The first frame whose update is due, at `fps` with stamps jittered by up to a tenth of a
+  // frame, after an update that saw `px_per_frame` px of flow in one frame's translation.
+  auto firstDue = [&dc](double fps, double px_per_frame) {
+    ReferencePolicy policy(dc);
+    RelativeMotion one;
+    one.T.translation() = Eigen::Vector3d(0, 0, 0.01);
+    one.dt = 1.0 / fps;
+    one.frames = 1;
+    if (px_per_frame > 0)  // 0: no update has measured a flow yet
+      policy.measured(px_per_frame, one);
+    ReferenceChain chain;
+    double stamp = 10.0;
+    chain.start(stamp, cv::Mat(8, 8, CV_8UC1, cv::Scalar(0)));
+    for (int k = 1; k <= 20; ++k)
+    {
+      RelativeMotion m = one;
+      m.dt = (k + 0.1 * std::sin(3.0 * k)) / fps - (stamp - 10.0);
+      stamp += m.dt;
+      EXPECT_TRUE(chain.add(stamp, m));
+      if (policy.due(chain))
+        return k;
+    }
+    return 0;
+  };
+  EXPECT_EQ(firstDue(120.0, 1.2), 10);  // the flow is there at once: the rate decides
+  EXPECT_EQ(firstDue(30.0, 1.2), 3);
+  EXPECT_EQ(firstDue(120.0, 0.2), 10);  // 1.2 px after 6 frames, the rate's 10 still
+  EXPECT_EQ(firstDue(120.0, 0.01), 12);  // the gap
+  EXPECT_EQ(firstDue(30.0, 0.2), 6);
+  EXPECT_EQ(firstDue(120.0, 0.0), 10);  // no flow measured yet: as soon as the rate allows
+  EXPECT_EQ(firstDue(30.0, 0.0), 3);
+  dc.max_update_rate = 0.0;
+  EXPECT_EQ(firstDue(120.0, 1.2), 1);
+  EXPECT_EQ(firstDue(120.0, 0.0), 12);  // without a bound, the gap
 }
 
 // The scalar steps the two filters share.

@@ -62,11 +62,17 @@ private:
 /// `target_parallax_px` > 0, once the translational flow is predicted to reach that length (the
 /// last update's median length, scaled by the translation since the reference against the
 /// translation of that update). The gap then follows the speed, the scene's depth and the frame
-/// rate, with reference_gap as the longest.
+/// rate, with reference_gap as the longest. With `max_update_rate` > 0 no update comes sooner than
+/// 1/max_update_rate after the reference frame (to the nearest frame, a quarter of a frame's
+/// interval of stamp jitter allowed), so that the CPU the map takes is bounded; until a flow has
+/// been measured the first update then comes as soon as the rate allows.
 class ReferencePolicy
 {
 public:
-  explicit ReferencePolicy(const DepthConfig& config) : gap_(config.reference_gap), target_(config.target_parallax_px) {}
+  explicit ReferencePolicy(const DepthConfig& config)
+    : gap_(config.reference_gap), target_(config.target_parallax_px), max_rate_(config.max_update_rate)
+  {
+  }
   bool due(const ReferenceChain& chain) const;
   /// After an update: its translational flow's median length and its translation.
   void measured(double median_px, const RelativeMotion& motion);
@@ -75,6 +81,7 @@ public:
 private:
   int gap_;
   double target_;
+  double max_rate_;
   double px_per_m_ = 0.0;  ///< median translational flow per metre of translation, last update
 };
 
