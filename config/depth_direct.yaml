@@ -2,9 +2,9 @@
 # The direct measurement at 120 Hz (egomotion.launch depth:=true depth_measurement:=direct
 # loads this file): config/depth.yaml with measurement direct and the schedule it was measured
 # with, an update every 4 frames without a bound on the rate. Each pixel's brightness is matched
-# along its epipolar line from its predicted depth, over five samples: a longer gap (the
-# shipped file's 12 updates a second, 2.4 px of flow) moves the image too far for them (the
-# rendered corridor's NEES 36 against 0.9). No dense flow: DepthMapNodelet reads the gradients.
+# along its epipolar line from its predicted depth, over five samples: a longer gap (12 updates
+# a second, 2.4 px of flow) moves the image too far for them (the rendered corridor's NEES 36
+# against 0.9). No dense flow: DepthMapNodelet reads the gradients.
 # Figures: doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """rostest: the full chain with the depth stages (gradients -> egomotion -> translational flow ->
-depth, one manager, launch/egomotion.launch depth:=true, the shipped config/depth.yaml) on a
+depth, one manager, launch/egomotion.launch depth:=true, the shipped config/depth.yaml; with
+depth_measurement:=direct, config/depth_direct.yaml) on a
 rendered 512x512 120 Hz corridor bag, on the package's own estimates (the analytic ground-plane
 basis of config/pioneer.yaml). The published depth images are checked against the bag's
 rendered depth (stamps, frame ids, encoding, NaN only where unknown, accuracy after the first
@@ -8,6 +9,7 @@ second), the cloud against the depth image it was made from, depth/camera_info a
 level's intrinsics, and both stages report in the diagnostics."""
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -25,6 +27,21 @@ from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 import sensor_msgs.point_cloud2 as pc2
 
 FRAMES = 181  # 1.5 s at 120 Hz
+CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "config")
+
+
+def min_maps(config):
+    """The fewest depth maps the bag must give with a shipped depth file: one per update after
+    the first estimate, an update every 120 / max_update_rate frames where the file bounds the
+    rate, else every reference_gap frames (the corridor's flow reaches target_parallax_px sooner
+    than either)."""
+    with open(os.path.join(CONFIG, config)) as f:
+        text = f.read()
+    def value(key):
+        return float(re.search(r"^%s:\s*([0-9.]+)" % key, text, re.M).group(1))
+    rate = value("max_update_rate")
+    frames = int(round(120 / rate)) if rate > 0 else int(value("reference_gap"))
+    return (FRAMES - 2) // frames - 1
 
 
 def as_array(m, dtype, channels=1):
@@ -85,10 +102,10 @@ class DepthChain(unittest.TestCase):
 
     def test_standalone_nodes(self):
         # standalone:=true runs the same classes as four nodes (no manager): the depth stages
-        # publish the same topics, one map per reference gap, with the image's frame.
+        # publish the same topics, one map per update, with the image's frame.
         got = self.run_chain(["standalone:=true"])
         self.assertEqual(len(got["image"]), FRAMES)
-        self.assertGreaterEqual(len(got["depth"]), (FRAMES - 2) // 4 - 1)
+        self.assertGreaterEqual(len(got["depth"]), min_maps("depth.yaml"))
         stamps = set(m.header.stamp for m in got["image"])
         for m in got["depth"]:
             self.assertIn(m.header.stamp, stamps)
@@ -101,7 +118,7 @@ class DepthChain(unittest.TestCase):
         got = self.run_chain(["depth_measurement:=direct"])
         self.assertEqual(len(got["image"]), FRAMES)
         self.assertEqual(got["flow"], [])
-        self.assertGreaterEqual(len(got["depth"]), (FRAMES - 2) // 4 - 1)
+        self.assertGreaterEqual(len(got["depth"]), min_maps("depth_direct.yaml"))
         stamps = [m.header.stamp for m in got["image"]]
         err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] direct: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f over %d "
@@ -142,8 +159,7 @@ class DepthChain(unittest.TestCase):
         self.assertEqual(len(got["image"]), FRAMES)
         frame_id = got["image"][0].header.frame_id
         stamps = [m.header.stamp for m in got["image"]]
-        # One map per reference gap (4 frames) after the first estimate.
-        self.assertGreaterEqual(len(got["depth"]), (FRAMES - 2) // 4 - 1)
+        self.assertGreaterEqual(len(got["depth"]), min_maps("depth.yaml"))
         self.assertEqual([m.header.stamp for m in got["var"]], [m.header.stamp for m in got["depth"]])
         self.assertEqual([m.header.stamp for m in got["flow"]], [m.header.stamp for m in got["depth"]])
         for m in got["depth"]:

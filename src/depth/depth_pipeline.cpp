@@ -32,13 +32,17 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
 {
   DepthFrameResult r;
   const bool direct = config_.measurement == "direct";
-  // The reference frame's image: 8 bits for the dense flow; the blurred level itself, direct.
-  if (direct)
-    level.blurred.copyTo(cur8_);
-  else
-    toFlowImage(level.blurred, cur8_);
-  if (!motion || !chain_.add(stamp, *motion) || chain_.reference().size() != cur8_.size())
+  // The reference frame's image (8 bits for the dense flow; the blurred level itself, direct),
+  // made only where it is used: a new reference or an update.
+  const auto image = [&] {
+    if (direct)
+      level.blurred.copyTo(cur8_);
+    else
+      toFlowImage(level.blurred, cur8_);
+  };
+  if (!motion || !chain_.add(stamp, *motion) || chain_.reference().size() != level.blurred.size())
   {
+    image();
     chain_.start(stamp, cur8_);
     policy_.reset();
     map_.reset();
@@ -47,6 +51,7 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
   }
   if (!policy_.due(chain_))
     return r;
+  image();
   const RelativeMotion& m = chain_.motion();
   r.updated = true;
   if (m.valid && direct)

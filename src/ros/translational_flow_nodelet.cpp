@@ -72,18 +72,21 @@ private:
     const int W = cam.width, H = cam.height;
     try
     {
-      toFlowImage(level.blurred, cur8_);
+      // The 8-bit image only where it is used: a new reference or an update.
       const double stamp = g->header.stamp.toSec();
-      if (g->frame_interval == 0.0 || !chain_.add(stamp, fromMessage(*m)) || chain_.reference().size() != cur8_.size())
+      if (g->frame_interval == 0.0 || !chain_.add(stamp, fromMessage(*m)) ||
+          chain_.reference().size() != level.blurred.size())
       {
         if (chain_.started())
           ++restarts_;
+        toFlowImage(level.blurred, cur8_);
         chain_.start(stamp, cur8_);
         policy_->reset();
         return;
       }
       if (!policy_->due(chain_))
         return;
+      toFlowImage(level.blurred, cur8_);
       const auto t0 = std::chrono::steady_clock::now();
       const RelativeMotion& motion = chain_.motion();
       last_gap_ = motion.frames;

@@ -156,9 +156,11 @@ TEST(DepthMap, CorridorTrueMotion)
   EXPECT_GE(run.score.confident_fraction, 0.90);
   EXPECT_GE(run.score.nees_mean, 0.5);
   EXPECT_LE(run.score.nees_mean, 3.0);
-  // The first frame is a start; the flow reaches target_parallax_px before 1/max_update_rate has
-  // passed: an update every 120 / max_update_rate frames.
-  EXPECT_EQ(run.updates, 120 / std::lround(120 / shippedDepth().max_update_rate));
+  // The first frame is a start; here the flow stays under target_parallax_px for a whole
+  // reference gap: an update per gap, or per 120 / max_update_rate frames where that is longer.
+  const DepthConfig dc = shippedDepth();
+  const long per = dc.max_update_rate > 0 ? std::max<long>(std::lround(120 / dc.max_update_rate), 1) : dc.reference_gap;
+  EXPECT_EQ(run.updates, 120 / per);
   EXPECT_TRUE(run.results.front().restarted);
 }
 
