@@ -2,10 +2,10 @@
 # The shipped depth configuration: the one scripts/demo, the tests and the CPU figure use.
 # DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 0
 # (flow at every pixel of the level) with patches every 5 px and no variational refinement
-# (its smoothing blurs depth edges), updated once the median translational flow is predicted
-# to reach 1.2 px, at the latest every 4 frames (120 Hz corridor: every 4th frame; 30 Hz room:
-# every 2nd or 3rd), with no bound on the update rate (max_update_rate: 12 takes the depth
-# stages from 3.2 to 0.9 ms per 120 Hz frame; why it is not the default yet: doc/depth.md). The
+# (its smoothing blurs depth edges), updated at most 12 times a second (max_update_rate), and
+# then once the median translational flow is predicted to reach 1.2 px, at the latest every 12
+# frames (120 Hz corridor: every 10th frame; 30 Hz room: every 3rd). Each update first corrects
+# the motion's rotation from the dense flow itself (the flow onto its epipolar lines). The
 # choice and the alternatives measured (measurement: direct among them): doc/depth.md. Every
 # parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
@@ -25,11 +25,11 @@ dis_refinement_iterations: 0
 # 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
 min_gradient: 0.002
 # frames; [1, 60]: frames between the reference frame and the current one (the most, with target_parallax_px): the map is updated against the frame that many estimates back
-reference_gap: 4
+reference_gap: 12
 # px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
 target_parallax_px: 1.2
 # Hz; [0, inf]: the map is updated at most this often (the next update waits until 1/max_update_rate has passed since the reference frame, whatever reference_gap and target_parallax_px say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound
-max_update_rate: 0
+max_update_rate: 12
 # px; (0, inf]: std of one component of the dense flow (level pixels)
 flow_sigma_px: 0.08
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)

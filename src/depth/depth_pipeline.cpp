@@ -75,11 +75,12 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
     flow_->compute(cur8_, chain_.reference(), dense_);
     r.ms_flow = msSince(t0);
     t0 = std::chrono::steady_clock::now();
-    r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_);
+    Eigen::Isometry3d T = m.T;  // with the flow's own rotation correction
+    r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_, &T);
     r.ms_subtract = msSince(t0);
     policy_.measured(r.flow.median_px, m);
     t0 = std::chrono::steady_clock::now();
-    r.depth = map_.update(translational_, cam, m.T, m.covariance);
+    r.depth = map_.update(translational_, cam, T, m.covariance);
     r.ms_filter = msSince(t0);
     r.measured = true;
   }

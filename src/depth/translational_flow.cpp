@@ -146,9 +146,94 @@ int subtractRow(int width, float v, const float* __restrict flow, const float* _
 }
 }  // namespace
 
-FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, const PinholeCamera& cam,
-                             const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out)
+namespace
 {
+/// Each pixel's rotational position, epipolar direction and gradient along it for T_ref_cur.
+void rays(const PyramidLevel& cur, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur, cv::Mat& rot,
+          cv::Mat& dir, cv::Mat& J)
+{
+  const int W = cur.gx.cols, H = cur.gx.rows;
+  Eigen::Matrix3d KRKinv;
+  Eigen::Vector3d m;
+  epipolar::setup(cam, T_ref_cur, KRKinv, m);
+  rot.create(H, W, CV_32FC2);
+  dir.create(H, W, CV_32FC2);
+  J.create(H, W, CV_32F);
+  const Eigen::Vector3f dq = KRKinv.col(0).cast<float>(), mf = m.cast<float>();
+  for (int v = 0; v < H; ++v)
+  {
+    // q = K R K⁻¹ (u, v, 1) grows by the first column along the row.
+    const Eigen::Vector3f q = (KRKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
+    rayRow(W, q.x(), q.y(), q.z(), dq.x(), dq.y(), dq.z(), mf.x(), mf.y(), mf.z(), cur.gx.ptr<float>(v),
+           cur.gy.ptr<float>(v), reinterpret_cast<float*>(rot.ptr<cv::Vec2f>(v)),
+           reinterpret_cast<float*>(dir.ptr<cv::Vec2f>(v)), J.ptr<float>(v));
+  }
+}
+
+/// The rotation correction δθ (T_ref_cur's rotation becomes R exp(δθ)) that brings the dense
+/// flow onto its epipolar lines: each textured pixel's distance from its line, d = ê⊥ · (x + f −
+/// p₀), moves by −ê⊥ᵀ ∂p₀/∂δθ δθ; a Huber-weighted least squares over every 2nd pixel of every
+/// 2nd row. False (no correction) with too few pixels.
+bool fitRotation(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
+                 const cv::Mat& rot, const cv::Mat& dir, const cv::Mat& J, double min_g, Eigen::Vector3d& dtheta)
+{
+  Eigen::Matrix3d K;
+  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
+  const Eigen::Matrix3d Kinv = K.inverse(), KR = K * T_ref_cur.linear();
+  struct Sample
+  {
+    Eigen::Vector3d a;
+    double d;
+  };
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<size_t>(flow.rows * flow.cols / 4));
+  for (int v = 0; v < flow.rows; v += 2)
+  {
+    const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
+    const cv::Vec2f* p0 = rot.ptr<cv::Vec2f>(v);
+    const cv::Vec2f* e = dir.ptr<cv::Vec2f>(v);
+    const float* j = J.ptr<float>(v);
+    for (int u = 0; u < flow.cols; u += 2)
+    {
+      if (!(std::abs(j[u]) >= min_g) || !std::isfinite(f[u][0]) || !std::isfinite(f[u][1]))
+        continue;
+      const double tx = u + f[u][0] - p0[u][0], ty = v + f[u][1] - p0[u][1];
+      const Eigen::Vector2d en(e[u][1], -e[u][0]);
+      const double d = en.x() * tx + en.y() * ty;
+      if (!(std::abs(d) < 2.0))
+        continue;
+      const Eigen::Vector3d xb = Kinv * Eigen::Vector3d(u, v, 1.0), q = KR * xb;
+      Eigen::Matrix<double, 2, 3> dpi;
+      dpi << 1.0, 0.0, -p0[u][0], 0.0, 1.0, -p0[u][1];
+      const Eigen::Matrix<double, 2, 3> Jp = dpi / q.z() * (-KR * skew(xb));  // ∂p₀/∂δθ
+      samples.push_back({ Jp.transpose() * en, d });
+    }
+  }
+  if (samples.size() < 500)
+    return false;
+  dtheta.setZero();
+  const double k = 0.2;  // px: Huber's knee, about twice the flow's std
+  for (int it = 0; it < 4; ++it)
+  {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    for (const Sample& x : samples)
+    {
+      const double r = x.d - x.a.dot(dtheta), w = std::abs(r) <= k ? 1.0 : k / std::abs(r);
+      A += w * x.a * x.a.transpose();
+      b += w * x.a * x.d;
+    }
+    dtheta = A.ldlt().solve(b);
+  }
+  return dtheta.allFinite() && dtheta.norm() < 0.02;  // rad: a larger step is not a correction
+}
+}  // namespace
+
+FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, const PinholeCamera& cam,
+                             const Eigen::Isometry3d& T_ref_cur_in, const DepthConfig& config, cv::Mat& out,
+                             Eigen::Isometry3d* refined)
+{
+  Eigen::Isometry3d T_ref_cur = T_ref_cur_in;
   FlowCounts n;
   const int W = flow_in.cols, H = flow_in.rows;
   n.pixels = W * H;
@@ -162,27 +247,18 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
     return n;
   }
   // Each pixel's reference position moves from its rotational one along its epipolar line as
-  // its inverse depth grows (epipolar.h).
-  Eigen::Matrix3d KRKinv;
-  Eigen::Vector3d m;
-  epipolar::setup(cam, T_ref_cur, KRKinv, m);
-  // Per pixel: the ρ = 0 position, ê, ∇I·ê; kept from call to call (fresh pages cost more than
-  // the loop that fills them).
+  // its inverse depth grows (epipolar.h). Per pixel: the ρ = 0 position, ê, ∇I·ê; kept from call
+  // to call (fresh pages cost more than the loop that fills them).
   thread_local cv::Mat rot, dir, J;
-  rot.create(H, W, CV_32FC2);
-  dir.create(H, W, CV_32FC2);
-  J.create(H, W, CV_32F);
-  const Eigen::Vector3f dq = KRKinv.col(0).cast<float>(), mf = m.cast<float>();
-  for (int v = 0; v < H; ++v)
+  rays(cur, cam, T_ref_cur, rot, dir, J);
+  Eigen::Vector3d dtheta;
+  if (refined && fitRotation(flow_in, cam, T_ref_cur, rot, dir, J, config.min_gradient, dtheta))
   {
-    const float* gxr = cur.gx.ptr<float>(v);
-    const float* gyr = cur.gy.ptr<float>(v);
-    // q = K R K⁻¹ (u, v, 1) grows by the first column along the row.
-    const Eigen::Vector3f q = (KRKinv * Eigen::Vector3d(0.0, v, 1.0)).cast<float>();
-    rayRow(W, q.x(), q.y(), q.z(), dq.x(), dq.y(), dq.z(), mf.x(), mf.y(), mf.z(), gxr, gyr,
-           reinterpret_cast<float*>(rot.ptr<cv::Vec2f>(v)), reinterpret_cast<float*>(dir.ptr<cv::Vec2f>(v)),
-           J.ptr<float>(v));
+    T_ref_cur.linear() = T_ref_cur.linear() * expSO3(dtheta);
+    rays(cur, cam, T_ref_cur, rot, dir, J);
   }
+  if (refined)
+    *refined = T_ref_cur;
   const float min_g = static_cast<float>(config.min_gradient), max_perp = static_cast<float>(config.max_epipolar_px);
   std::vector<float> lengths;
   lengths.reserve(static_cast<size_t>(n.pixels / 16 + 1));

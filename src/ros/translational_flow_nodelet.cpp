@@ -99,14 +99,16 @@ private:
       out->step = out->width * 8;
       out->data.resize(static_cast<size_t>(out->step) * out->height);
       cv::Mat trans(H, W, CV_32FC2, out->data.data());
-      last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans);
+      // The flow's own rotation correction goes with it to DepthMapNodelet.
+      RelativeMotion used = motion;
+      last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans, &used.T);
       policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
       CameraMotionPtr mm(new CameraMotion);
       mm->header = g->header;
       mm->dofs = m->dofs;
-      toMessage(motion, *mm);
+      toMessage(used, *mm);
       info_pub_.publish(levelCameraInfo(g->header, cam));
       motion_pub_.publish(mm);
       if (colour_pub_.getNumSubscribers() > 0)

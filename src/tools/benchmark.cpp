@@ -348,10 +348,12 @@ int main(int argc, char** argv)
                              updates + 1, repeat, [&](int u) {
                                dis.compute(img8[static_cast<size_t>(u * gap)], img8[static_cast<size_t>((u - 1) * gap)], out);
                              }));
-      figs.push_back(measure("depth_subtract_ms_median", "depth: rotational flow subtracted, masks, per update",
+      Eigen::Isometry3d corrected;
+      figs.push_back(measure("depth_subtract_ms_median",
+                             "depth: rotation corrected from the flow, rotational flow subtracted, masks, per update",
                              updates + 1, repeat, [&](int u) {
                                translationalFlow(dense[static_cast<size_t>(u)], pyr[static_cast<size_t>(u * gap)].level(l),
-                                                 lcam, T((u - 1) * gap, u * gap), dcfg, out);
+                                                 lcam, T((u - 1) * gap, u * gap), dcfg, out, &corrected);
                              }));
       figs.push_back(measure("depth_filter_ms_median", "depth: measurement, move and update of the map, per update",
                              updates + 1, repeat,

@@ -419,6 +419,44 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
 // model's own growth must not exceed the measured one, and the model must not claim less noise
 // than one pair shows at an update's flow (its excess stands for the errors' correlation from
 // update to update, which one pair cannot show). Figures: doc/depth.md.
+// The flow's own rotation correction: a corridor pair 10 frames apart with its true motion's
+// rotation turned by 0.2° about each axis in turn; the corrected rotation is within 0.03° of the
+// truth, the flow then as much on its epipolar lines as with the true motion, and the true
+// motion is left as it is. Without the correction the turned motion puts several times as many
+// pixels off them.
+TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const DepthConfig dc = shippedDepth();
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  const int a = 40, b = 50;
+  FramePyramid pa, pb;
+  pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
+  pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
+  const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+  cv::Mat a8, b8, dense, tflow;
+  toFlowImage(pa.level(dc.level).blurred, a8);
+  toFlowImage(pb.level(dc.level).blurred, b8);
+  DenseFlow(dc).compute(b8, a8, dense);
+  const double deg = M_PI / 180.0;
+  Eigen::Isometry3d fixed;
+  const FlowCounts exact = translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow, &fixed);
+  EXPECT_LT(logSO3(fixed.linear().transpose() * T.linear()).norm(), 0.03 * deg);
+  for (int axis = 0; axis < 3; ++axis)
+  {
+    Eigen::Isometry3d turned = T;
+    turned.linear() = T.linear() * expSO3(0.2 * deg * Eigen::Vector3d::Unit(axis));
+    const FlowCounts plain = translationalFlow(dense, pb.level(dc.level), cam, turned, dc, tflow);
+    const FlowCounts corrected = translationalFlow(dense, pb.level(dc.level), cam, turned, dc, tflow, &fixed);
+    EXPECT_LT(logSO3(fixed.linear().transpose() * T.linear()).norm(), 0.03 * deg) << axis;
+    EXPECT_GT(plain.off_epipolar, 3 * exact.off_epipolar) << axis;
+    EXPECT_LT(corrected.off_epipolar, 2 * exact.off_epipolar + exact.pixels / 100) << axis;
+    EXPECT_EQ(fixed.translation(), T.translation());
+  }
+}
+
 TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
 {
   const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
