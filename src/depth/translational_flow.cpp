@@ -172,8 +172,8 @@ void rays(const PyramidLevel& cur, const PinholeCamera& cam, const Eigen::Isomet
 
 /// The rotation correction δθ (T_ref_cur's rotation becomes R exp(δθ)) that brings the dense
 /// flow onto its epipolar lines: each textured pixel's distance from its line, d = ê⊥ · (x + f −
-/// p₀), moves by −ê⊥ᵀ ∂p₀/∂δθ δθ; a Huber-weighted least squares over every 2nd pixel of every
-/// 2nd row. False (no correction) with too few pixels.
+/// p₀), moves by −ê⊥ᵀ ∂p₀/∂δθ δθ; a Huber-weighted least squares over every 3rd pixel of every
+/// 3rd row. False (no correction) with too few pixels.
 bool fitRotation(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
                  const cv::Mat& rot, const cv::Mat& dir, const cv::Mat& J, double min_g, Eigen::Vector3d& dtheta)
 {
@@ -186,14 +186,14 @@ bool fitRotation(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Iso
     double d;
   };
   std::vector<Sample> samples;
-  samples.reserve(static_cast<size_t>(flow.rows * flow.cols / 4));
-  for (int v = 0; v < flow.rows; v += 2)
+  samples.reserve(static_cast<size_t>(flow.rows * flow.cols / 9 + 1));
+  for (int v = 0; v < flow.rows; v += 3)
   {
     const cv::Vec2f* f = flow.ptr<cv::Vec2f>(v);
     const cv::Vec2f* p0 = rot.ptr<cv::Vec2f>(v);
     const cv::Vec2f* e = dir.ptr<cv::Vec2f>(v);
     const float* j = J.ptr<float>(v);
-    for (int u = 0; u < flow.cols; u += 2)
+    for (int u = 0; u < flow.cols; u += 3)
     {
       if (!(std::abs(j[u]) >= min_g) || !std::isfinite(f[u][0]) || !std::isfinite(f[u][1]))
         continue;
