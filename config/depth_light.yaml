@@ -2,10 +2,11 @@
 # The depth stages for a robot that needs the CPU more than the depth edges: config/depth.yaml
 # with DIS FAST at finest scale 1 as its preset has it (patches every 4 px, 5 refinement
 # iterations), the flow's noise set for it, and the map updated at most 12 times a second
-# (max_update_rate; at 120 Hz every 10th frame, at 30 Hz every 3rd). On scripts/benchmark's
-# 120 Hz drive the depth stages take 0.56 ms per camera frame against the shipped file's 3.2;
-# its maps: the rendered corridor 2.5% against 2.2%, the room's edges 14% against 9%, a 20 px
-# pillar 13% too far against 1.5%. Figures: doc/depth.md. Every parameter: doc/ros_api.md.
+# (max_update_rate; at 120 Hz every 10th frame, at 30 Hz every 3rd), as the shipped file. On
+# scripts/benchmark's 120 Hz drive the depth stages take 0.63 ms per camera frame against the
+# shipped file's 0.86; its maps: the rendered corridor 2.6% against 2.4%, the room 3.2% against
+# 2.3% (its edges 14% against 9%), a 20 px pillar 10% too far against 4%.
+# Figures: doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1
 # one of flow, direct: how a pixel's inverse depth is measured: flow (dense flow minus the rotational flow, TranslationalFlowNodelet) or direct (its brightness searched along its epipolar line in the reference frame, from its predicted depth; DepthMapNodelet reads the gradients itself)

@@ -123,8 +123,8 @@ class DepthChain(unittest.TestCase):
         err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] direct: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f over %d "
               "maps" % (err, err_aligned, frac, maps))
-        # Measured 0.193 (the same basis's estimates as the flow's 0.145 below), 0.711 confident;
-        # held, not a goal.
+        # Measured 0.193 (the same basis's estimates as the flow's 0.171 below; no rotation
+        # correction here, there is no dense flow), 0.711 confident; held, not a goal.
         self.assertLess(err, 0.25)
         self.assertLess(err_aligned, 0.25)
         self.assertGreater(frac, 0.5)
@@ -179,12 +179,14 @@ class DepthChain(unittest.TestCase):
         err, err_aligned, frac, maps = self.accuracy(got, stamps)
         print("[ measured ] depth chain: median relative error %.4f (scale-aligned %.4f), confident fraction %.3f "
               "over %d maps" % (err, err_aligned, frac, maps))
-        # Measured 0.145 (scale-aligned 0.137), 0.822 confident, on the estimates of the analytic
-        # ground-plane basis of pioneer.yaml; the core test on a mean-depth basis reaches 0.022
-        # (test_depth, CorridorOwnEstimates). The chain's figure is held here, not a goal.
+        # Measured 0.171 (scale-aligned 0.023), 0.957 confident, on the estimates of the analytic
+        # ground-plane basis of pioneer.yaml, whose translation's scale is off here (the map's
+        # error is that scale: aligned, it is the core test's 0.022, test_depth's
+        # CorridorOwnEstimates); before each update corrected the rotation from the flow, 0.153
+        # (0.146) and 0.838. The chain's figures are held here, not goals.
         self.assertLess(err, 0.20)
-        self.assertLess(err_aligned, 0.20)
-        self.assertGreater(frac, 0.7)
+        self.assertLess(err_aligned, 0.05)
+        self.assertGreater(frac, 0.9)
         # The cloud: the confident pixels of a depth image of the same stamp, finite, in the
         # camera's optical frame.
         self.assertTrue(got["points"])

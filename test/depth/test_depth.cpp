@@ -130,15 +130,15 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 
 /// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
 // Issue 18's goals that the shipped configuration (DIS FAST at finest scale 0, patches every
-// 5 px, no variational refinement; a flow noise growing with the flow; updates at 1.2 px of
-// translational flow, every 4th frame at most) does not reach yet are held at today's figure,
+// 5 px, no variational refinement; a flow noise growing with the flow; at most 12 updates a
+// second; the rotation corrected from the flow) does not reach yet are held at today's figure,
 // so they cannot get worse; each says both. The figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.026;  // measured 0.0224
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.027;          // measured 0.0226
-constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.991: met
-constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.091: met
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.60: met
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.015: met
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.026;  // measured 0.0236
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.027;          // measured 0.0231
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.977: met
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.092: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.73: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.043: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
