@@ -29,6 +29,8 @@ reference_gap: 12
 target_parallax_px: 1.2
 # Hz; [0, inf]: the map is updated at most this often (the next update waits until 1/max_update_rate has passed since the reference frame, whatever reference_gap and target_parallax_px say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound
 max_update_rate: 12
+# deg; [0, 10]: each update first corrects the motion's rotation from the dense flow (the correction that brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz 7-Scenes files: there it made the map worse)
+max_rotation_correction_deg: 1
 # px; (0, inf]: std of one component of the dense flow (level pixels)
 flow_sigma_px: 0.1
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)

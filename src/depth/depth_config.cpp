@@ -68,6 +68,12 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
                        "the map is updated at most this often (the next update waits until 1/max_update_rate "
                        "has passed since the reference frame, whatever reference_gap and target_parallax_px "
                        "say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound"));
+  real(&DepthConfig::max_rotation_correction_deg,
+       numberParameter("max_rotation_correction_deg", T::Real, d.max_rotation_correction_deg, "deg", 0, 10, false,
+                       false,
+                       "each update first corrects the motion's rotation from the dense flow (the correction that "
+                       "brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz "
+                       "7-Scenes files: there it made the map worse)"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
   real(&DepthConfig::flow_sigma_rel,

@@ -173,9 +173,10 @@ void rays(const PyramidLevel& cur, const PinholeCamera& cam, const Eigen::Isomet
 /// The rotation correction δθ (T_ref_cur's rotation becomes R exp(δθ)) that brings the dense
 /// flow onto its epipolar lines: each textured pixel's distance from its line, d = ê⊥ · (x + f −
 /// p₀), moves by −ê⊥ᵀ ∂p₀/∂δθ δθ; a Huber-weighted least squares over every 3rd pixel of every
-/// 3rd row. False (no correction) with too few pixels.
+/// 3rd row. False (no correction) with too few pixels or a step over `max_rad`.
 bool fitRotation(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Isometry3d& T_ref_cur,
-                 const cv::Mat& rot, const cv::Mat& dir, const cv::Mat& J, double min_g, Eigen::Vector3d& dtheta)
+                 const cv::Mat& rot, const cv::Mat& dir, const cv::Mat& J, double min_g, double max_rad,
+                 Eigen::Vector3d& dtheta)
 {
   Eigen::Matrix3d K;
   K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
@@ -225,7 +226,7 @@ bool fitRotation(const cv::Mat& flow, const PinholeCamera& cam, const Eigen::Iso
     }
     dtheta = A.ldlt().solve(b);
   }
-  return dtheta.allFinite() && dtheta.norm() < 0.02;  // rad: a larger step is not a correction
+  return dtheta.allFinite() && dtheta.norm() <= max_rad;  // a larger step is not a correction
 }
 }  // namespace
 
@@ -252,7 +253,9 @@ FlowCounts translationalFlow(const cv::Mat& flow_in, const PyramidLevel& cur, co
   thread_local cv::Mat rot, dir, J;
   rays(cur, cam, T_ref_cur, rot, dir, J);
   Eigen::Vector3d dtheta;
-  if (refined && fitRotation(flow_in, cam, T_ref_cur, rot, dir, J, config.min_gradient, dtheta))
+  if (refined && config.max_rotation_correction_deg > 0.0 &&
+      fitRotation(flow_in, cam, T_ref_cur, rot, dir, J, config.min_gradient,
+                  config.max_rotation_correction_deg * M_PI / 180.0, dtheta))
   {
     T_ref_cur.linear() = T_ref_cur.linear() * expSO3(dtheta);
     rays(cur, cam, T_ref_cur, rot, dir, J);

@@ -118,10 +118,10 @@ struct FlowCounts
 /// frame `flow` minus the displacement that the rotation of T_ref_cur alone would give;
 /// CV_32FC2 in level pixels, NaN where it is not measured (FlowCounts). `cur`: the current
 /// frame's level (its gradients, intensity per pixel, test the texture along the epipolar line).
-/// With `refined`, the rotation is first corrected from the flow itself (the correction that
-/// brings the flow onto its epipolar lines, a robust least squares over the textured pixels; at
-/// most about 1°), the flow made with it, and T_ref_cur so corrected written there: the map is
-/// to be updated with it.
+/// With `refined`, the rotation is first corrected from the flow itself where
+/// max_rotation_correction_deg > 0 (the correction that brings the flow onto its epipolar lines,
+/// a robust least squares over the textured pixels, at most that angle), the flow made with it,
+/// and T_ref_cur so corrected written there: the map is to be updated with it.
 FlowCounts translationalFlow(const cv::Mat& flow, const PyramidLevel& cur, const PinholeCamera& cam,
                              const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out,
                              Eigen::Isometry3d* refined = nullptr);
