@@ -413,12 +413,6 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
               ms.second);
 }
 
-// The dense flow's error along the true translational flow, binned by that flow's length, on
-// corridor pairs 1 to 8 frames apart (the shipped DIS settings): its spread grows with the
-// flow, as the shipped noise model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
-// model's own growth must not exceed the measured one, and the model must not claim less noise
-// than one pair shows at an update's flow (its excess stands for the errors' correlation from
-// update to update, which one pair cannot show). Figures: doc/depth.md.
 // The flow's own rotation correction: a corridor pair 10 frames apart with its true motion's
 // rotation turned by 0.2° about each axis in turn; the corrected rotation is within 0.03° of the
 // truth, the flow then as much on its epipolar lines as with the true motion, and the true
@@ -457,6 +451,12 @@ TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
   }
 }
 
+// The dense flow's error along the true translational flow, binned by that flow's length, on
+// corridor pairs 1 to 8 frames apart (the shipped DIS settings): its spread grows with the
+// flow, as the shipped noise model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
+// model's own growth must not exceed the measured one, and the model must not claim less noise
+// than one pair shows at an update's flow (its excess stands for the errors' correlation from
+// update to update, which one pair cannot show). Figures: doc/depth.md.
 TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
 {
   const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
