@@ -357,6 +357,20 @@ void forEachFlowError(const cv::Mat& gt, const cv::Mat& flow, const PinholeCamer
     }
 }
 
+/// Frames a and b of a rendered sequence: their pyramids to the depth level and T_a_b.
+struct CorridorPair
+{
+  CorridorPair(const SequenceRenderer& r, const std::vector<RenderedFrame>& frames, const DepthConfig& dc, int ia,
+               int ib)
+    : T_ab(cameraPose(r, frames[ia]).inverse() * cameraPose(r, frames[ib]))
+  {
+    a.build(frames[ia].intensity, dc.level + 1, dc.level, dc.level);
+    b.build(frames[ib].intensity, dc.level + 1, dc.level, dc.level);
+  }
+  FramePyramid a, b;
+  Eigen::Isometry3d T_ab;
+};
+
 // One corridor pair 4 frames apart with the true motion: the direct translational flow's error
 // along the epipolar line against the rendered depth's, from the true inverse depth, from one
 // 10% off and from none (the search); the dense flow's (DIS, the shipped config) beside it.
@@ -368,10 +382,9 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
   const DepthConfig dc = directDepth();
   const PinholeCamera cam = rc.camera().atLevel(dc.level);
   const int a = 40, b = 44;
-  FramePyramid pa, pb;
-  pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
-  pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
-  const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+  const CorridorPair pair(r, frames, dc, a, b);
+  const FramePyramid &pa = pair.a, &pb = pair.b;
+  const Eigen::Isometry3d& T = pair.T_ab;
   const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
   // Error along the true translational flow (px), at pixels whose flow is 0.2 px or more.
   auto errors = [&](const cv::Mat& F) {
@@ -426,10 +439,9 @@ TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
   const DepthConfig dc = shippedDepth();
   const PinholeCamera cam = rc.camera().atLevel(dc.level);
   const int a = 40, b = 50;
-  FramePyramid pa, pb;
-  pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
-  pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
-  const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+  const CorridorPair pair(r, frames, dc, a, b);
+  const FramePyramid &pa = pair.a, &pb = pair.b;
+  const Eigen::Isometry3d& T = pair.T_ab;
   cv::Mat a8, b8, dense, tflow;
   toFlowImage(pa.level(dc.level).blurred, a8);
   toFlowImage(pb.level(dc.level).blurred, b8);
@@ -472,10 +484,9 @@ TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
     for (int a = 5; a + gap <= 120; a += 20)
     {
       const int b = a + gap;
-      FramePyramid pa, pb;
-      pa.build(frames[a].intensity, dc.level + 1, dc.level, dc.level);
-      pb.build(frames[b].intensity, dc.level + 1, dc.level, dc.level);
-      const Eigen::Isometry3d T = cameraPose(r, frames[a]).inverse() * cameraPose(r, frames[b]);
+      const CorridorPair pair(r, frames, dc, a, b);
+      const FramePyramid &pa = pair.a, &pb = pair.b;
+      const Eigen::Isometry3d& T = pair.T_ab;
       const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
       cv::Mat a8, b8, dense, tflow;
       toFlowImage(pa.level(dc.level).blurred, a8);
