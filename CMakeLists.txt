@@ -110,11 +110,19 @@ target_link_libraries(${PROJECT_NAME}_evaluation PUBLIC ${PROJECT_NAME}_runtime 
 # depth: the dense depth stages (translational flow by DIS or TV-L1, or the direct measurement;
 # the per-pixel inverse-depth filter), ROS-free; the egomotion chain does not link it (it needs OpenCV's video module).
 add_library(${PROJECT_NAME}_depth src/depth/depth_config.cpp src/depth/depth_pipeline.cpp
-  src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp)
+  src/depth/direct_measurement.cpp src/depth/epipolar_refinement.cpp src/depth/inverse_depth_map.cpp
+  src/depth/translational_flow.cpp)
 target_link_libraries(${PROJECT_NAME}_depth PUBLIC ${PROJECT_NAME}_runtime opencv_video opencv_optflow)
 # -fno-math-errno: sqrt without errno, so that the per-pixel rows vectorise (nothing reads errno).
-set_source_files_properties(src/depth/direct_measurement.cpp src/depth/inverse_depth_map.cpp
-  src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
+set_source_files_properties(src/depth/direct_measurement.cpp src/depth/epipolar_refinement.cpp
+  src/depth/inverse_depth_map.cpp src/depth/translational_flow.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno")
+# The epipolar refinement's patch kernel also for AVX2 with FMA on x86-64, chosen at run time as
+# the runtime's kernels are (simd.h).
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  target_sources(${PROJECT_NAME}_depth PRIVATE src/depth/epipolar_kernel_avx2.cpp)
+  set_source_files_properties(src/depth/epipolar_kernel_avx2.cpp PROPERTIES COMPILE_OPTIONS "-O3;-mavx2;-mfma")
+  target_compile_definitions(${PROJECT_NAME}_depth PRIVATE HFR_EGOMOTION_X86_KERNELS)
+endif()
 
 # dds: the Fast DDS link to ROS 2 (doc/dds.md), ROS-free. The ROS 2 message types of idl/ are
 # compiled by fastddsgen at build time (-typeros2: ROS 2's type names); the participant is

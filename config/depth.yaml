@@ -1,8 +1,9 @@
 %YAML:1.0
 # The shipped depth configuration: the one scripts/demo, the tests and the CPU figure use.
-# DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 0
-# (flow at every pixel of the level) with patches every 5 px and no variational refinement
-# (its smoothing blurs depth edges), updated at most 12 times a second (max_update_rate), and
+# DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 1
+# (patches every 4 px, no variational refinement), each pixel's flow then refined along the
+# motion's epipolar lines (epipolar_iterations: per 8x8 patch every 4 px, one inverse depth by
+# Gauss-Newton on the brightness), updated at most 12 times a second (max_update_rate), and
 # then once the median translational flow is predicted to reach 1.2 px, at the latest every 12
 # frames (120 Hz corridor: every 10th frame; 30 Hz room: every 3rd). Each update first corrects
 # the motion's rotation from the dense flow itself (the flow onto its epipolar lines). The
@@ -17,9 +18,9 @@ flow_method: "dis"
 # one of ultrafast, fast, medium: DIS preset (speed against accuracy)
 dis_preset: "fast"
 # [-1, 6]: DIS finest scale (0: flow at every pixel of the level; -1: the preset's)
-dis_finest_scale: 0
+dis_finest_scale: 1
 # px; [-1, 64]: DIS patch stride (-1: the preset's)
-dis_patch_stride: 5
+dis_patch_stride: 4
 # [-1, 100]: DIS variational refinement iterations (-1: the preset's)
 dis_refinement_iterations: 0
 # 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
@@ -32,6 +33,8 @@ target_parallax_px: 1.2
 max_update_rate: 12
 # deg; [0, 10]: each update first corrects the motion's rotation from the dense flow (the correction that brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz 7-Scenes files: there it made the map worse)
 max_rotation_correction_deg: 1
+# [0, 20]: each update refines the dense flow along the motion's epipolar lines: a patch of epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then lies on its line (0: the dense flow as it is)
+epipolar_iterations: 2
 # px; (0, inf]: std of one component of the dense flow (level pixels)
 flow_sigma_px: 0.08
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)

@@ -1,11 +1,9 @@
 %YAML:1.0
 # The depth stages for a robot that needs the CPU more than the depth edges: config/depth.yaml
-# with DIS FAST at finest scale 1 as its preset has it (patches every 4 px, 5 refinement
-# iterations), the flow's noise set for it, and the map updated at most 12 times a second
-# (max_update_rate; at 120 Hz every 10th frame, at 30 Hz every 3rd), as the shipped file. On
-# scripts/benchmark's 120 Hz drive the depth stages take 0.63 ms per camera frame against the
-# shipped file's 0.86; its maps: the rendered corridor 2.6% against 2.4%, the room 3.2% against
-# 2.3% (its edges 14% against 9%), a 20 px pillar 10% too far against 4%.
+# with DIS's patches every 6 px instead of 4 (the epipolar refinement after it as in the
+# shipped file), updated at most 12 times a second as the shipped file. On scripts/benchmark's
+# 120 Hz drive its dense flow takes about half the shipped file's; its maps: the rendered
+# corridor 2.2% against 1.7%, the room 1.7% against 1.8%, a 20 px pillar within 0.2%.
 # Figures: doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1
@@ -18,9 +16,9 @@ dis_preset: "fast"
 # [-1, 6]: DIS finest scale (0: flow at every pixel of the level; -1: the preset's)
 dis_finest_scale: 1
 # px; [-1, 64]: DIS patch stride (-1: the preset's)
-dis_patch_stride: -1
+dis_patch_stride: 6
 # [-1, 100]: DIS variational refinement iterations (-1: the preset's)
-dis_refinement_iterations: -1
+dis_refinement_iterations: 0
 # 1/px; [0, inf]: image gradient along the epipolar line (intensity in [0, 1] per level pixel) below which a pixel has no texture to measure
 min_gradient: 0.002
 # frames; [1, 60]: frames between the reference frame and the current one (the most, with target_parallax_px): the map is updated against the frame that many estimates back
@@ -31,7 +29,9 @@ target_parallax_px: 1.2
 max_update_rate: 12
 # deg; [0, 10]: each update first corrects the motion's rotation from the dense flow (the correction that brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz 7-Scenes files: there it made the map worse)
 max_rotation_correction_deg: 1
+# [0, 20]: each update refines the dense flow along the motion's epipolar lines: a patch of epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then lies on its line (0: the dense flow as it is)
+epipolar_iterations: 2
 # px; (0, inf]: std of one component of the dense flow (level pixels)
-flow_sigma_px: 0.1
+flow_sigma_px: 0.08
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)
-flow_sigma_rel: 0.07
+flow_sigma_rel: 0.06

@@ -74,6 +74,18 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
                        "each update first corrects the motion's rotation from the dense flow (the correction that "
                        "brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz "
                        "7-Scenes files: there it made the map worse)"));
+  integer(&DepthConfig::epipolar_iterations,
+          numberParameter("epipolar_iterations", T::Integer, d.epipolar_iterations, "", 0, 20, false, false,
+                          "each update refines the dense flow along the motion's epipolar lines: a patch of "
+                          "epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this "
+                          "many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then "
+                          "lies on its line (0: the dense flow as it is)"));
+  integer(&DepthConfig::epipolar_patch_size,
+          numberParameter("epipolar_patch_size", T::Integer, d.epipolar_patch_size, "px", 2, 32, false, false,
+                          "side of the epipolar refinement's patches (level pixels)"));
+  integer(&DepthConfig::epipolar_patch_stride,
+          numberParameter("epipolar_patch_stride", T::Integer, d.epipolar_patch_stride, "px", 1, 32, false, false,
+                          "spacing of the epipolar refinement's patches (level pixels)"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
   real(&DepthConfig::flow_sigma_rel,

@@ -102,6 +102,7 @@ private:
       // The flow's own rotation correction goes with it to DepthMapNodelet.
       RelativeMotion used = motion;
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans, &used.T);
+      last_.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, used.T, config_, trans);
       policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
@@ -146,6 +147,7 @@ private:
     stat.add("measured fraction", last_.measured / px);
     stat.add("textureless fraction", last_.textureless / px);
     stat.add("off epipolar fraction", last_.off_epipolar / px);
+    stat.add("refined along the epipolar lines fraction", last_.refined / px);
     reportUpdateTimes(times_, stat);
   }
 

@@ -15,6 +15,7 @@
 #include "hfr_egomotion/runtime/estimator.h"
 #include "hfr_egomotion/runtime/pipeline.h"
 #include "hfr_egomotion/runtime/scalar_kalman.h"
+#include "hfr_egomotion/runtime/simd.h"
 #include "../test_support.h"
 
 namespace hfr_egomotion
@@ -85,9 +86,9 @@ DepthRun runDepth(const RenderConfig& rc, const std::vector<RenderedFrame>& fram
     }
   std::printf("[ depth    ] %d updates, mean translational flow median %.2f px\n", measured, measured ? median_px / measured : 0.0);
   std::printf("[ depth    ] rel err median %.4f, confident %.3f, within 10%% %.3f, edges %.4f (%d px), NEES %.2f "
-              "(%d px)\n",
+              "(%d px), median z_gt/z %.4f\n",
               s.rel_error_median, s.confident_fraction, s.within_10pct, s.rel_error_edges_median, s.edge_pixels,
-              s.nees_mean, s.nees_pixels);
+              s.nees_mean, s.nees_pixels, medianScale(run.depth, run.gt));
   return run;
 }
 
@@ -129,16 +130,17 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 }
 
 /// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
-// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 0, patches every
-// 5 px, no variational refinement; a flow noise growing with the flow; at most 12 updates a
-// second; the rotation corrected from the flow) does not reach yet are held at today's figure,
-// so they cannot get worse; each says both. The figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.026;  // measured 0.0236
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.027;          // measured 0.0231
-constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.977: met
-constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.092: met
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.73: met
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.043: met
+// Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1, patches every
+// 4 px, no variational refinement, the flow then refined along its epipolar lines; a flow noise
+// growing with the flow; at most 12 updates a second; the rotation corrected from the flow) does
+// not reach yet are held at today's figure, so they cannot get worse; each says both. The
+// figures: doc/depth.md.
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0172: met
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.021;         // measured 0.0182
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.981: met
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.080: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.25: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.017: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
@@ -463,6 +465,91 @@ TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
   }
 }
 
+// The epipolar refinement on a corridor pair 10 frames apart (an update's gap) with the true
+// motion: against the rendered depth's translational flow, its error along that flow is smaller
+// than the dense flow's (robust std and median), every refined pixel lies on its epipolar line,
+// a pixel without a flow stays without one, the AVX2 kernel agrees with the baseline's, and 0
+// steps leave the flow as it is.
+TEST(TranslationalFlow, EpipolarRefinementImprovesTheDenseFlow)
+{
+  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  const SequenceRenderer r(rc);
+  const auto& frames = corridorFrames();
+  const DepthConfig dc = shippedDepth();
+  ASSERT_GT(dc.epipolar_iterations, 0);
+  const PinholeCamera cam = rc.camera().atLevel(dc.level);
+  const int a = 60, b = 70;
+  const CorridorPair pair(r, frames, dc, a, b);
+  const Eigen::Isometry3d& T = pair.T_ab;
+  const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
+  cv::Mat a8, b8, dense, tflow;
+  toFlowImage(pair.a.level(dc.level).blurred, a8);
+  toFlowImage(pair.b.level(dc.level).blurred, b8);
+  DenseFlow(dc).compute(b8, a8, dense);
+  const FlowCounts counts = translationalFlow(dense, pair.b.level(dc.level), cam, T, dc, tflow);
+  auto errors = [&](const cv::Mat& f) {
+    std::vector<double> e;
+    forEachFlowError(gt, f, cam, T, [&](double, double x) { e.push_back(x); });
+    return medianAndRobustSigma(e);
+  };
+  const auto before = errors(tflow);
+  cv::Mat refined = tflow.clone();
+  const int n = refineAlongEpipolar(b8, a8, pair.b.level(dc.level), cam, T, dc, refined);
+  const auto after = errors(refined);
+  std::printf("[ epipolar ] %d of %d measured pixels refined; error median %+.4f -> %+.4f px, robust std %.4f -> "
+              "%.4f px\n",
+              n, counts.measured, before.first, after.first, before.second, after.second);
+  EXPECT_GT(n, 0.9 * counts.measured);
+  EXPECT_LT(after.second, 0.75 * before.second);
+  EXPECT_LT(std::abs(after.first), std::abs(before.first));
+  // On the line through the rotational position and the epipole; NaN where the flow was.
+  Eigen::Matrix3d KRKinv;
+  Eigen::Vector3d m;
+  Eigen::Matrix3d K;
+  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
+  KRKinv = K * T.linear() * K.inverse();
+  m = K * T.translation();
+  double worst = 0.0;
+  int nan_kept = 0, nan_before = 0;
+  for (int v = 0; v < refined.rows; v += 2)
+    for (int u = 0; u < refined.cols; u += 2)
+    {
+      const cv::Vec2f f0 = tflow.at<cv::Vec2f>(v, u), f = refined.at<cv::Vec2f>(v, u);
+      if (!std::isfinite(f0[0]))
+      {
+        ++nan_before;
+        nan_kept += !std::isfinite(f[0]);
+        continue;
+      }
+      const Eigen::Vector3d q = KRKinv * Eigen::Vector3d(u, v, 1.0);
+      const Eigen::Vector2d e = (m.head<2>() * q.z() - q.head<2>() * m.z()).normalized();
+      worst = std::max(worst, std::abs(e.x() * f[1] - e.y() * f[0]));
+    }
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_GT(nan_before, 0);
+  EXPECT_EQ(nan_kept, nan_before);
+  // The baseline's kernel gives the same flow (to float rounding).
+  const std::string widest = simdTarget();
+  cv::Mat baseline = tflow.clone();
+  ASSERT_TRUE(setSimdTarget("generic"));
+  EXPECT_EQ(refineAlongEpipolar(b8, a8, pair.b.level(dc.level), cam, T, dc, baseline), n);
+  setSimdTarget(widest);
+  cv::Mat diff;
+  cv::absdiff(baseline, refined, diff);
+  double max_diff = 0.0;
+  cv::patchNaNs(diff, 0.0);
+  cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
+  EXPECT_LT(max_diff, 1e-3);
+  DepthConfig off = dc;
+  off.epipolar_iterations = 0;
+  cv::Mat same = tflow.clone();
+  EXPECT_EQ(refineAlongEpipolar(b8, a8, pair.b.level(dc.level), cam, T, off, same), 0);
+  cv::Mat ne;
+  cv::compare(same, tflow, ne, cv::CMP_NE);  // NaN ≠ NaN: count the finite pixels only
+  cv::Mat finite_mask = cv::Mat(tflow == tflow).reshape(1);
+  EXPECT_EQ(cv::countNonZero(ne.reshape(1) & finite_mask), 0);
+}
+
 // The dense flow's error along the true translational flow, binned by that flow's length, on
 // corridor pairs 1 to 8 frames apart (the shipped DIS settings): its spread grows with the
 // flow, as the shipped noise model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
@@ -493,6 +580,7 @@ TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
       toFlowImage(pb.level(dc.level).blurred, b8);
       dis.compute(b8, a8, dense);
       translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow);
+      refineAlongEpipolar(b8, a8, pb.level(dc.level), cam, T, dc, tflow);  // as the shipped flow is
       forEachFlowError(gt, tflow, cam, T, [&](double n, double e) {
         const auto k = std::upper_bound(edges.begin(), edges.end(), n) - edges.begin() - 1;
         if (k >= 0 && k < static_cast<long>(bins.size()))

@@ -27,6 +27,9 @@ struct DepthConfig
   int reference_gap = 4;            ///< frames between the reference frame and the current one
   double max_update_rate = 0.0;     ///< updates per second at most (Hz; 0: no bound): the CPU the map takes
   double max_rotation_correction_deg = 0.0;  ///< the largest rotation correction the flow may make (0: none)
+  int epipolar_iterations = 0;      ///< Gauss-Newton steps of each patch's inverse depth along the epipolar lines (0: none)
+  int epipolar_patch_size = 8;      ///< its patches' side in pixels
+  int epipolar_patch_stride = 4;    ///< and their spacing in pixels
   double flow_sigma_px = 0.1;       ///< std of a dense-flow component
   double flow_sigma_rel = 0.0;      ///< and its part that grows with the translational flow (std per px of flow)
   double min_gradient = 0.02;       ///< |∇I·ê| below which a pixel has no texture along its epipolar line

@@ -22,6 +22,7 @@ struct DepthFrameResult
   DepthCounts depth;
   double ms_flow = 0.0;      ///< dense flow (direct: the direct measurement)
   double ms_subtract = 0.0;  ///< rotational flow subtracted, pixels masked (direct: 0)
+  double ms_refine = 0.0;    ///< the flow refined along its epipolar lines (epipolar_iterations)
   double ms_filter = 0.0;    ///< measurement, move and update of the map
 };
 

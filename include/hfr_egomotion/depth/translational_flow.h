@@ -111,6 +111,7 @@ struct FlowCounts
   int off_epipolar = 0;  ///< the flow lies further than max_epipolar_px from its epipolar line
   int no_translation = 0;  ///< the motion has no translation: nothing to measure
   int no_match = 0;      ///< direct: no photometric match (outside the image, residual too large)
+  int refined = 0;       ///< of the measured, refined along their epipolar lines (refineAlongEpipolar)
   double median_px = 0.0;  ///< median length of the measured translational flows (every 4th row and column)
 };
 
@@ -125,6 +126,19 @@ struct FlowCounts
 FlowCounts translationalFlow(const cv::Mat& flow, const PyramidLevel& cur, const PinholeCamera& cam,
                              const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& out,
                              Eigen::Isometry3d* refined = nullptr);
+
+/// The translational flow `tflow` (translationalFlow's, for T_ref_cur as it corrected it) made
+/// consistent with the motion: every epipolar_patch_stride pixels, a patch of
+/// epipolar_patch_size² pixels of the current image `cur8` takes one inverse depth ρ, each of its
+/// pixels moving to (q + ρ m) / (q₃ + ρ m₃) in the reference `ref8` (epipolar.h), started from the
+/// mean of its measured pixels' and refined by epipolar_iterations Gauss-Newton steps on the
+/// mean-normalised brightness difference (the current image's gradients `cur`). Each measured
+/// pixel then takes the weighted mean of the inverse depths of the patches that cover it
+/// (weights 1 / max(1, |brightness difference|), as DIS densifies), and its flow becomes the one
+/// that inverse depth gives: on its epipolar line. Pixels without a flow stay without one. Returns
+/// the number of pixels refined (0 with epipolar_iterations 0).
+int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidLevel& cur, const PinholeCamera& cam,
+                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow);
 
 /// A colour picture of a flow field (hue: direction, value: magnitude up to `max_px`; black
 /// where NaN), CV_8UC3 BGR.

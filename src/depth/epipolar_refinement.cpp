@@ -1,0 +1,211 @@
+// The dense flow refined along the motion's epipolar lines (translational_flow.h,
+// refineAlongEpipolar): one inverse depth per patch by Gauss-Newton on the brightness, then each
+// pixel's the weighted mean of its patches'.
+#include "hfr_egomotion/depth/translational_flow.h"
+
+#include "epipolar.h"
+#include "epipolar_kernel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "hfr_egomotion/runtime/simd.h"
+
+namespace hfr_egomotion
+{
+namespace detail
+{
+int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
+{
+  int outside = 0;
+  float s0 = 0.f, s1 = 0.f, s2 = 0.f, s3 = 0.f;
+  for (int row = 0; row < p.rows; ++row)
+  {
+    const size_t o = static_cast<size_t>(row) * p.stride;
+    for (int i = 0; i < p.cols; ++i)
+    {
+      const float inv = 1.f / (p.qz[o + i] + rho * p.m2);
+      float x = (p.qx[o + i] + rho * p.m0) * inv, y = (p.qy[o + i] + rho * p.m1) * inv;
+      outside += !(x >= 0.f && y >= 0.f && x < p.xmax && y < p.ymax);
+      x = std::min(std::max(x, 0.f), p.xmax - 1e-3f);  // a NaN becomes 0, as in the AVX2 kernel
+      y = std::min(std::max(y, 0.f), p.ymax - 1e-3f);
+      const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // ≥ 0: truncation is floor
+      const float ax = x - x0, ay = y - y0;
+      const uint8_t* r0 = p.ref + static_cast<size_t>(y0) * static_cast<size_t>(p.ref_step) + x0;
+      const uint8_t* r1 = r0 + p.ref_step;
+      const float top = r0[0] + ax * (r0[1] - r0[0]), bottom = r1[0] + ax * (r1[1] - r1[0]);
+      const float d = top + ay * (bottom - top) - p.ic[o + i], j = p.a[o + i] * inv * inv;
+      e[row * p.cols + i] = d;
+      s0 += d;
+      s1 += j;
+      s2 += j * j;
+      s3 += j * d;
+    }
+  }
+  sums[0] = s0;
+  sums[1] = s1;
+  sums[2] = s2;
+  sums[3] = s3;
+  return outside;
+}
+}  // namespace detail
+
+namespace
+{
+/// One row of the per-pixel planes (restrict pointers, no branch: it vectorises).
+void planeRow(int W, float v, const Eigen::Matrix3f& A, float m0, float m1, float m2, const float* __restrict t,
+              const float* __restrict gx, const float* __restrict gy, const uchar* __restrict c, float* __restrict qx,
+              float* __restrict qy, float* __restrict qz, float* __restrict ic, float* __restrict aj,
+              float* __restrict r0, float* __restrict finite)
+{
+  for (int u = 0; u < W; ++u)
+  {
+    const float x = A(0, 0) * u + A(0, 1) * v + A(0, 2), y = A(1, 0) * u + A(1, 1) * v + A(1, 2),
+                z = A(2, 0) * u + A(2, 1) * v + A(2, 2);
+    qx[u] = x;
+    qy[u] = y;
+    qz[u] = z;
+    ic[u] = c[u];
+    const float ex = m0 * z - x * m2, ey = m1 * z - y * m2;
+    aj[u] = 255.f * (gx[u] * ex + gy[u] * ey);
+    const float en = std::sqrt(ex * ex + ey * ey), d = (t[2 * u] * ex + t[2 * u + 1] * ey) / en;
+    const float r = d * z / (en / z - d * m2);
+    const bool ok = std::abs(r) <= std::numeric_limits<float>::max();  // false for NaN and ±inf
+    r0[u] = ok ? r : 0.f;
+    finite[u] = ok ? 1.f : 0.f;
+  }
+}
+
+/// A patch row's densification: each pixel's sums of the patch's ρ and weight 1 / max(1, |e|).
+void densifyRow(int n, float rho, const float* __restrict e, float* __restrict num, float* __restrict den)
+{
+  for (int i = 0; i < n; ++i)
+  {
+    const float w = 1.f / std::max(1.f, std::abs(e[i]));
+    num[i] += w * rho;
+    den[i] += w;
+  }
+}
+
+/// One row of the result: each refined pixel's flow at its ρ, on its epipolar line.
+int resultRow(int W, float m0, float m1, float m2, const float* __restrict num, const float* __restrict den,
+              const float* __restrict qx, const float* __restrict qy, const float* __restrict qz, float* __restrict t)
+{
+  int refined = 0;
+  for (int u = 0; u < W; ++u)
+  {
+    const bool ok = std::abs(t[2 * u]) <= std::numeric_limits<float>::max() && den[u] > 0.f;
+    const float rho = num[u] / (ok ? den[u] : 1.f), inv = 1.f / (qz[u] + rho * m2), iz = 1.f / qz[u];
+    const float x = (qx[u] + rho * m0) * inv - qx[u] * iz, y = (qy[u] + rho * m1) * inv - qy[u] * iz;
+    t[2 * u] = ok ? x : t[2 * u];
+    t[2 * u + 1] = ok ? y : t[2 * u + 1];
+    refined += ok;
+  }
+  return refined;
+}
+}  // namespace
+
+int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidLevel& cur, const PinholeCamera& cam,
+                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow)
+{
+  const int iterations = config.epipolar_iterations, P = config.epipolar_patch_size, S = config.epipolar_patch_stride;
+  if (iterations <= 0 || tflow.empty())
+    return 0;
+  if (cur8.type() != CV_8UC1 || ref8.type() != CV_8UC1 || cur8.size() != ref8.size() || cur8.size() != tflow.size() ||
+      tflow.type() != CV_32FC2 || cur.gx.size() != cur8.size() || cur.gy.size() != cur8.size() || P < 2 || S < 1)
+    throw std::invalid_argument("the epipolar refinement needs two 8-bit images, the gradients and a flow of one size");
+  const int W = cur8.cols, H = cur8.rows;
+  if (W < P + 1 || H < P + 1)
+    return 0;
+  Eigen::Matrix3d KRKinv;
+  Eigen::Vector3d md;
+  epipolar::setup(cam, T_ref_cur, KRKinv, md);
+  const Eigen::Matrix3f A = KRKinv.cast<float>();
+  const float m0 = static_cast<float>(md.x()), m1 = static_cast<float>(md.y()), m2 = static_cast<float>(md.z());
+  // Per pixel: q = K R K⁻¹ (u, v, 1); its brightness; a = 255 ∇I·(m q₃ − q m₃), so that its
+  // reference brightness moves at a / (q₃ + ρ m₃)² per unit of ρ (dp/dρ = (m q₃ − q m₃) / (q₃ +
+  // ρ m₃)²); its inverse depth from the flow (0 and not counted where there is none), the flow's
+  // distance along the line being d = t·ê = ρ s / (q₃ + ρ m₃) with s = |m q₃ − q m₃| / q₃. Then
+  // the sums, over the patches that cover it, of their inverse depths and of their weights. Kept
+  // from call to call.
+  thread_local cv::Mat QX, QY, QZ, IC, AJ, R0, FIN, num, den, ref, sum_r0, sum_fin;
+  for (cv::Mat* m : { &QX, &QY, &QZ, &IC, &AJ, &R0, &FIN, &num, &den })
+    m->create(H, W, CV_32F);
+  num.setTo(0);
+  den.setTo(0);
+  // The reference with 4 columns more: the AVX2 kernel reads 4 bytes at each position.
+  ref.create(H, W + 4, CV_8UC1);
+  ref.setTo(0);
+  ref8.copyTo(ref(cv::Rect(0, 0, W, H)));
+  for (int v = 0; v < H; ++v)
+    planeRow(W, static_cast<float>(v), A, m0, m1, m2, reinterpret_cast<const float*>(tflow.ptr<cv::Vec2f>(v)),
+             cur.gx.ptr<float>(v), cur.gy.ptr<float>(v), cur8.ptr<uchar>(v), QX.ptr<float>(v), QY.ptr<float>(v),
+             QZ.ptr<float>(v), IC.ptr<float>(v), AJ.ptr<float>(v), R0.ptr<float>(v), FIN.ptr<float>(v));
+  // The patches' starts from sums over them (integral images: a patch's sum in four reads).
+  cv::integral(R0, sum_r0, CV_64F);
+  cv::integral(FIN, sum_fin, CV_64F);
+  const std::string target = simdTarget();
+  auto residuals = &detail::patchResiduals;
+#if defined(HFR_EGOMOTION_X86_KERNELS)
+  if (P == 8 && (target == "avx2" || target == "avx512"))
+    residuals = &detail::patchResidualsAvx2;
+#endif
+  detail::PatchPlanes pp;
+  pp.stride = static_cast<size_t>(QX.step1());
+  pp.rows = pp.cols = P;
+  pp.ref = ref.data;
+  pp.ref_step = static_cast<int>(ref.step);
+  pp.xmax = static_cast<float>(W - 1);
+  pp.ymax = static_cast<float>(H - 1);
+  pp.m0 = m0;
+  pp.m1 = m1;
+  pp.m2 = m2;
+  const float n = static_cast<float>(P * P);
+  std::vector<float> e(static_cast<size_t>(P * P));
+  for (int y0 = 0; y0 + P <= H; y0 += S)
+    for (int x0 = 0; x0 + P <= W; x0 += S)
+    {
+      // The start: the mean inverse depth of the patch's measured pixels (a quarter at least).
+      auto box = [&](const cv::Mat& I) {
+        return I.at<double>(y0 + P, x0 + P) - I.at<double>(y0, x0 + P) - I.at<double>(y0 + P, x0) + I.at<double>(y0, x0);
+      };
+      const double measured = box(sum_fin);
+      if (measured * 4 < P * P)
+        continue;
+      float rho = static_cast<float>(box(sum_r0) / measured);
+      pp.qx = QX.ptr<float>(y0) + x0;
+      pp.qy = QY.ptr<float>(y0) + x0;
+      pp.qz = QZ.ptr<float>(y0) + x0;
+      pp.ic = IC.ptr<float>(y0) + x0;
+      pp.a = AJ.ptr<float>(y0) + x0;
+      // Gauss-Newton on the mean-normalised brightness difference (an offset between the frames
+      // is free). A patch that leaves the reference is not used.
+      bool ok = true;
+      for (int it = 0; it < iterations && ok; ++it)
+      {
+        float sums[4];
+        ok = residuals(pp, rho, e.data(), sums) == 0;
+        const float h = sums[2] - sums[1] * sums[1] / n, g = sums[3] - sums[1] * sums[0] / n;
+        ok = ok && h > 1e-6f;
+        rho -= ok ? g / h : 0.f;
+        ok = ok && std::isfinite(rho);
+      }
+      if (!ok)
+        continue;
+      // Densification: each pixel weighted by the patch's fit there (its brightness difference at
+      // the last step's start: a pass more at the result changed no figure), as DIS densifies.
+      for (int v = y0; v < y0 + P; ++v)
+        densifyRow(P, rho, e.data() + (v - y0) * P, num.ptr<float>(v) + x0, den.ptr<float>(v) + x0);
+    }
+  int refined = 0;
+  for (int v = 0; v < H; ++v)
+    refined += resultRow(W, m0, m1, m2, num.ptr<float>(v), den.ptr<float>(v), QX.ptr<float>(v), QY.ptr<float>(v),
+                         QZ.ptr<float>(v), reinterpret_cast<float*>(tflow.ptr<cv::Vec2f>(v)));
+  return refined;
+}
+}  // namespace hfr_egomotion
