@@ -3,9 +3,9 @@
 # DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 1
 # (patches every 4 px, no variational refinement), each pixel's flow then refined along the
 # motion's epipolar lines (epipolar_iterations: per 8x8 patch every 4 px, one inverse depth by
-# Gauss-Newton on the brightness), updated at most 12 times a second (max_update_rate), and
+# Gauss-Newton on the brightness), updated at most 10 times a second (max_update_rate), and
 # then once the median translational flow is predicted to reach 1.2 px, at the latest every 12
-# frames (120 Hz corridor: every 10th frame; 30 Hz room: every 3rd). Each update first corrects
+# frames (120 Hz corridor: every 12th frame; 30 Hz room: every 3rd). Each update first corrects
 # the motion's rotation from the dense flow itself (the flow onto its epipolar lines). The
 # choice and the alternatives measured (measurement: direct among them): doc/depth.md. Every
 # parameter: doc/ros_api.md.
@@ -30,7 +30,7 @@ reference_gap: 12
 # px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
 target_parallax_px: 1.2
 # Hz; [0, inf]: the map is updated at most this often (the next update waits until 1/max_update_rate has passed since the reference frame, whatever reference_gap and target_parallax_px say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound
-max_update_rate: 12
+max_update_rate: 10
 # deg; [0, 10]: each update first corrects the motion's rotation from the dense flow (the correction that brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz 7-Scenes files: there it made the map worse)
 max_rotation_correction_deg: 1
 # [0, 20]: each update refines the dense flow along the motion's epipolar lines: a patch of epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then lies on its line (0: the dense flow as it is)

@@ -1,7 +1,7 @@
 %YAML:1.0
 # The depth stages for a robot that needs the CPU more than the depth edges: config/depth.yaml
 # with DIS's patches every 6 px instead of 4 (the epipolar refinement after it as in the
-# shipped file), updated at most 12 times a second as the shipped file. On scripts/benchmark's
+# shipped file), updated at most 10 times a second as the shipped file. On scripts/benchmark's
 # 120 Hz drive its dense flow takes about half the shipped file's; its maps: the rendered
 # corridor 2.2% against 1.7%, the room 1.7% against 1.8%, a 20 px pillar within 0.2%.
 # Figures: doc/depth.md. Every parameter: doc/ros_api.md.
@@ -26,7 +26,7 @@ reference_gap: 12
 # px; [0, inf]: update as soon as the median translational flow is predicted to reach this (from the last update's flow per metre of translation), at the latest every reference_gap frames; 0: every reference_gap frames
 target_parallax_px: 1.2
 # Hz; [0, inf]: the map is updated at most this often (the next update waits until 1/max_update_rate has passed since the reference frame, whatever reference_gap and target_parallax_px say): it bounds the CPU the depth stages take at any speed and frame rate; 0: no bound
-max_update_rate: 12
+max_update_rate: 10
 # deg; [0, 10]: each update first corrects the motion's rotation from the dense flow (the correction that brings the flow onto its epipolar lines), up to this angle; 0: no correction (the 30 Hz 7-Scenes files: there it made the map worse)
 max_rotation_correction_deg: 1
 # [0, 20]: each update refines the dense flow along the motion's epipolar lines: a patch of epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then lies on its line (0: the dense flow as it is)
