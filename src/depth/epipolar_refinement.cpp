@@ -32,8 +32,8 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
       const float inv = 1.f / (p.qz[o + i] + rho * p.m2);
       float x = (p.qx[o + i] + rho * p.m0) * inv, y = (p.qy[o + i] + rho * p.m1) * inv;
       outside += !(x >= 0.f && y >= 0.f && x < p.xmax && y < p.ymax);
-      x = std::min(std::max(x, 0.f), p.xmax - 1e-3f);  // a NaN becomes 0, as in the AVX2 kernel
-      y = std::min(std::max(y, 0.f), p.ymax - 1e-3f);
+      x = std::min(std::max(0.f, x), p.xmax - 1e-3f);  // a NaN becomes 0 (max(0, NaN) is 0), as in
+      y = std::min(std::max(0.f, y), p.ymax - 1e-3f);  // the AVX2 kernel
       const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // ≥ 0: truncation is floor
       const float ax = x - x0, ay = y - y0;
       const uint8_t* r0 = p.ref + static_cast<size_t>(y0) * static_cast<size_t>(p.ref_step) + x0;

@@ -540,6 +540,16 @@ TEST(TranslationalFlow, EpipolarRefinementImprovesTheDenseFlow)
   cv::patchNaNs(diff, 0.0);
   cv::minMaxLoc(diff.reshape(1), nullptr, &max_diff);
   EXPECT_LT(max_diff, 1e-3);
+  // No flow at all, or a level smaller than a patch: nothing refined, nothing thrown.
+  cv::Mat none(tflow.size(), CV_32FC2, cv::Scalar::all(std::numeric_limits<float>::quiet_NaN()));
+  EXPECT_EQ(refineAlongEpipolar(b8, a8, pair.b.level(dc.level), cam, T, dc, none), 0);
+  EXPECT_EQ(cv::countNonZero(cv::Mat(none == none).reshape(1)), 0);
+  const cv::Rect tiny(0, 0, 6, 6);
+  PyramidLevel small;
+  small.gx = pair.b.level(dc.level).gx(tiny);
+  small.gy = pair.b.level(dc.level).gy(tiny);
+  cv::Mat small_flow = tflow(tiny).clone();
+  EXPECT_EQ(refineAlongEpipolar(b8(tiny).clone(), a8(tiny).clone(), small, cam, T, dc, small_flow), 0);
   DepthConfig off = dc;
   off.epipolar_iterations = 0;
   cv::Mat same = tflow.clone();
