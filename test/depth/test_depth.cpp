@@ -561,8 +561,9 @@ TEST(TranslationalFlow, EpipolarRefinementImprovesTheDenseFlow)
 }
 
 // The dense flow's error along the true translational flow, binned by that flow's length, on
-// corridor pairs 1 to 8 frames apart (the shipped DIS settings): its spread grows with the
-// flow, as the shipped noise model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
+// corridor pairs 1 to 8 frames apart (the shipped dense flow: DIS, then the epipolar
+// refinement, as the filter fuses it): its spread grows with the flow, as the shipped noise
+// model sqrt(flow_sigma_px² + (flow_sigma_rel |flow|)²) says. The
 // model's own growth must not exceed the measured one, and the model must not claim less noise
 // than one pair shows at an update's flow (its excess stands for the errors' correlation from
 // update to update, which one pair cannot show). Figures: doc/depth.md.
