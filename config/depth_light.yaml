@@ -1,9 +1,10 @@
 %YAML:1.0
-# The depth stages for a robot that needs the CPU more than the depth edges: config/depth.yaml
-# with DIS's patches every 6 px instead of 4 (the epipolar refinement after it as in the
-# shipped file), updated at most 10 times a second as the shipped file. On scripts/benchmark's
-# 120 Hz drive its dense flow takes about half the shipped file's; its maps: the rendered
-# corridor 2.1% against 1.8%, the room 1.7% against 1.8%, a 20 px pillar within 0.2%.
+# The depth stages for a robot that needs the CPU more than the corridor's last half percent:
+# config/depth.yaml with DIS's patches every 6 px instead of 4 (the epipolar refinement after
+# it as in the shipped file), updated at most 10 times a second as the shipped file. On
+# scripts/benchmark's 120 Hz drive its depth stages take 0.64 ms per camera frame against the
+# shipped file's 0.77 (DIS half the time); its maps: the rendered corridor 2.1% against 1.8%,
+# the room 1.7% against 1.8%, a 20 px pillar within 0.2%.
 # Figures: doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1

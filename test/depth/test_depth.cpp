@@ -294,7 +294,8 @@ TEST(DirectDepthMap, CorridorTrueMotion)
   for (const auto& x : run.results)
     if (x.measured)
     {
-      EXPECT_EQ(x.ms_subtract, 0.0);  // no dense flow to subtract the rotation from
+      EXPECT_EQ(x.ms_subtract, 0.0);  // no dense flow to subtract the rotation from, nor to refine
+      EXPECT_EQ(x.ms_refine, 0.0);
       EXPECT_GT(x.flow.measured, x.flow.pixels / 2);
     }
 }
