@@ -135,8 +135,9 @@ FlowCounts translationalFlow(const cv::Mat& flow, const PyramidLevel& cur, const
 /// mean-normalised brightness difference (the current image's gradients `cur`). Each measured
 /// pixel then takes the weighted mean of the inverse depths of the patches that cover it
 /// (weights 1 / max(1, |brightness difference|), as DIS densifies), and its flow becomes the one
-/// that inverse depth gives: on its epipolar line. Pixels without a flow stay without one. Returns
-/// the number of pixels refined (0 with epipolar_iterations 0).
+/// that inverse depth gives: on its epipolar line. Pixels without a flow stay without one; a
+/// pixel that no used patch covers (a border the stride leaves, a patch that left the reference)
+/// keeps its flow. Returns the number of pixels refined (0 with epipolar_iterations 0).
 int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidLevel& cur, const PinholeCamera& cam,
                         const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow);
 
