@@ -360,7 +360,8 @@ void forEachFlowError(const cv::Mat& gt, const cv::Mat& flow, const PinholeCamer
     }
 }
 
-/// Frames a and b of a rendered sequence: their pyramids to the depth level and T_a_b.
+/// Frames a and b of a rendered sequence: their pyramids to the depth level, that level's 8-bit
+/// images (the dense flow's input) and T_a_b.
 struct CorridorPair
 {
   CorridorPair(const SequenceRenderer& r, const std::vector<RenderedFrame>& frames, const DepthConfig& dc, int ia,
@@ -369,8 +370,18 @@ struct CorridorPair
   {
     a.build(frames[ia].intensity, dc.level + 1, dc.level, dc.level);
     b.build(frames[ib].intensity, dc.level + 1, dc.level, dc.level);
+    toFlowImage(a.level(dc.level).blurred, a8);
+    toFlowImage(b.level(dc.level).blurred, b8);
+  }
+  /// The dense flow of b to a, as the depth stages compute it.
+  cv::Mat dense(DenseFlow& dis) const
+  {
+    cv::Mat f;
+    dis.compute(b8, a8, f);
+    return f;
   }
   FramePyramid a, b;
+  cv::Mat a8, b8;
   Eigen::Isometry3d T_ab;
 };
 
@@ -419,11 +430,9 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
     EXPECT_LT(std::abs(ms.first), off > 0.0f ? 0.01 : 0.02);
     EXPECT_LT(ms.second, 0.15);
   }
-  cv::Mat a8, b8, dense, tflow;
-  toFlowImage(pa.level(dc.level).blurred, a8);
-  toFlowImage(pb.level(dc.level).blurred, b8);
-  DenseFlow(shippedDepth()).compute(b8, a8, dense);
-  translationalFlow(dense, pb.level(dc.level), cam, T, shippedDepth(), tflow);
+  DenseFlow dis(shippedDepth());
+  cv::Mat tflow;
+  translationalFlow(pair.dense(dis), pb.level(dc.level), cam, T, shippedDepth(), tflow);
   const auto ms = medianAndRobustSigma(errors(tflow));
   std::printf("[ direct   ] dense flow (DIS) beside it: error median %.4f px, robust std %.4f px\n", ms.first,
               ms.second);
@@ -443,12 +452,11 @@ TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
   const PinholeCamera cam = rc.camera().atLevel(dc.level);
   const int a = 40, b = 50;
   const CorridorPair pair(r, frames, dc, a, b);
-  const FramePyramid &pa = pair.a, &pb = pair.b;
+  const FramePyramid& pb = pair.b;
   const Eigen::Isometry3d& T = pair.T_ab;
-  cv::Mat a8, b8, dense, tflow;
-  toFlowImage(pa.level(dc.level).blurred, a8);
-  toFlowImage(pb.level(dc.level).blurred, b8);
-  DenseFlow(dc).compute(b8, a8, dense);
+  DenseFlow dis(dc);
+  const cv::Mat dense = pair.dense(dis);
+  cv::Mat tflow;
   const double deg = M_PI / 180.0;
   Eigen::Isometry3d fixed;
   const FlowCounts exact = translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow, &fixed);
@@ -483,11 +491,10 @@ TEST(TranslationalFlow, EpipolarRefinementImprovesTheDenseFlow)
   const CorridorPair pair(r, frames, dc, a, b);
   const Eigen::Isometry3d& T = pair.T_ab;
   const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
-  cv::Mat a8, b8, dense, tflow;
-  toFlowImage(pair.a.level(dc.level).blurred, a8);
-  toFlowImage(pair.b.level(dc.level).blurred, b8);
-  DenseFlow(dc).compute(b8, a8, dense);
-  const FlowCounts counts = translationalFlow(dense, pair.b.level(dc.level), cam, T, dc, tflow);
+  DenseFlow dis(dc);
+  const cv::Mat &a8 = pair.a8, &b8 = pair.b8;
+  cv::Mat tflow;
+  const FlowCounts counts = translationalFlow(pair.dense(dis), pair.b.level(dc.level), cam, T, dc, tflow);
   auto errors = [&](const cv::Mat& f) {
     std::vector<double> e;
     forEachFlowError(gt, f, cam, T, [&](double, double x) { e.push_back(x); });
@@ -584,15 +591,12 @@ TEST(DenseFlowNoise, GrowsWithTheFlowAsTheModelSays)
     {
       const int b = a + gap;
       const CorridorPair pair(r, frames, dc, a, b);
-      const FramePyramid &pa = pair.a, &pb = pair.b;
+      const FramePyramid& pb = pair.b;
       const Eigen::Isometry3d& T = pair.T_ab;
       const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
-      cv::Mat a8, b8, dense, tflow;
-      toFlowImage(pa.level(dc.level).blurred, a8);
-      toFlowImage(pb.level(dc.level).blurred, b8);
-      dis.compute(b8, a8, dense);
-      translationalFlow(dense, pb.level(dc.level), cam, T, dc, tflow);
-      refineAlongEpipolar(b8, a8, pb.level(dc.level), cam, T, dc, tflow);  // as the shipped flow is
+      cv::Mat tflow;
+      translationalFlow(pair.dense(dis), pb.level(dc.level), cam, T, dc, tflow);
+      refineAlongEpipolar(pair.b8, pair.a8, pb.level(dc.level), cam, T, dc, tflow);  // as the shipped flow is
       forEachFlowError(gt, tflow, cam, T, [&](double n, double e) {
         const auto k = std::upper_bound(edges.begin(), edges.end(), n) - edges.begin() - 1;
         if (k >= 0 && k < static_cast<long>(bins.size()))
