@@ -35,6 +35,8 @@ max_update_rate: 10
 max_rotation_correction_deg: 1
 # [0, 20]: each update refines the dense flow along the motion's epipolar lines: a patch of epipolar_patch_size pixels every epipolar_patch_stride takes one inverse depth, this many Gauss-Newton steps on the brightness from the flow's; each pixel's flow then lies on its line (0: the dense flow as it is)
 epipolar_iterations: 2
+# [0, 20]: before the epipolar refinement, this many Gauss-Newton steps of the motion's rotation jointly with the inverse depths of patches every 2 epipolar_patch_size pixels, on the brightness (the patches' unknowns eliminated); the map is updated with that rotation, within max_rotation_correction_deg of the motion's (0: none)
+epipolar_rotation_iterations: 2
 # px; (0, inf]: std of one component of the dense flow (level pixels)
 flow_sigma_px: 0.08
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)

@@ -86,6 +86,13 @@ std::vector<DepthField> depthFields(const DepthConfig& d)
   integer(&DepthConfig::epipolar_patch_stride,
           numberParameter("epipolar_patch_stride", T::Integer, d.epipolar_patch_stride, "px", 1, 32, false, false,
                           "spacing of the epipolar refinement's patches (level pixels)"));
+  integer(&DepthConfig::epipolar_rotation_iterations,
+          numberParameter("epipolar_rotation_iterations", T::Integer, d.epipolar_rotation_iterations, "", 0, 20,
+                          false, false,
+                          "before the epipolar refinement, this many Gauss-Newton steps of the motion's rotation "
+                          "jointly with the inverse depths of patches every 2 epipolar_patch_size pixels, on the "
+                          "brightness (the patches' unknowns eliminated); the map is updated with that rotation, "
+                          "within max_rotation_correction_deg of the motion's (0: none)"));
   real(&DepthConfig::flow_sigma_px, numberParameter("flow_sigma_px", T::Real, d.flow_sigma_px, "px", 0, kInf, true,
                                                     false, "std of one component of the dense flow (level pixels)"));
   real(&DepthConfig::flow_sigma_rel,

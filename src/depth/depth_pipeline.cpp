@@ -79,7 +79,7 @@ DepthFrameResult DepthPipeline::process(double stamp, const PyramidLevel& level,
     r.flow = hfr_egomotion::translationalFlow(dense_, level, cam, m.T, config_, translational_, &T);
     r.ms_subtract = msSince(t0);
     t0 = std::chrono::steady_clock::now();
-    r.flow.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, T, config_, translational_);
+    r.flow.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, T, config_, translational_, &T);
     r.ms_refine = msSince(t0);
     policy_.measured(r.flow.median_px, m);
     t0 = std::chrono::steady_clock::now();

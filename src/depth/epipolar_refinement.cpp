@@ -14,6 +14,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "hfr_egomotion/runtime/geometry.h"
 #include "hfr_egomotion/runtime/simd.h"
 
 namespace hfr_egomotion
@@ -57,6 +58,16 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
 
 namespace
 {
+/// A pixel's inverse depth from its translational flow (tx, ty) at q (epipolar.h): the flow's
+/// distance along the line d = t·ê = ρ s / (q₃ + ρ m₃), s = |m q₃ − q m₃| / q₃; ±inf or NaN where
+/// there is none.
+inline float rhoFromFlow(float x, float y, float z, float m0, float m1, float m2, float tx, float ty)
+{
+  const float ex = m0 * z - x * m2, ey = m1 * z - y * m2;
+  const float en = std::sqrt(ex * ex + ey * ey), d = (tx * ex + ty * ey) / en;
+  return d * z / (en / z - d * m2);
+}
+
 /// One row of the per-pixel planes (restrict pointers, no branch: it vectorises).
 void planeRow(int W, float v, const Eigen::Matrix3f& A, float m0, float m1, float m2, const float* __restrict t,
               const float* __restrict gx, const float* __restrict gy, const uchar* __restrict c, float* __restrict qx,
@@ -73,8 +84,7 @@ void planeRow(int W, float v, const Eigen::Matrix3f& A, float m0, float m1, floa
     ic[u] = c[u];
     const float ex = m0 * z - x * m2, ey = m1 * z - y * m2;
     aj[u] = 255.f * (gx[u] * ex + gy[u] * ey);
-    const float en = std::sqrt(ex * ex + ey * ey), d = (t[2 * u] * ex + t[2 * u + 1] * ey) / en;
-    const float r = d * z / (en / z - d * m2);
+    const float r = rhoFromFlow(x, y, z, m0, m1, m2, t[2 * u], t[2 * u + 1]);
     const bool ok = std::abs(r) <= std::numeric_limits<float>::max();  // false for NaN and ±inf
     r0[u] = ok ? r : 0.f;
     finite[u] = ok ? 1.f : 0.f;
@@ -108,12 +118,200 @@ int resultRow(int W, float m0, float m1, float m2, const float* __restrict num, 
   }
   return refined;
 }
+
+/// One patch's part of the joint fit of the rotation: its sums at inverse depth ρ for the
+/// rotation of A = K R K⁻¹ (M = K R), reduced over the patch's brightness offset: h, g (ρ's
+/// Hessian and gradient), c (ρ's coupling to the rotation), B, b (the rotation's), and the mean
+/// squared residual. False where a pixel leaves the reference or ρ is not constrained.
+struct JointPatch
+{
+  double h = 0, g = 0, ms = 0;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
+};
+
+struct JointSetup
+{
+  Eigen::Matrix3f A, M;
+  float m0, m1, m2, ifx, ify, cx, cy, xmax, ymax;
+};
+
+bool jointPatch(const JointSetup& s, const cv::Mat& ref, const cv::Mat& cur8, const PyramidLevel& cur, int x0, int y0,
+                int P, float rho, JointPatch& out)
+{
+  // Float sums over a patch (64 pixels), the patch's reduction in double.
+  float se = 0, sj = 0, sjj = 0, sje = 0, see = 0;
+  float st[3] = { 0, 0, 0 }, ste[3] = { 0, 0, 0 }, sjt[3] = { 0, 0, 0 }, stt[6] = { 0, 0, 0, 0, 0, 0 };
+  for (int v = y0; v < y0 + P; ++v)
+  {
+    const float* gx = cur.gx.ptr<float>(v);
+    const float* gy = cur.gy.ptr<float>(v);
+    const uchar* c = cur8.ptr<uchar>(v);
+    const float fv = static_cast<float>(v), yb = (fv - s.cy) * s.ify;
+    for (int u = x0; u < x0 + P; ++u)
+    {
+      const float fu = static_cast<float>(u);
+      const float qx = s.A(0, 0) * fu + s.A(0, 1) * fv + s.A(0, 2), qy = s.A(1, 0) * fu + s.A(1, 1) * fv + s.A(1, 2),
+                  qz = s.A(2, 0) * fu + s.A(2, 1) * fv + s.A(2, 2);
+      const float inv = 1.f / (qz + rho * s.m2);
+      const float x = (qx + rho * s.m0) * inv, y = (qy + rho * s.m1) * inv;
+      if (!(x >= 0.f && y >= 0.f && x < s.xmax && y < s.ymax))
+        return false;
+      const int xi = static_cast<int>(x), yi = static_cast<int>(y);
+      const float ax = x - xi, ay = y - yi;
+      const uchar* r0 = ref.ptr<uchar>(yi) + xi;
+      const uchar* r1 = ref.ptr<uchar>(yi + 1) + xi;
+      const float top = r0[0] + ax * (r0[1] - r0[0]), bottom = r1[0] + ax * (r1[1] - r1[0]);
+      const float e = top + ay * (bottom - top) - c[u];
+      const float g0 = 255.f * gx[u], g1 = 255.f * gy[u];
+      // ∂p/∂ρ = (m q₃ − q m₃) / (q₃ + ρ m₃)²; ∂p/∂δθ = [I | −p] / (q₃ + ρ m₃) · (−K R [x̄]×), so
+      // that e's rate along δθ is x̄ × Mᵀ r with r = [I | −p]ᵀ ∇I / (q₃ + ρ m₃).
+      const float j = (g0 * (s.m0 * qz - qx * s.m2) + g1 * (s.m1 * qz - qy * s.m2)) * inv * inv;
+      const float r0v = g0 * inv, r1v = g1 * inv, r2v = -(g0 * x + g1 * y) * inv;
+      const float s0 = s.M(0, 0) * r0v + s.M(1, 0) * r1v + s.M(2, 0) * r2v;
+      const float s1 = s.M(0, 1) * r0v + s.M(1, 1) * r1v + s.M(2, 1) * r2v;
+      const float s2 = s.M(0, 2) * r0v + s.M(1, 2) * r1v + s.M(2, 2) * r2v;
+      const float xb = (fu - s.cx) * s.ifx;
+      const float t0 = yb * s2 - s1, t1 = s0 - xb * s2, t2 = xb * s1 - yb * s0;  // x̄ = (xb, yb, 1)
+      se += e;
+      see += e * e;
+      sj += j;
+      sjj += j * j;
+      sje += j * e;
+      st[0] += t0;
+      st[1] += t1;
+      st[2] += t2;
+      ste[0] += t0 * e;
+      ste[1] += t1 * e;
+      ste[2] += t2 * e;
+      sjt[0] += t0 * j;
+      sjt[1] += t1 * j;
+      sjt[2] += t2 * j;
+      stt[0] += t0 * t0;
+      stt[1] += t0 * t1;
+      stt[2] += t0 * t2;
+      stt[3] += t1 * t1;
+      stt[4] += t1 * t2;
+      stt[5] += t2 * t2;
+    }
+  }
+  const double n = static_cast<double>(P * P);
+  const Eigen::Vector3d St(st[0], st[1], st[2]);
+  Eigen::Matrix3d Stt;
+  Stt << stt[0], stt[1], stt[2], stt[1], stt[3], stt[4], stt[2], stt[4], stt[5];
+  out.h = sjj - static_cast<double>(sj) * sj / n;
+  out.g = sje - static_cast<double>(sj) * se / n;
+  out.c = Eigen::Vector3d(sjt[0], sjt[1], sjt[2]) - St * (sj / n);
+  out.b = Eigen::Vector3d(ste[0], ste[1], ste[2]) - St * (se / n);
+  out.B = Stt - St * St.transpose() / n;
+  out.ms = (see - static_cast<double>(se) * se / n) / n;
+  return out.h > 1e-6;
+}
+
+/// The rotation fitted jointly with the inverse depths of patches every 2P pixels (started from
+/// the mean of their pixels' from the translational flow `tflow`, where a quarter of them have
+/// one), by Gauss-Newton on the mean-normalised brightness with the patches' unknowns
+/// eliminated (Schur complement) and each patch weighted by Huber's weight of its RMS residual.
+/// False where it cannot (too few patches, a step that is not finite, a correction over
+/// `max_rad`): T is then left as it was.
+bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const PyramidLevel& cur, const cv::Mat& tflow,
+                            const PinholeCamera& cam, int P, int iterations, double max_rad, Eigen::Isometry3d& T)
+{
+  Eigen::Matrix3d K;
+  K << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1;
+  const Eigen::Matrix3d Kinv = K.inverse(), R0 = T.linear();
+  const Eigen::Vector3d md = K * T.translation();
+  JointSetup js;
+  js.m0 = static_cast<float>(md.x());
+  js.m1 = static_cast<float>(md.y());
+  js.m2 = static_cast<float>(md.z());
+  js.ifx = static_cast<float>(1.0 / cam.fx);
+  js.ify = static_cast<float>(1.0 / cam.fy);
+  js.cx = static_cast<float>(cam.cx);
+  js.cy = static_cast<float>(cam.cy);
+  js.xmax = static_cast<float>(ref.cols - 1);
+  js.ymax = static_cast<float>(ref.rows - 1);
+  struct Patch
+  {
+    int x0, y0;
+    float rho;
+  };
+  thread_local std::vector<Patch> patches;
+  patches.clear();
+  const Eigen::Matrix3f A0 = (K * R0 * Kinv).cast<float>();
+  for (int y0 = 0; y0 + P <= cur8.rows; y0 += 2 * P)
+    for (int x0 = 0; x0 + P <= cur8.cols; x0 += 2 * P)
+    {
+      float sum = 0.f;
+      int measured = 0;
+      for (int v = y0; v < y0 + P; ++v)
+      {
+        const cv::Vec2f* t = tflow.ptr<cv::Vec2f>(v);
+        for (int u = x0; u < x0 + P; ++u)
+        {
+          const Eigen::Vector3f q = A0 * Eigen::Vector3f(static_cast<float>(u), static_cast<float>(v), 1.f);
+          const float r = rhoFromFlow(q.x(), q.y(), q.z(), js.m0, js.m1, js.m2, t[u][0], t[u][1]);
+          if (std::abs(r) <= std::numeric_limits<float>::max())
+          {
+            sum += r;
+            ++measured;
+          }
+        }
+      }
+      if (measured * 4 >= P * P)
+        patches.push_back({ x0, y0, sum / static_cast<float>(measured) });
+    }
+  if (patches.size() < 50)
+    return false;
+  Eigen::Matrix3d R = R0;
+  thread_local std::vector<JointPatch> jp;
+  thread_local std::vector<char> ok;
+  jp.resize(patches.size());
+  ok.resize(patches.size());
+  const double k = 4.0;  // Huber's knee on a patch's RMS brightness residual (8-bit levels)
+  for (int it = 0; it < iterations; ++it)
+  {
+    js.A = (K * R * Kinv).cast<float>();
+    js.M = (K * R).cast<float>();
+    Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (size_t i = 0; i < patches.size(); ++i)
+    {
+      ok[i] = jointPatch(js, ref, cur8, cur, patches[i].x0, patches[i].y0, P, patches[i].rho, jp[i]);
+      if (!ok[i])
+        continue;
+      const JointPatch& p = jp[i];
+      const double rms = std::sqrt(std::max(p.ms, 0.0)), w = rms <= k ? 1.0 : k / rms;
+      H += w * (p.B - p.c * p.c.transpose() / p.h);
+      rhs += w * (p.b - p.c * (p.g / p.h));
+      ++used;
+    }
+    if (used < 50)
+      return false;
+    const Eigen::Vector3d step = -H.ldlt().solve(rhs);
+    if (!step.allFinite())
+      return false;
+    for (size_t i = 0; i < patches.size(); ++i)
+      if (ok[i])
+        patches[i].rho -= static_cast<float>((jp[i].g + jp[i].c.dot(step)) / jp[i].h);
+    R = R * expSO3(step);
+  }
+  const double angle = Eigen::AngleAxisd(R0.transpose() * R).angle();
+  if (!(angle <= max_rad))
+    return false;
+  T.linear() = R;
+  return true;
+}
 }  // namespace
 
 int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidLevel& cur, const PinholeCamera& cam,
-                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow)
+                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow,
+                        Eigen::Isometry3d* fitted)
 {
   const int iterations = config.epipolar_iterations, P = config.epipolar_patch_size, S = config.epipolar_patch_stride;
+  if (fitted)
+    *fitted = T_ref_cur;
   if (iterations <= 0 || tflow.empty())
     return 0;
   if (cur8.type() != CV_8UC1 || ref8.type() != CV_8UC1 || cur8.size() != ref8.size() || cur8.size() != tflow.size() ||
@@ -122,10 +320,11 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
   const int W = cur8.cols, H = cur8.rows;
   if (W < P + 1 || H < P + 1)
     return 0;
+  Eigen::Isometry3d T = T_ref_cur;
   Eigen::Matrix3d KRKinv;
   Eigen::Vector3d md;
-  epipolar::setup(cam, T_ref_cur, KRKinv, md);
-  const Eigen::Matrix3f A = KRKinv.cast<float>();
+  epipolar::setup(cam, T, KRKinv, md);
+  Eigen::Matrix3f A = KRKinv.cast<float>();
   const float m0 = static_cast<float>(md.x()), m1 = static_cast<float>(md.y()), m2 = static_cast<float>(md.z());
   // Per pixel: q = K R K⁻¹ (u, v, 1); its brightness; a = 255 ∇I·(m q₃ − q m₃), so that its
   // reference brightness moves at a / (q₃ + ρ m₃)² per unit of ρ (dp/dρ = (m q₃ − q m₃) / (q₃ +
@@ -142,6 +341,16 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
   ref.create(H, W + 4, CV_8UC1);
   ref.setTo(0);
   ref8.copyTo(ref(cv::Rect(0, 0, W, H)));
+  // The rotation first, where asked (the flow's inverse depths are then read at the new
+  // rotational positions: the correction is a small fraction of a pixel).
+  if (fitted && config.epipolar_rotation_iterations > 0 && config.max_rotation_correction_deg > 0.0 &&
+      fitRotationWithPatches(cur8, ref8, cur, tflow, cam, P, config.epipolar_rotation_iterations,
+                             config.max_rotation_correction_deg * M_PI / 180.0, T))
+  {
+    epipolar::setup(cam, T, KRKinv, md);
+    A = KRKinv.cast<float>();
+    *fitted = T;
+  }
   for (int v = 0; v < H; ++v)
     planeRow(W, static_cast<float>(v), A, m0, m1, m2, reinterpret_cast<const float*>(tflow.ptr<cv::Vec2f>(v)),
              cur.gx.ptr<float>(v), cur.gy.ptr<float>(v), cur8.ptr<uchar>(v), QX.ptr<float>(v), QY.ptr<float>(v),

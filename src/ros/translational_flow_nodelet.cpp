@@ -102,7 +102,7 @@ private:
       // The flow's own rotation correction goes with it to DepthMapNodelet.
       RelativeMotion used = motion;
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans, &used.T);
-      last_.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, used.T, config_, trans);
+      last_.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, used.T, config_, trans, &used.T);
       policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;

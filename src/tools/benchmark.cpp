@@ -357,13 +357,15 @@ int main(int argc, char** argv)
                              }));
       figs.push_back(measure("depth_refine_ms_median",
                              "depth: the flow refined along its epipolar lines (" +
-                                 std::to_string(dcfg.epipolar_iterations) + " steps; a copy of it included), per update",
+                                 std::to_string(dcfg.epipolar_iterations) + " steps, the rotation's " +
+                                 std::to_string(dcfg.epipolar_rotation_iterations) +
+                                 " first; a copy of it included), per update",
                              updates + 1, repeat, [&](int u) {
                                trans[static_cast<size_t>(u)].copyTo(out);
                                (void)refineAlongEpipolar(img8[static_cast<size_t>(u * gap)],
                                                          img8[static_cast<size_t>((u - 1) * gap)],
                                                          pyr[static_cast<size_t>(u * gap)].level(l), lcam,
-                                                         T((u - 1) * gap, u * gap), dcfg, out);
+                                                         T((u - 1) * gap, u * gap), dcfg, out, &corrected);
                              }));
       figs.push_back(measure("depth_filter_ms_median", "depth: measurement, move and update of the map, per update",
                              updates + 1, repeat,

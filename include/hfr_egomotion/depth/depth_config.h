@@ -30,6 +30,7 @@ struct DepthConfig
   int epipolar_iterations = 0;      ///< Gauss-Newton steps of each patch's inverse depth along the epipolar lines (0: none)
   int epipolar_patch_size = 8;      ///< its patches' side in pixels
   int epipolar_patch_stride = 4;    ///< and their spacing in pixels
+  int epipolar_rotation_iterations = 0;  ///< Gauss-Newton steps of the rotation with the patches' inverse depths (0: none)
   double flow_sigma_px = 0.1;       ///< std of a dense-flow component
   double flow_sigma_rel = 0.0;      ///< and its part that grows with the translational flow (std per px of flow)
   double min_gradient = 0.02;       ///< |∇I·ê| below which a pixel has no texture along its epipolar line

@@ -138,8 +138,14 @@ FlowCounts translationalFlow(const cv::Mat& flow, const PyramidLevel& cur, const
 /// that inverse depth gives: on its epipolar line. Pixels without a flow stay without one; a
 /// pixel that no used patch covers (a border the stride leaves, a patch that left the reference)
 /// keeps its flow. Returns the number of pixels refined (0 with epipolar_iterations 0).
+/// With `fitted` and epipolar_rotation_iterations > 0, the rotation of T_ref_cur is first fitted
+/// on the brightness jointly with the inverse depths of patches every 2 epipolar_patch_size
+/// pixels (each step's normal equations reduced over the patches; each patch weighted by its
+/// RMS residual), kept if within max_rotation_correction_deg, and the refinement made with it;
+/// T_ref_cur so corrected is written there (as it was otherwise): the map is to be updated with it.
 int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidLevel& cur, const PinholeCamera& cam,
-                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow);
+                        const Eigen::Isometry3d& T_ref_cur, const DepthConfig& config, cv::Mat& tflow,
+                        Eigen::Isometry3d* fitted = nullptr);
 
 /// A colour picture of a flow field (hue: direction, value: magnitude up to `max_px`; black
 /// where NaN), CV_8UC3 BGR.
