@@ -204,6 +204,7 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
     return;
   }
   const int W = cam.width, H = cam.height;
+  rho_.copyTo(rho_prev_);
   rho_next_.create(H, W, CV_32F);
   var_next_.create(H, W, CV_32F);
   misses_next_.create(H, W, CV_8U);
@@ -239,50 +240,6 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
       target_rho[k] = row_rho_[static_cast<size_t>(u)];
       target_var[k] = row_var_[static_cast<size_t>(u)];
       target_misses[k] = mi[u];
-    }
-  }
-  // The splat moved each point to its nearest pixel, up to half a pixel off. Each pixel it
-  // reached now reads its point back at its own position: it looks up where it comes from in
-  // the old map (at the splatted inverse depth) and interpolates the old map there, where the
-  // four pixels around that position lie on one surface (within 5 % of each other), so that a
-  // slanted surface does not drift by half a pixel a move.
-  {
-    const Eigen::Matrix3d RKinv_rc = rotationTimesKinv(cam, T_ref_cur.linear());
-    const Eigen::Vector3f a = RKinv_rc.col(2).cast<float>(), b = RKinv_rc.col(1).cast<float>(),
-                          d = RKinv_rc.col(0).cast<float>(), trc = T_ref_cur.translation().cast<float>();
-    const Eigen::Vector3f r3 = T.linear().row(2).transpose().cast<float>();
-    const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy), cx = static_cast<float>(cam.cx),
-                cy = static_cast<float>(cam.cy), tz = tf.z();
-    for (int v = 0; v < H; ++v)
-    {
-      float* target = rho_next_.ptr<float>(v);
-      for (int u = 0; u < W; ++u)
-      {
-        const float rn = target[u];
-        if (!(rn > 0.0f))
-          continue;
-        // ρ' X_old = R x̄' + ρ' t (T_ref_cur = (R, t)); its pixel in the old map.
-        const Eigen::Vector3f Y = a + static_cast<float>(v) * b + static_cast<float>(u) * d + rn * trc;
-        if (!(Y.z() > 0.0f))
-          continue;
-        const float xu = fx * Y.x() / Y.z() + cx, xv = fy * Y.y() / Y.z() + cy;
-        if (!(xu >= 0.0f && xv >= 0.0f && xu < W - 1 && xv < H - 1))
-          continue;
-        const int iu = static_cast<int>(xu), iv = static_cast<int>(xv);
-        const float au = xu - iu, av = xv - iv;
-        const float* o0 = rho_.ptr<float>(iv) + iu;
-        const float* o1 = rho_.ptr<float>(iv + 1) + iu;
-        const float lo = std::min(std::min(o0[0], o0[1]), std::min(o1[0], o1[1]));
-        const float hi = std::max(std::max(o0[0], o0[1]), std::max(o1[0], o1[1]));
-        if (!(lo > 0.0f) || hi - lo > 0.05f * hi)
-          continue;
-        const float top = o0[0] + au * (o0[1] - o0[0]), bottom = o1[0] + au * (o1[1] - o1[0]);
-        const float ro = top + av * (bottom - top);
-        // That point (inverse depth ρ_o at x̄_old = Y / Y₃) in the current camera.
-        const float z = r3.dot(Y) / Y.z() + ro * tz;
-        if (z > 0.0f)
-          target[u] = ro / z;
-      }
     }
   }
   // Holes the splat leaves where the image expands: a pixel with two or more direct neighbours
@@ -325,6 +282,51 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
         r[u] = best;
         s[u] = var_next_.at<float>(best_r, best_c);
         mi[u] = misses_next_.at<uint8_t>(best_r, best_c);
+      }
+    }
+  }
+  // The splat moved each point to its nearest pixel, up to half a pixel off, and a hole took its
+  // furthest neighbour's. Each pixel now reads its point back at its own position: it looks up
+  // where it comes from in the old map (at the inverse depth it was given) and interpolates the
+  // old map there, where the four pixels around that position lie on one surface (within 5 % of
+  // each other), so that a slanted surface neither drifts by half a pixel a move nor, where the
+  // image expands (the floor ahead), takes the far side of each hole.
+  {
+    const Eigen::Matrix3d RKinv_rc = rotationTimesKinv(cam, T_ref_cur.linear());
+    const Eigen::Vector3f a = RKinv_rc.col(2).cast<float>(), b = RKinv_rc.col(1).cast<float>(),
+                          d = RKinv_rc.col(0).cast<float>(), trc = T_ref_cur.translation().cast<float>();
+    const Eigen::Vector3f r3 = T.linear().row(2).transpose().cast<float>();
+    const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy), cx = static_cast<float>(cam.cx),
+                cy = static_cast<float>(cam.cy), tz = tf.z();
+    for (int v = 0; v < H; ++v)
+    {
+      float* target = rho_.ptr<float>(v);
+      for (int u = 0; u < W; ++u)
+      {
+        const float rn = target[u];
+        if (!(rn > 0.0f))
+          continue;
+        // ρ' X_old = R x̄' + ρ' t (T_ref_cur = (R, t)); its pixel in the old map.
+        const Eigen::Vector3f Y = a + static_cast<float>(v) * b + static_cast<float>(u) * d + rn * trc;
+        if (!(Y.z() > 0.0f))
+          continue;
+        const float xu = fx * Y.x() / Y.z() + cx, xv = fy * Y.y() / Y.z() + cy;
+        if (!(xu >= 0.0f && xv >= 0.0f && xu < W - 1 && xv < H - 1))
+          continue;
+        const int iu = static_cast<int>(xu), iv = static_cast<int>(xv);
+        const float au = xu - iu, av = xv - iv;
+        const float* o0 = rho_prev_.ptr<float>(iv) + iu;
+        const float* o1 = rho_prev_.ptr<float>(iv + 1) + iu;
+        const float lo = std::min(std::min(o0[0], o0[1]), std::min(o1[0], o1[1]));
+        const float hi = std::max(std::max(o0[0], o0[1]), std::max(o1[0], o1[1]));
+        if (!(lo > 0.0f) || hi - lo > 0.05f * hi)
+          continue;
+        const float top = o0[0] + au * (o0[1] - o0[0]), bottom = o1[0] + au * (o1[1] - o1[0]);
+        const float ro = top + av * (bottom - top);
+        // That point (inverse depth ρ_o at x̄_old = Y / Y₃) in the current camera.
+        const float z = r3.dot(Y) / Y.z() + ro * tz;
+        if (z > 0.0f)
+          target[u] = ro / z;
       }
     }
   }

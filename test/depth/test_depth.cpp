@@ -132,15 +132,15 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 /// Corridor, 120 Hz, the demo's 512×512 camera: 1 s (121 frames), rendered once for its tests.
 // Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1, patches every
 // 4 px, no variational refinement, the flow then refined along its epipolar lines; a flow noise
-// growing with the flow; at most 12 updates a second; the rotation corrected from the flow) does
-// not reach yet are held at today's figure, so they cannot get worse; each says both. The
-// figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0138: met
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.015;         // measured 0.0127
+// growing with the flow; at most 10 updates a second; the rotation corrected from the flow, then
+// fitted on the brightness) does not reach yet are held at today's figure, so they cannot get
+// worse; each says both. The figures: doc/depth.md.
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0118: met
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.013;         // measured 0.0115
 constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.981: met
 constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.080: met
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.04: met
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.014: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.10: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.012: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
@@ -167,7 +167,7 @@ TEST(DepthMap, CorridorTrueMotion)
 }
 
 // A wrong motion (the translation's direction turned by 30 degrees) must show in the map: the
-// test can fail. (Turned by 15 degrees the map is 6.6 % off: each update's rotation fit turns the
+// test can fail. (Turned by 15 degrees the map is 6.7 % off: each update's rotation fit turns the
 // rotation by 0.09-0.14 degrees, which explains part of a sideways translation's flow; at 20
 // degrees the file before it, without that fit, gave 9.9 %. doc/depth.md.)
 TEST(DepthMap, CorridorWrongMotionFails)

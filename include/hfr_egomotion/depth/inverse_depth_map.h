@@ -89,6 +89,7 @@ private:
   cv::Mat rho_, var_;              ///< CV_32F
   cv::Mat misses_;                 ///< CV_8U: consecutive gated-out measurements
   cv::Mat rho_next_, var_next_, misses_next_;  ///< the move's target
+  cv::Mat rho_prev_;                           ///< the move's source, read back at each pixel
   std::vector<float> row_rho_, row_var_;       ///< one row's measurements (fuse) or moved points (move)
   std::vector<int> move_index_;                ///< move: where each of a row's points lands
 };
