@@ -298,25 +298,40 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
     const Eigen::Vector3f r3 = T.linear().row(2).transpose().cast<float>();
     const float fx = static_cast<float>(cam.fx), fy = static_cast<float>(cam.fy), cx = static_cast<float>(cam.cx),
                 cy = static_cast<float>(cam.cy), tz = tf.z();
+    gather_u_.resize(static_cast<size_t>(W));
+    gather_v_.resize(static_cast<size_t>(W));
+    gather_k_.resize(static_cast<size_t>(W));
+    float* gu = gather_u_.data();
+    float* gv = gather_v_.data();
+    float* gk = gather_k_.data();
+    const float umax = static_cast<float>(W - 1), vmax = static_cast<float>(H - 1);
     for (int v = 0; v < H; ++v)
     {
       float* target = rho_.ptr<float>(v);
+      const Eigen::Vector3f base = a + static_cast<float>(v) * b;
+      // Where each pixel comes from (−1: nowhere to read) and r₃ · x̄_old: a row at a time, no
+      // branch (it vectorises); then the reads.
       for (int u = 0; u < W; ++u)
       {
         const float rn = target[u];
-        if (!(rn > 0.0f))
-          continue;
         // ρ' X_old = R x̄' + ρ' t (T_ref_cur = (R, t)); its pixel in the old map.
-        const Eigen::Vector3f Y = a + static_cast<float>(v) * b + static_cast<float>(u) * d + rn * trc;
-        if (!(Y.z() > 0.0f))
+        const float y0 = base.x() + u * d.x() + rn * trc.x(), y1 = base.y() + u * d.y() + rn * trc.y(),
+                    y2 = base.z() + u * d.z() + rn * trc.z();
+        const float iz = 1.0f / y2;
+        const float xu = fx * y0 * iz + cx, xv = fy * y1 * iz + cy;
+        const bool ok = (rn > 0.0f) & (y2 > 0.0f) & (xu >= 0.0f) & (xv >= 0.0f) & (xu < umax) & (xv < vmax);
+        gu[u] = ok ? xu : -1.0f;
+        gv[u] = xv;
+        gk[u] = (r3.x() * y0 + r3.y() * y1 + r3.z() * y2) * iz;
+      }
+      for (int u = 0; u < W; ++u)
+      {
+        if (gu[u] < 0.0f)
           continue;
-        const float xu = fx * Y.x() / Y.z() + cx, xv = fy * Y.y() / Y.z() + cy;
-        if (!(xu >= 0.0f && xv >= 0.0f && xu < W - 1 && xv < H - 1))
-          continue;
-        const int iu = static_cast<int>(xu), iv = static_cast<int>(xv);
-        const float au = xu - iu, av = xv - iv;
+        const int iu = static_cast<int>(gu[u]), iv = static_cast<int>(gv[u]);
+        const float au = gu[u] - iu, av = gv[u] - iv;
         const float* o0 = rho_prev_.ptr<float>(iv) + iu;
-        const float* o1 = rho_prev_.ptr<float>(iv + 1) + iu;
+        const float* o1 = o0 + rho_prev_.step1();
         const float lo = std::min(std::min(o0[0], o0[1]), std::min(o1[0], o1[1]));
         const float hi = std::max(std::max(o0[0], o0[1]), std::max(o1[0], o1[1]));
         if (!(lo > 0.0f) || hi - lo > 0.05f * hi)
@@ -324,7 +339,7 @@ void InverseDepthMap::move(const PinholeCamera& cam, const Eigen::Isometry3d& T_
         const float top = o0[0] + au * (o0[1] - o0[0]), bottom = o1[0] + au * (o1[1] - o1[0]);
         const float ro = top + av * (bottom - top);
         // That point (inverse depth ρ_o at x̄_old = Y / Y₃) in the current camera.
-        const float z = r3.dot(Y) / Y.z() + ro * tz;
+        const float z = gk[u] + ro * tz;
         if (z > 0.0f)
           target[u] = ro / z;
       }

@@ -92,5 +92,6 @@ private:
   cv::Mat rho_prev_;                           ///< the move's source, read back at each pixel
   std::vector<float> row_rho_, row_var_;       ///< one row's measurements (fuse) or moved points (move)
   std::vector<int> move_index_;                ///< move: where each of a row's points lands
+  std::vector<float> gather_u_, gather_v_, gather_k_;  ///< move: where a row's pixels read the old map
 };
 }  // namespace hfr_egomotion
