@@ -6,9 +6,10 @@
 # Gauss-Newton on the brightness), updated at most 10 times a second (max_update_rate), and
 # then once the median translational flow is predicted to reach 1.2 px, at the latest every 12
 # frames (120 Hz corridor: every 12th frame; 30 Hz room: every 3rd). Each update first corrects
-# the motion's rotation from the dense flow itself (the flow onto its epipolar lines). The
-# choice and the alternatives measured (measurement: direct among them): doc/depth.md. Every
-# parameter: doc/ros_api.md.
+# the motion's rotation from the dense flow itself (the flow onto its epipolar lines), then fits
+# it on the brightness with the inverse depths of patches every 16 px
+# (epipolar_rotation_iterations). The choice and the alternatives measured (measurement: direct
+# among them): doc/depth.md. Every parameter: doc/ros_api.md.
 # [0, 6]: pyramid level of the gradient message the depth map is computed at (it must carry its blurred image and gradients); depth/camera_info is scaled to it
 level: 1
 # one of flow, direct: how a pixel's inverse depth is measured: flow (dense flow minus the rotational flow, TranslationalFlowNodelet) or direct (its brightness searched along its epipolar line in the reference frame, from its predicted depth; DepthMapNodelet reads the gradients itself)
