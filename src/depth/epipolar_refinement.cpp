@@ -178,21 +178,15 @@ bool jointPatch(const JointSetup& s, const cv::Mat& ref, const cv::Mat& cur8, co
       sj += j;
       sjj += j * j;
       sje += j * e;
-      st[0] += t0;
-      st[1] += t1;
-      st[2] += t2;
-      ste[0] += t0 * e;
-      ste[1] += t1 * e;
-      ste[2] += t2 * e;
-      sjt[0] += t0 * j;
-      sjt[1] += t1 * j;
-      sjt[2] += t2 * j;
-      stt[0] += t0 * t0;
-      stt[1] += t0 * t1;
-      stt[2] += t0 * t2;
-      stt[3] += t1 * t1;
-      stt[4] += t1 * t2;
-      stt[5] += t2 * t2;
+      const float t[3] = { t0, t1, t2 };
+      for (int k = 0, n = 0; k < 3; ++k)
+      {
+        st[k] += t[k];
+        ste[k] += t[k] * e;
+        sjt[k] += t[k] * j;
+        for (int l = k; l < 3; ++l)
+          stt[n++] += t[k] * t[l];  // the upper triangle, row after row
+      }
     }
   }
   const double n = static_cast<double>(P * P);

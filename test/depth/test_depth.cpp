@@ -387,6 +387,17 @@ struct CorridorPair
   Eigen::Isometry3d T_ab;
 };
 
+/// The 120 Hz corridor of the tests below, its renderer, the shipped depth file and the camera
+/// at its level.
+struct CorridorSetup
+{
+  RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
+  SequenceRenderer r{ rc };
+  const std::vector<RenderedFrame>& frames = corridorFrames();
+  DepthConfig dc = shippedDepth();
+  PinholeCamera cam = rc.camera().atLevel(dc.level);
+};
+
 // One corridor pair 4 frames apart with the true motion: the direct translational flow's error
 // along the epipolar line against the rendered depth's, from the true inverse depth, from one
 // 10% off and from none (the search); the dense flow's (DIS, the shipped config) beside it.
@@ -447,13 +458,10 @@ TEST(DirectMeasurement, UnbiasedFromAnyStart)
 // pixels off them.
 TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
 {
-  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
-  const SequenceRenderer r(rc);
-  const auto& frames = corridorFrames();
-  const DepthConfig dc = shippedDepth();
-  const PinholeCamera cam = rc.camera().atLevel(dc.level);
-  const int a = 40, b = 50;
-  const CorridorPair pair(r, frames, dc, a, b);
+  const CorridorSetup c;
+  const DepthConfig& dc = c.dc;
+  const PinholeCamera& cam = c.cam;
+  const CorridorPair pair(c.r, c.frames, dc, 40, 50);
   const FramePyramid& pb = pair.b;
   const Eigen::Isometry3d& T = pair.T_ab;
   DenseFlow dis(dc);
@@ -483,13 +491,11 @@ TEST(TranslationalFlow, CorrectsTheRotationFromTheFlow)
 // epipolar_rotation_iterations the motion is not changed.
 TEST(TranslationalFlow, FitsTheRotationOnTheBrightness)
 {
-  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
-  const SequenceRenderer r(rc);
-  const auto& frames = corridorFrames();
-  const DepthConfig dc = shippedDepth();
+  const CorridorSetup c;
+  const DepthConfig& dc = c.dc;
   ASSERT_GT(dc.epipolar_rotation_iterations, 0);
-  const PinholeCamera cam = rc.camera().atLevel(dc.level);
-  const CorridorPair pair(r, frames, dc, 40, 50);
+  const PinholeCamera& cam = c.cam;
+  const CorridorPair pair(c.r, c.frames, dc, 40, 50);
   const Eigen::Isometry3d& T = pair.T_ab;
   const PyramidLevel& lb = pair.b.level(dc.level);
   DenseFlow dis(dc);
@@ -537,16 +543,14 @@ TEST(TranslationalFlow, FitsTheRotationOnTheBrightness)
 // steps leave the flow as it is.
 TEST(TranslationalFlow, EpipolarRefinementImprovesTheDenseFlow)
 {
-  const RenderConfig rc = config512(SceneType::Corridor, 120.0, 121);
-  const SequenceRenderer r(rc);
-  const auto& frames = corridorFrames();
-  const DepthConfig dc = shippedDepth();
+  const CorridorSetup c;
+  const DepthConfig& dc = c.dc;
   ASSERT_GT(dc.epipolar_iterations, 0);
-  const PinholeCamera cam = rc.camera().atLevel(dc.level);
-  const int a = 60, b = 70;
-  const CorridorPair pair(r, frames, dc, a, b);
+  const PinholeCamera& cam = c.cam;
+  const int b = 70;
+  const CorridorPair pair(c.r, c.frames, dc, 60, b);
   const Eigen::Isometry3d& T = pair.T_ab;
-  const cv::Mat gt = depthAtLevel(frames[b].depth, 1 << dc.level);
+  const cv::Mat gt = depthAtLevel(c.frames[b].depth, 1 << dc.level);
   DenseFlow dis(dc);
   const cv::Mat &a8 = pair.a8, &b8 = pair.b8;
   cv::Mat tflow;
