@@ -3,8 +3,9 @@
 /// and Szeliski 1989): each pixel's inverse depth measured from its translational flow by least
 /// squares along the flow direction the translation predicts, with a variance from the flow
 /// noise and the motion's covariance; the map moved into each new frame by forward warping
-/// with a z-buffer, its variance inflated, measurements gated and fused (scalar_kalman.h, the
-/// steps the estimator's per-node filter uses).
+/// with a z-buffer, each pixel then read back from the old map at its own position where that is
+/// one surface, its variance inflated, measurements gated and fused (scalar_kalman.h, the steps
+/// the estimator's per-node filter uses).
 #pragma once
 
 #include <cstdint>
