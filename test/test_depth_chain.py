@@ -204,6 +204,12 @@ class DepthChain(unittest.TestCase):
         names = {st.name for d in got["diag"] for st in d.status}
         self.assertIn("depth: map", names)
         self.assertIn("translational flow: flow", names)
+        # The rotation the depth stages corrected: finite, within the two corrections' bounds
+        # (max_rotation_correction_deg 1 each in config/depth.yaml).
+        turns = [float(kv.value) for d in got["diag"] for st in d.status if st.name == "translational flow: flow"
+                 for kv in st.values if kv.key == "rotation correction (deg, last)"]
+        self.assertTrue(turns)
+        self.assertTrue(all(0.0 <= t <= 2.0 for t in turns), turns)
 
 
 if __name__ == "__main__":

@@ -103,6 +103,7 @@ private:
       RelativeMotion used = motion;
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans, &used.T);
       last_.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, used.T, config_, trans, &used.T);
+      last_correction_deg_ = Eigen::AngleAxisd(motion.T.linear().transpose() * used.T.linear()).angle() * 180.0 / M_PI;
       policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
@@ -148,6 +149,7 @@ private:
     stat.add("textureless fraction", last_.textureless / px);
     stat.add("off epipolar fraction", last_.off_epipolar / px);
     stat.add("refined along the epipolar lines fraction", last_.refined / px);
+    stat.add("rotation correction (deg, last)", last_correction_deg_);
     reportUpdateTimes(times_, stat);
   }
 
@@ -162,6 +164,7 @@ private:
   RecentValues times_{ 1024 };
   uint64_t updates_ = 0, restarts_ = 0;
   int last_gap_ = 0;
+  double last_correction_deg_ = 0.0;  ///< the last update's turn of the estimate's rotation (flow and brightness)
   DropCounter drops_;
   diagnostic_updater::Updater diag_;
   std::unique_ptr<RateDiagnostics> rates_;
