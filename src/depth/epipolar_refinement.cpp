@@ -291,7 +291,7 @@ bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const Pyram
         patches[i].rho -= static_cast<float>((jp[i].g + jp[i].c.dot(step)) / jp[i].h);
     R = R * expSO3(step);
   }
-  const double angle = Eigen::AngleAxisd(R0.transpose() * R).angle();
+  const double angle = logSO3(R0.transpose() * R).norm();
   if (!(angle <= max_rad))
     return false;
   T.linear() = R;

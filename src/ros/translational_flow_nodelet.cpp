@@ -19,6 +19,7 @@
 #include "depth_common.h"
 #include "ros_common.h"
 #include "glue_nodelet.h"
+#include "hfr_egomotion/runtime/geometry.h"
 
 namespace hfr_egomotion
 {
@@ -103,7 +104,7 @@ private:
       RelativeMotion used = motion;
       last_ = translationalFlow(dense_, level, cam, motion.T, config_, trans, &used.T);
       last_.refined = refineAlongEpipolar(cur8_, chain_.reference(), level, cam, used.T, config_, trans, &used.T);
-      last_correction_deg_ = Eigen::AngleAxisd(motion.T.linear().transpose() * used.T.linear()).angle() * 180.0 / M_PI;
+      last_correction_deg_ = logSO3(motion.T.linear().transpose() * used.T.linear()).norm() * 180.0 / M_PI;
       policy_->measured(last_.median_px, motion);
       times_.add(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++updates_;
