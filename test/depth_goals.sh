@@ -85,5 +85,40 @@ PY
 status=$?
 cat "$log"
 write_junit depth redkitchen_depth_goals "$status" "$log" "$results/depth-dataset.xml"
-[ "$status" -eq 0 ] && exit "$overall"
-exit "$status"
+[ "$status" -eq 0 ] || overall=$status
+
+# The dataset's poses are not exact: scripts/pose_error.py measures their error per frame from the
+# dense flow at the registered depth (frames 400-496, which the segments above do not use). With
+# that error as the poses' covariance (evaluate_depth --pose-sigma) the map's inverse-depth NEES is
+# within [0.5, 3] in every segment (with the poses taken as exact it is 9-16: doc/depth.md).
+log="$tmp/pose_error.txt"
+(
+  set -e
+  /usr/bin/python3 "$root/scripts/pose_error.py" "$data" --gaps 1 --json "$tmp/pose_error.json"
+  sigma="$(/usr/bin/python3 - "$tmp/pose_error.json" <<'PY'
+import json, sys
+g = json.load(open(sys.argv[1]))["1"]
+rot, trans = max(g["rotation_deg_per_axis"]), max(g["translation_m_per_axis"])
+assert 0.01 < rot < 0.5 and 0.0005 < trans < 0.02, g  # a fit that went wrong
+assert g["flow_residual_px_median_after"] < 0.6 * g["flow_residual_px_median_before"], g
+print("%.4f,%.5f" % (rot, trans))
+PY
+)"
+  echo "the poses' error per frame (deg,m): $sigma"
+  "$bin/evaluate_depth" "$data" --format 7scenes --depth-config "$root/config/depth_30hz.yaml" --segments 0,100,200,300 \
+    --frames 100 --focal 525 --register-7scenes --motion truth --pose-sigma "$sigma" \
+    --json "$tmp/pose_sigma.json"
+  /usr/bin/python3 - "$tmp/pose_sigma.json" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1]))
+for k, s in sorted(j["segments"].items()):
+    print("segment %s: NEES %.2f, median %.4f, confident %.3f"
+          % (k, s["inverse_depth_nees_mean"], s["depth_rel_error_median"], s["confident_fraction"]))
+    assert 0.5 <= s["inverse_depth_nees_mean"] <= 3.0, (k, s)
+PY
+) > "$log" 2>&1
+status=$?
+cat "$log"
+write_junit depth redkitchen_pose_error_nees "$status" "$log" "$results/depth-pose-error.xml"
+[ "$status" -eq 0 ] || overall=$status
+exit "$overall"

@@ -29,6 +29,8 @@ const char* const kUsage = R"(usage: evaluate_depth SEQUENCE_DIR --depth-config 
   --motion truth|estimates   the sequence's poses (default) or the package's own estimates
   --estimator-config F   estimator parameters for --motion estimates (default: forFrameRate)
   --assumed-depth M      depth of the analytic constant-depth basis of --motion estimates (2 m)
+  --pose-sigma DEG,M     the sequence's poses' error per frame, rotation (degrees) and translation (m)
+                         per axis: the covariance of --motion truth (default 0,0: exact poses)
   --focal F              the colour camera's focal length in px (7-Scenes: 525; default: the file's)
   --register-7scenes     register 7-Scenes depth to colour: depth pixel = c + 1.114 (p - c) + (10, 2)
   --json FILE            writes the figures
@@ -88,7 +90,7 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "depth-config", "format", "fps", "segments", "frames", "motion", "estimator-config",
-                           "assumed-depth", "focal", "json" },
+                           "assumed-depth", "focal", "json", "pose-sigma" },
                          { "register-7scenes" });
     if (args.help() || args.positional().size() != 1 || !args.has("depth-config"))
     {
@@ -113,6 +115,17 @@ int main(int argc, char** argv)
     const EstimatorConfig ec = args.has("estimator-config") ? loadEstimatorConfig(args.str("estimator-config"))
                                                             : EstimatorConfig::forFrameRate(info.fps);
     const double assumed = args.num("assumed-depth", 2.0);
+    Matrix6d pose_covariance = Matrix6d::Zero();
+    if (args.has("pose-sigma"))
+    {
+      const std::string ps = args.str("pose-sigma");
+      const size_t comma = ps.find(',');
+      const double rot = std::stod(ps.substr(0, comma)) * M_PI / 180.0,
+                   trans = comma == std::string::npos ? 0.0 : std::stod(ps.substr(comma + 1));
+      if (!(rot >= 0.0) || !(trans >= 0.0))
+        throw std::invalid_argument("--pose-sigma takes DEG,M, both >= 0");
+      pose_covariance.diagonal() << trans * trans, trans * trans, trans * trans, rot * rot, rot * rot, rot * rot;
+    }
 
     JsonObject root, per;
     std::vector<double> err, conf, aligned_err, aligned_conf;
@@ -162,6 +175,7 @@ int main(int argc, char** argv)
           const auto& f1 = info.frames[static_cast<size_t>(k)];
           m.T = (f0.T_odom_base * info.T_base_camera).inverse() * (f1.T_odom_base * info.T_base_camera);
           m.dt = f1.stamp - f0.stamp;
+          m.covariance = pose_covariance;
         }
         m.frames = 1;
         const DepthFrameResult r =
