@@ -197,6 +197,7 @@ def depth_phase(bag, basis, config, depth_config, sequence):
             edges.append(float(np.median(np.abs(z[e] - g[e]) / g[e])))
     flow = next((v for k, v in diag.items() if k.endswith("translational flow: flow")), {})
     dep = next((v for k, v in diag.items() if k.endswith("depth: map")), {})
+    ego = next((v for k, v in diag.items() if k.endswith("egomotion: estimator")), {})
     med = lambda v: float(np.median(v)) if v else float("nan")
     return {
         "depth_images": len(images),
@@ -207,6 +208,11 @@ def depth_phase(bag, basis, config, depth_config, sequence):
         "depth_ms_per_update_median": float(flow.get("ms per update (median)", "nan")) +
         float(dep.get("ms per update (median)", "nan")),
         "chain_cpu_percent_of_one_core_with_depth": cpu.get("chain_cpu_percent_of_one_core_in_manager", float("nan")),
+        # The twist's latency while the depth stages share the manager (their updates must not
+        # hold the egomotion back).
+        "latency_ms_median_with_depth": float(ego.get("latency from image arrival, median of last 4096 (ms)", "nan")),
+        "latency_ms_p99_with_depth": float(ego.get("latency from image arrival, 99th percentile of last 4096 (ms)",
+                                                   "nan")),
     }
 
 
@@ -379,6 +385,7 @@ def main():
         "frames_dropped": images - 1 - n,
         "output_rate_hz": (n - 1) / span if span > 0 else 0.0,
         "latency_ms_median": float(ego.get("latency from image arrival, median of last 4096 (ms)", "nan")),
+        "latency_ms_p99": float(ego.get("latency from image arrival, 99th percentile of last 4096 (ms)", "nan")),
         "egomotion_processing_ms_last": float(ego.get("processing time (ms)", "nan")),
         "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / max(1e-30, st["wy"] + st["wz"])),
         "forward_velocity_rmse_rel": math.sqrt(se["vx"] / max(1e-30, st["vx"])),

@@ -510,6 +510,7 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   if (!latencies_ms_.empty())
   {
     stat.add("latency from image arrival, median of last 4096 (ms)", latencies_ms_.median());
+    stat.add("latency from image arrival, 99th percentile of last 4096 (ms)", latencies_ms_.quantile(0.99));
     stat.add("latency from image arrival, last (ms)", latencies_ms_.last());
   }
 }

@@ -98,13 +98,16 @@ public:
   bool empty() const { return values_.empty(); }
   double last() const { return last_; }
   /// Median (the upper one of an even count) and mean of the window; 0 when it is empty.
-  double median() const
+  double median() const { return quantile(0.5); }
+  /// The q-quantile of the window (q in [0, 1]: 0.5 is median()); 0 when it is empty.
+  double quantile(double q) const
   {
     if (values_.empty())
       return 0.0;
     std::vector<double> v = values_;
-    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-    return v[v.size() / 2];
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())));
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+    return v[k];
   }
   double mean() const
   {
