@@ -96,3 +96,5 @@ depth_filter_floor: 0.3
 depth_filter_pixel_step: 1
 # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground
 depth_filter_ground_speed: 1
+# [0, 1]: a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded photometric loss) starts again from the start; 0: never
+depth_filter_restart_ratio: 0.0

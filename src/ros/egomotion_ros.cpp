@@ -505,7 +505,10 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   {
     stat.add("covariance model", e->basis().covariance_model.source);
     if (e->depthFilter())
+    {
       stat.add("depth feedback: share of grid nodes measured", e->depthFilter()->measuredFraction());
+      stat.add("depth feedback: nodes started again (last frame)", e->depthFilter()->restartedNodes());
+    }
   }
   if (!latencies_ms_.empty())
   {

@@ -50,9 +50,11 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
                      c.depth_filter_process_noise + c.depth_filter_prior + c.depth_filter_floor + c.min_gradient;
   if (c.level < 0 || c.level > 8 || c.depth_filter_pixel_step < 1 || c.depth_filter_pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
       !(c.depth_filter_inflation > 0.0) || !(c.depth_filter_process_noise >= 0.0) || !(c.depth_filter_prior > 0.0) ||
-      !(c.depth_filter_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum))
+      !(c.depth_filter_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum) ||
+      !(c.depth_filter_restart_ratio >= 0.0 && c.depth_filter_restart_ratio <= 1.0))
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
-                                "depth_filter_inflation and depth_filter_prior > 0; the others >= 0; all finite)");
+                                "depth_filter_inflation and depth_filter_prior > 0; restart_ratio in [0, 1]; the others >= 0; "
+                                "all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
   {
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
@@ -108,6 +110,12 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
       for (float x : v)
         scale_weight_.push_back(1.0 / (std::max(0.0, static_cast<double>(x)) + 0.01));
   }
+  // A node started again by the restart test takes the start's own uncertainty where the start
+  // knows the depth (the anchors: the ground's spread), the prior elsewhere.
+  const double prior2 = config_.depth_filter_prior * config_.depth_filter_prior;
+  restart_var_.assign(rho_start_.size(), prior2);
+  for (size_t n : anchors_)
+    restart_var_[n] = std::min(prior2, static_cast<double>(v[n]));
   reset();
 }
 
@@ -115,6 +123,14 @@ void NodeDepthFilter::reset()
 {
   f_.assign(rho_start_.size(), 1.0);
   var_.assign(rho_start_.size(), config_.depth_filter_prior * config_.depth_filter_prior);
+}
+
+void NodeDepthFilter::setNode(size_t n, double factor, double variance)
+{
+  if (n >= f_.size() || !(factor > 0.0) || !(variance >= 0.0) || !std::isfinite(factor) || !std::isfinite(variance))
+    throw std::invalid_argument("setNode: a node of the grid, a positive factor and a variance >= 0");
+  f_[n] = factor;
+  var_[n] = variance;
 }
 
 double NodeDepthFilter::measuredFraction() const
@@ -136,6 +152,7 @@ std::vector<double> NodeDepthFilter::inverseDepth() const
 
 void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, const MotionEstimate& e)
 {
+  restarted_ = 0;
   ground_measured_ = false;
   ground_scale_ = 1.0;
   ground_scale_var_ = 0.0;
@@ -208,8 +225,10 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
   // the map's pass: the flow of its translation at unit factor (V); the ground's: the flow of
   // its translation at the map's factor (f V) and of one m of vertical speed (f W_vz). Between
   // nodes all are bilinear, as the estimator's W.
-  constexpr int S = kGround ? 6 : 4;
-  constexpr int M = kGround ? 5 : 2;  // sums per node
+  constexpr int S = 6;
+  constexpr int M = kGround ? 5 : 4;  // sums per node
+  // The map's pass of a measurement also scores each node's start against its map value.
+  const bool alt = !kGround && restart_test_;
   node_uv_.resize(static_cast<size_t>(cols) * rows * S);
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
@@ -233,11 +252,24 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
         o[4] = static_cast<float>(f_[n] * uz.x() / s);
         o[5] = static_cast<float>(f_[n] * uz.y() / s);
       }
+      else
+      {
+        // The start's depth as a second hypothesis (restart_test_): the flow at factor 1.
+        o[4] = static_cast<float>((uw.x() + uv.x()) / s);
+        o[5] = static_cast<float>((uw.y() + uv.y()) / s);
+      }
     }
   std::vector<double>& sums = kGround ? ground_sums_ : h_;
   sums.assign(f_.size() * (kGround ? M : 1), 0.0);
   if constexpr (!kGround)
+  {
     b_.assign(f_.size(), 0.0);
+    if (alt)
+    {
+      loss_cur_.assign(f_.size(), 0.0);
+      loss_alt_.assign(f_.size(), 0.0);
+    }
+  }
 
   row_uv_.resize(static_cast<size_t>(cols) * S);
   const float su2 = static_cast<float>(std::pow(config_.sigma_flow_px / s, 2));
@@ -292,6 +324,19 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
           acc[3] += wj * gz * gz;
           acc[4] -= wj * gz * res;
         }
+        else if (alt)
+        {
+          const float xa = c + v[4], ya = r + v[5];
+          if (xa >= 0.f && ya >= 0.f && xa <= xmax && ya <= ymax)
+          {
+            const float ra = bilinear(cur.blurred, xa, ya) - (gain * i1[c] + offset);
+            // A bounded loss (Geman-McClure) of each hypothesis's residual.
+            const float iJ = inv_c2 / (si2 + su2 * g2);
+            const float q = res * res * iJ, qa = ra * ra * iJ;
+            acc[2] += q / (1.f + q);
+            acc[3] += qa / (1.f + qa);
+          }
+        }
       }
       const size_t n = near_row + static_cast<size_t>(i);
       if constexpr (kGround)
@@ -301,6 +346,11 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
       {
         h_[n] += acc[0];
         b_[n] += acc[1];
+        if (alt)
+        {
+          loss_cur_[n] += acc[2];
+          loss_alt_[n] += acc[3];
+        }
       }
     }
   }
@@ -314,7 +364,10 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
 
 void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
 {
+  const bool restart = config_.depth_filter_restart_ratio > 0.0;
+  restart_test_ = restart;
   accumulate(prev, cur, e);
+  restart_test_ = false;
   if (config_.depth_filter_ground_speed && !anchors_.empty())
   {
     // Its further passes overwrite h_ and b_: the map is measured with this pair's own.
@@ -328,6 +381,16 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
   {
     if (!(h_[n] > 0.0) || !std::isfinite(b_[n]))
       continue;  // no textured pixel, or no translation that moves this node's pixels
+    if (restart && loss_alt_[n] < config_.depth_filter_restart_ratio * loss_cur_[n])
+    {
+      // The start's depth fits the node's pixels better than the map's: the map's value is out
+      // of the measurement's reach (one Gauss-Newton step from a warp whose pixels do not
+      // correspond agrees with whatever it started from), so the node starts again.
+      f_[n] = 1.0;
+      var_[n] = restart_var_[n];
+      ++restarted_;
+      continue;
+    }
     const double z = f_[n] + b_[n] / h_[n];
     const double R = config_.depth_filter_inflation / h_[n];
     if (!scalar_kalman::passesGate(f_[n], var_[n], z, R, 3.0))

@@ -62,6 +62,7 @@ NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
   d.depth_filter_floor = c.depth_filter_floor;
   d.depth_filter_pixel_step = c.depth_filter_pixel_step;
   d.depth_filter_ground_speed = c.depth_filter_ground_speed;
+  d.depth_filter_restart_ratio = c.depth_filter_restart_ratio;
   return d;
 }
 
@@ -930,6 +931,9 @@ const std::vector<ConfigField>& estimatorConfigFields()
     flag("depth_filter_ground_speed", &C::depth_filter_ground_speed,
          "ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over "
          "the map's, and its vertical speed measured on the ground"),
+    real("depth_filter_restart_ratio", &C::depth_filter_restart_ratio, "", 0.0, 1.0, false, false,
+         "a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded "
+         "photometric loss) starts again from the start; 0: never", true),
   };
   return fields;
 }

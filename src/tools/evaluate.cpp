@@ -286,7 +286,12 @@ int main(int argc, char** argv)
     // above 1 deg, a third 4.7 %), not the built-in sets' (a hand-held camera's, or the guard of
     // a constant-depth basis). A --config file's prior is kept as it is.
     if (!args.has("config") && ground_plane)
+    {
       config.prior_sigma_translation = std::max(config.prior_sigma_translation, bounds.max_speed / fps / 5.0);
+      // The depth feedback's restart test (doc/outdoors.md, "The map's value tested against the
+      // start's"): chosen on the street's seeds 1-5, as in config/car_30hz.yaml.
+      config.depth_filter_restart_ratio = 0.7;
+    }
 
     const Frames frames = readFrames(seq, a, b, dir);
     const std::vector<Pair>& pairs = frames.pairs;

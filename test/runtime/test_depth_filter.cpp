@@ -253,6 +253,81 @@ TEST(DepthFilter, TheGroundGivesTheSpeedOfAnEstimateShortOfIt)
   }
 }
 
+TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
+{
+  // The street from the car, the true motion: after 15 frames, every third node that sees a
+  // facade more than 15 m away is set five times too near and sure of it (10 %), as a run of bad
+  // moves left facade nodes on a rendered street (doc/outdoors.md). The next update's restart
+  // test, which also scores each node's pixels at the start's depth (10 m there), starts many of
+  // them again; without it the update leaves them nearer (measured: 107 more restarts than the
+  // frames before took on median, and 3.65 against 4.47 times the true inverse depth).
+  const RenderConfig c = streetConfig(17);
+  const auto frames = test::render(c, true);
+  const BasisFlowField ground = streetStart(c, "ground_plane");
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  NodeDepthFilterConfig on = NodeDepthFilterConfig::from(ec), off = on;
+  on.depth_filter_restart_ratio = 0.7;  // the car set's (config/car_30hz.yaml)
+  off.depth_filter_restart_ratio = 0.0;
+  NodeDepthFilter with(ground, on), without(ground, off);
+  const int cols = ground.gridCols();
+  // A node's true inverse depth at frame k (0 where it sees the sky).
+  auto truth = [&](size_t k, size_t n) {
+    const int i = static_cast<int>(n % cols), j = static_cast<int>(n / cols);
+    const float z = frames[k].depth.at<float>(static_cast<int>(std::lround(ground.nodeY(j))),
+                                              static_cast<int>(std::lround(ground.nodeX(i))));
+    return z > 0.0f ? 1.0 / z : 0.0;
+  };
+  std::vector<size_t> far;
+  std::vector<int> before;  // restarts per update before the nodes are set wrong
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, frames[0].image, prev);
+  const size_t last = frames.size() - 1;
+  for (size_t k = 1; k <= last; ++k)
+  {
+    if (k == last)
+      for (size_t n = 0; n < with.factor().size(); ++n)
+      {
+        // Not an anchor (those start from the road): a facade beyond 15 m.
+        const double rho = truth(k - 1, n), rho0 = with.inverseDepth()[n] / with.factor()[n];
+        if (ground.translation_rel_var[n] > 1.0f && rho > 0.0 && rho < 1.0 / 15.0 && n % 3 == 0)
+        {
+          far.push_back(n);
+          for (NodeDepthFilter* f : { &with, &without })
+            f->setNode(n, 5.0 * rho / rho0, std::pow(0.5 * rho / rho0, 2));
+        }
+      }
+    buildSchedulePyramid(ec, frames[k].image, cur);
+    with.update(prev, cur, trueMotion(frames[k]));
+    without.update(prev, cur, trueMotion(frames[k]));
+    EXPECT_EQ(without.restartedNodes(), 0);
+    if (k > 1 && k < last)
+      before.push_back(with.restartedNodes());
+    std::swap(prev, cur);
+  }
+  ASSERT_GT(far.size(), 50u);
+  std::sort(before.begin(), before.end());
+  const int usual = before[before.size() / 2];
+  // After that update: the set nodes' median map over true inverse depth.
+  auto ratio = [&](const NodeDepthFilter& f) {
+    std::vector<double> r;
+    for (size_t n : far)
+    {
+      const double t = truth(last, n);
+      if (t > 0.0 && t < 1.0 / 10.0)
+        r.push_back(f.inverseDepth()[n] / t);
+    }
+    std::sort(r.begin(), r.end());
+    return r.empty() ? 0.0 : r[r.size() / 2];
+  };
+  const double kept = ratio(without), restarted = ratio(with);
+  std::cerr << far.size() << " far nodes set 5x too near; the next update started " << with.restartedNodes()
+            << " nodes again (" << usual << " on median before); their median map over true inverse depth "
+            << kept << " without the restart test, " << restarted << " with it\n";
+  EXPECT_GT(with.restartedNodes() - usual, static_cast<int>(far.size() / 3));
+  EXPECT_GT(kept, 3.0);
+  EXPECT_LT(restarted, 0.9 * kept);
+}
+
 TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
 {
   const RenderConfig c = roomConfig(60);

@@ -48,6 +48,9 @@ struct NodeDepthFilterConfig
   int depth_filter_pixel_step = EstimatorConfig{}.depth_filter_pixel_step;
   /// With anchors (a start that knows the ground): the estimate's translation from the ground.
   bool depth_filter_ground_speed = EstimatorConfig{}.depth_filter_ground_speed;
+  /// A node whose pixels the start's depth fits better (its loss under this fraction of the
+  /// map's) starts again from the start; 0: never.
+  double depth_filter_restart_ratio = EstimatorConfig{}.depth_filter_restart_ratio;
 
   /// The depth feedback's parameters of an estimator configuration.
   static NodeDepthFilterConfig from(const EstimatorConfig& c);
@@ -96,6 +99,10 @@ public:
   double groundScaleVariance() const { return ground_scale_var_; }
   /// Share of the nodes whose factor is known to better than its starting uncertainty / √10.
   double measuredFraction() const;
+  /// Nodes the last update started again from the start (depth_filter_restart_ratio).
+  int restartedNodes() const { return restarted_; }
+  /// Sets node `n`'s factor and its variance (a map carried over from elsewhere; tests).
+  void setNode(size_t n, double factor, double variance);
   /// Back to the starting basis's map (after a jump or a lost track).
   void reset();
   /// The basis the map started from, as given.
@@ -114,7 +121,9 @@ private:
   void accumulate(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
                   int first_node_row = 0);
   /// The map's pass (accumulate) or, kGround, the ground's: per node into ground_sums_, the
-  /// normal equations of a relative scale step of the translation and a vertical step.
+  /// normal equations of a relative scale step of the translation and a vertical step. With
+  /// restart_test_, the map's pass also sums each node's pixels' bounded loss at its map value
+  /// and at the start's (loss_cur_, loss_alt_).
   template <bool kGround>
   void accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
                       int first_node_row);
@@ -138,6 +147,7 @@ private:
   std::vector<int> rot_, trans_;     ///< DOF indices
   std::vector<double> rho_start_;    ///< per node, the inverse depth the start assumes
   std::vector<size_t> anchors_;      ///< the nodes whose median factor holds the scale (empty: a weighted mean)
+  std::vector<double> restart_var_;  ///< per node, the variance the restart test starts it again with
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
   std::vector<double> anchor_f_;     ///< scratch of holdMean, anchorRatio and solveGroundVertical
   bool ground_measured_ = false;     ///< the last update measured the ground scale
@@ -150,6 +160,9 @@ private:
   MotionEstimate scaled_;            ///< the estimate with its translation scaled (those passes)
   std::vector<double> f_, var_;
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
+  bool restart_test_ = false;        ///< the map's pass also sums loss_cur_ and loss_alt_
+  std::vector<double> loss_cur_, loss_alt_;  ///< per node: its pixels' bounded loss at the map's depth and at the start's
+  int restarted_ = 0;                ///< nodes the last update started again
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
   int level_w_ = 0, level_h_ = 0;
   std::vector<Tap> row_taps_;

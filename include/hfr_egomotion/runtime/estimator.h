@@ -99,6 +99,11 @@ struct EstimatorConfig
   /// inverse depth over the map's (the forward speed from the ground, not from the far scene),
   /// and, with a vz DOF, its vertical speed is measured on the ground (NodeDepthFilter).
   bool depth_filter_ground_speed = true;
+  /// Each measurement also scores every node's pixels at the start's depth (a bounded
+  /// photometric loss); a node whose start fits better than this fraction of its map value's
+  /// starts again from the start, as a map value no measurement can correct (doc/outdoors.md).
+  /// 0: never (the default); 0.7 in the car set and scripts/evaluate's ground-vehicle defaults.
+  double depth_filter_restart_ratio = 0.0;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
