@@ -215,7 +215,7 @@ void NodeDepthFilter::prepareLevel(int w, int h)
 
 template <bool kGround>
 void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
-                                     int first_node_row)
+                                     int first_node_row, bool score_start)
 {
   const int w = prev.blurred.cols, h = prev.blurred.rows;  // the basis's size at this level (update)
   const double s = std::ldexp(1.0, config_.level);
@@ -227,8 +227,7 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
   // nodes all are bilinear, as the estimator's W.
   constexpr int S = 6;
   constexpr int M = kGround ? 5 : 4;  // sums per node
-  // The map's pass of a measurement also scores each node's start against its map value.
-  const bool alt = !kGround && restart_test_;
+  const bool alt = !kGround && score_start;
   node_uv_.resize(static_cast<size_t>(cols) * rows * S);
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
@@ -254,7 +253,7 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
       }
       else
       {
-        // The start's depth as a second hypothesis (restart_test_): the flow at factor 1.
+        // The start's depth as a second hypothesis (score_start): the flow at factor 1.
         o[4] = static_cast<float>((uw.x() + uv.x()) / s);
         o[5] = static_cast<float>((uw.y() + uv.y()) / s);
       }
@@ -364,10 +363,9 @@ void NodeDepthFilter::accumulate(const PyramidLevel& prev, const PyramidLevel& c
 
 void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e)
 {
+  // With the restart test the map's pass also scores each node's pixels at the start's depth.
   const bool restart = config_.depth_filter_restart_ratio > 0.0;
-  restart_test_ = restart;
-  accumulate(prev, cur, e);
-  restart_test_ = false;
+  accumulatePass<false>(prev, cur, e, 0, restart);
   if (config_.depth_filter_ground_speed && !anchors_.empty())
   {
     // Its further passes overwrite h_ and b_: the map is measured with this pair's own.

@@ -122,11 +122,11 @@ private:
                   int first_node_row = 0);
   /// The map's pass (accumulate) or, kGround, the ground's: per node into ground_sums_, the
   /// normal equations of a relative scale step of the translation and a vertical step. With
-  /// restart_test_, the map's pass also sums each node's pixels' bounded loss at its map value
-  /// and at the start's (loss_cur_, loss_alt_).
+  /// score_start, the map's pass also sums each node's pixels' bounded loss at its map value
+  /// and at the start's (loss_cur_, loss_alt_: the restart test).
   template <bool kGround>
   void accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
-                      int first_node_row);
+                      int first_node_row, bool score_start = false);
   /// The vertical step the anchors' ground_sums_ give (with a scale step, left out), and its
   /// variance; false when too few anchors were measured or the two are not told apart.
   bool solveGroundVertical(double& dz, double& variance);
@@ -160,7 +160,6 @@ private:
   MotionEstimate scaled_;            ///< the estimate with its translation scaled (those passes)
   std::vector<double> f_, var_;
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
-  bool restart_test_ = false;        ///< the map's pass also sums loss_cur_ and loss_alt_
   std::vector<double> loss_cur_, loss_alt_;  ///< per node: its pixels' bounded loss at the map's depth and at the start's
   int restarted_ = 0;                ///< nodes the last update started again
   std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
