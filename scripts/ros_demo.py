@@ -35,6 +35,11 @@ from std_msgs.msg import Float64
 from dds_helpers import DdsEcho, non_loopback, socket_addresses
 
 
+# The egomotion nodelet's latency diagnostics (doc/ros_api.md).
+LATENCY_MEDIAN = "latency from image arrival, median of last 4096 (ms)"
+LATENCY_P99 = "latency from image arrival, 99th percentile of last 4096 (ms)"
+
+
 def nodelet_processes():
     """PIDs of the nodelet manager and loaders (the chain's processes)."""
     pids = []
@@ -210,9 +215,8 @@ def depth_phase(bag, basis, config, depth_config, sequence):
         "chain_cpu_percent_of_one_core_with_depth": cpu.get("chain_cpu_percent_of_one_core_in_manager", float("nan")),
         # The twist's latency while the depth stages share the manager (their updates must not
         # hold the egomotion back).
-        "latency_ms_median_with_depth": float(ego.get("latency from image arrival, median of last 4096 (ms)", "nan")),
-        "latency_ms_p99_with_depth": float(ego.get("latency from image arrival, 99th percentile of last 4096 (ms)",
-                                                   "nan")),
+        "latency_ms_median_with_depth": float(ego.get(LATENCY_MEDIAN, "nan")),
+        "latency_ms_p99_with_depth": float(ego.get(LATENCY_P99, "nan")),
     }
 
 
@@ -384,8 +388,8 @@ def main():
         "twists": n,
         "frames_dropped": images - 1 - n,
         "output_rate_hz": (n - 1) / span if span > 0 else 0.0,
-        "latency_ms_median": float(ego.get("latency from image arrival, median of last 4096 (ms)", "nan")),
-        "latency_ms_p99": float(ego.get("latency from image arrival, 99th percentile of last 4096 (ms)", "nan")),
+        "latency_ms_median": float(ego.get(LATENCY_MEDIAN, "nan")),
+        "latency_ms_p99": float(ego.get(LATENCY_P99, "nan")),
         "egomotion_processing_ms_last": float(ego.get("processing time (ms)", "nan")),
         "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / max(1e-30, st["wy"] + st["wz"])),
         "forward_velocity_rmse_rel": math.sqrt(se["vx"] / max(1e-30, st["vx"])),

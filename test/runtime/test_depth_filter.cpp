@@ -285,10 +285,12 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
   for (size_t k = 1; k <= last; ++k)
   {
     if (k == last)
-      for (size_t n = 0; n < with.factor().size(); ++n)
+    {
+      const std::vector<double> map = with.inverseDepth();
+      for (size_t n = 0; n < map.size(); ++n)
       {
         // Not an anchor (those start from the road): a facade beyond 15 m.
-        const double rho = truth(k - 1, n), rho0 = with.inverseDepth()[n] / with.factor()[n];
+        const double rho = truth(k - 1, n), rho0 = map[n] / with.factor()[n];
         if (ground.translation_rel_var[n] > 1.0f && rho > 0.0 && rho < 1.0 / 15.0 && n % 3 == 0)
         {
           far.push_back(n);
@@ -296,6 +298,7 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
             f->setNode(n, 5.0 * rho / rho0, std::pow(0.5 * rho / rho0, 2));
         }
       }
+    }
     buildSchedulePyramid(ec, frames[k].image, cur);
     with.update(prev, cur, trueMotion(frames[k]));
     without.update(prev, cur, trueMotion(frames[k]));
@@ -309,12 +312,13 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
   const int usual = before[before.size() / 2];
   // After that update: the set nodes' median map over true inverse depth.
   auto ratio = [&](const NodeDepthFilter& f) {
+    const std::vector<double> map = f.inverseDepth();
     std::vector<double> r;
     for (size_t n : far)
     {
       const double t = truth(last, n);
       if (t > 0.0 && t < 1.0 / 10.0)
-        r.push_back(f.inverseDepth()[n] / t);
+        r.push_back(map[n] / t);
     }
     std::sort(r.begin(), r.end());
     return r.empty() ? 0.0 : r[r.size() / 2];
