@@ -39,6 +39,6 @@ epipolar_iterations: 2
 # [0, 20]: before the epipolar refinement, this many Gauss-Newton steps of the motion's rotation jointly with the inverse depths of patches every 2 epipolar_patch_size pixels, on the brightness (the patches' unknowns eliminated); the map is updated with that rotation, within max_rotation_correction_deg of the motion's (0: none)
 epipolar_rotation_iterations: 2
 # px; (0, inf]: std of one component of the dense flow (level pixels)
-flow_sigma_px: 0.08
+flow_sigma_px: 0.07
 # px/px; [0, inf]: the dense flow's std that grows with the translational flow, per px of it: a pixel's flow std is sqrt(flow_sigma_px^2 + (flow_sigma_rel |flow|)^2)
-flow_sigma_rel: 0.06
+flow_sigma_rel: 0.05

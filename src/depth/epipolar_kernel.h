@@ -11,10 +11,39 @@ namespace hfr_egomotion
 {
 namespace detail
 {
+/// Catmull-Rom's cubic weights (Keys, a = −½) of the samples at −1, 0, 1, 2 for a position t in
+/// [0, 1) past sample 0.
+inline void cubicWeights(float t, float w[4])
+{
+  const float t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5f * (2.f * t2 - t3 - t);
+  w[1] = 0.5f * (3.f * t3 - 5.f * t2 + 2.f);
+  w[2] = 0.5f * (4.f * t2 - 3.f * t3 + t);
+  w[3] = 0.5f * (t3 - t2);
+}
+
+/// The bicubic (Catmull-Rom) sample of an 8-bit image at (x0 + ax, y0 + ay), `at` pointing at
+/// (x0, y0) and readable one row and column before it and two after (a padded copy). Bilinear
+/// interpolation smooths the image by an amount that depends on the fractional position, which
+/// biases a sub-pixel fit towards whole pixels; the cubic's response is nearly flat.
+inline float cubicSample(const uint8_t* at, int step, float ax, float ay)
+{
+  float wx[4], wy[4];
+  cubicWeights(ax, wx);
+  cubicWeights(ay, wy);
+  float s = 0.f;
+  for (int b = 0; b < 4; ++b)
+  {
+    const uint8_t* r = at + (b - 1) * step - 1;
+    s += wy[b] * (wx[0] * r[0] + wx[1] * r[1] + wx[2] * r[2] + wx[3] * r[3]);
+  }
+  return s;
+}
+
 /// A patch's pixels, `rows` rows of `cols`, each plane (q = K R K⁻¹ (u, v, 1), the current
 /// brightness, a = 255 ∇I·(m q₃ − q m₃)) `stride` floats from one row to the next; the
-/// reference an 8-bit image `ref` of `ref_step` bytes per row, readable 3 bytes past each
-/// position (a padded copy).
+/// reference an 8-bit image whose pixel (0, 0) is at `ref`, `ref_step` bytes per row, readable
+/// one row and column before each position and two after (a padded copy).
 struct PatchPlanes
 {
   const float *qx, *qy, *qz, *ic, *a;
@@ -27,7 +56,7 @@ struct PatchPlanes
 };
 
 /// At inverse depth ρ, each pixel's reference position (q + ρ m) / (q₃ + ρ m₃), clamped inside,
-/// its brightness difference e (bilinear, written row after row to `e`), and the rate of e along
+/// its brightness difference e (bicubic, written row after row to `e`), and the rate of e along
 /// the line j = a / (q₃ + ρ m₃)²: the sums Σe, Σj, Σj², Σje written to `sums`. Returns how many
 /// positions were outside.
 int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4]);

@@ -37,10 +37,8 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
       y = std::min(std::max(0.f, y), p.ymax - 1e-3f);  // the AVX2 kernel
       const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // ≥ 0: truncation is floor
       const float ax = x - x0, ay = y - y0;
-      const uint8_t* r0 = p.ref + static_cast<size_t>(y0) * static_cast<size_t>(p.ref_step) + x0;
-      const uint8_t* r1 = r0 + p.ref_step;
-      const float top = r0[0] + ax * (r0[1] - r0[0]), bottom = r1[0] + ax * (r1[1] - r1[0]);
-      const float d = top + ay * (bottom - top) - p.ic[o + i], j = p.a[o + i] * inv * inv;
+      const uint8_t* at = p.ref + static_cast<ptrdiff_t>(y0) * p.ref_step + x0;
+      const float d = cubicSample(at, p.ref_step, ax, ay) - p.ic[o + i], j = p.a[o + i] * inv * inv;
       e[row * p.cols + i] = d;
       s0 += d;
       s1 += j;
@@ -136,7 +134,7 @@ struct JointSetup
   float m0, m1, m2, ifx, ify, cx, cy, xmax, ymax;
 };
 
-bool jointPatch(const JointSetup& s, const cv::Mat& ref, const cv::Mat& cur8, const PyramidLevel& cur, int x0, int y0,
+bool jointPatch(const JointSetup& s, const cv::Mat& padded, const cv::Mat& cur8, const PyramidLevel& cur, int x0, int y0,
                 int P, float rho, JointPatch& out)
 {
   // Float sums over a patch (64 pixels), the patch's reduction in double.
@@ -159,10 +157,7 @@ bool jointPatch(const JointSetup& s, const cv::Mat& ref, const cv::Mat& cur8, co
         return false;
       const int xi = static_cast<int>(x), yi = static_cast<int>(y);
       const float ax = x - xi, ay = y - yi;
-      const uchar* r0 = ref.ptr<uchar>(yi) + xi;
-      const uchar* r1 = ref.ptr<uchar>(yi + 1) + xi;
-      const float top = r0[0] + ax * (r0[1] - r0[0]), bottom = r1[0] + ax * (r1[1] - r1[0]);
-      const float e = top + ay * (bottom - top) - c[u];
+      const float e = detail::cubicSample(padded.ptr<uchar>(yi + 1) + xi + 1, static_cast<int>(padded.step), ax, ay) - c[u];
       const float g0 = 255.f * gx[u], g1 = 255.f * gy[u];
       // ∂p/∂ρ = (m q₃ − q m₃) / (q₃ + ρ m₃)²; ∂p/∂δθ = [I | −p] / (q₃ + ρ m₃) · (−K R [x̄]×), so
       // that e's rate along δθ is x̄ × Mᵀ r with r = [I | −p]ᵀ ∇I / (q₃ + ρ m₃).
@@ -208,7 +203,7 @@ bool jointPatch(const JointSetup& s, const cv::Mat& ref, const cv::Mat& cur8, co
 /// eliminated (Schur complement) and each patch weighted by Huber's weight of its RMS residual.
 /// False where it cannot (too few patches, a step that is not finite, a correction over
 /// `max_rad`): T is then left as it was.
-bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const PyramidLevel& cur, const cv::Mat& tflow,
+bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const cv::Mat& padded, const PyramidLevel& cur, const cv::Mat& tflow,
                             const PinholeCamera& cam, int P, int iterations, double max_rad, Eigen::Isometry3d& T)
 {
   Eigen::Matrix3d K;
@@ -272,7 +267,7 @@ bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const Pyram
     int used = 0;
     for (size_t i = 0; i < patches.size(); ++i)
     {
-      ok[i] = jointPatch(js, ref, cur8, cur, patches[i].x0, patches[i].y0, P, patches[i].rho, jp[i]);
+      ok[i] = jointPatch(js, padded, cur8, cur, patches[i].x0, patches[i].y0, P, patches[i].rho, jp[i]);
       if (!ok[i])
         continue;
       const JointPatch& p = jp[i];
@@ -331,14 +326,13 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
     m->create(H, W, CV_32F);
   num.setTo(0);
   den.setTo(0);
-  // The reference with 4 columns more: the AVX2 kernel reads 4 bytes at each position.
-  ref.create(H, W + 4, CV_8UC1);
-  ref.setTo(0);
-  ref8.copyTo(ref(cv::Rect(0, 0, W, H)));
+  // The reference with its border repeated, a row and column before and two after: the cubic
+  // reads 4×4 pixels around each position.
+  cv::copyMakeBorder(ref8, ref, 1, 2, 1, 2, cv::BORDER_REPLICATE);
   // The rotation first, where asked (the flow's inverse depths are then read at the new
   // rotational positions: the correction is a small fraction of a pixel).
   if (fitted && config.epipolar_rotation_iterations > 0 && config.max_rotation_correction_deg > 0.0 &&
-      fitRotationWithPatches(cur8, ref8, cur, tflow, cam, P, config.epipolar_rotation_iterations,
+      fitRotationWithPatches(cur8, ref8, ref, cur, tflow, cam, P, config.epipolar_rotation_iterations,
                              config.max_rotation_correction_deg * M_PI / 180.0, T))
   {
     epipolar::setup(cam, T, KRKinv, md);
@@ -361,7 +355,7 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
   detail::PatchPlanes pp;
   pp.stride = static_cast<size_t>(QX.step1());
   pp.rows = pp.cols = P;
-  pp.ref = ref.data;
+  pp.ref = ref.ptr<uchar>(1) + 1;
   pp.ref_step = static_cast<int>(ref.step);
   pp.xmax = static_cast<float>(W - 1);
   pp.ymax = static_cast<float>(H - 1);

@@ -133,14 +133,15 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 // Issue 18's goals that the shipped configuration (DIS FAST at finest scale 1, patches every
 // 4 px, no variational refinement, the flow then refined along its epipolar lines; a flow noise
 // growing with the flow; at most 10 updates a second; the rotation corrected from the flow, then
-// fitted on the brightness) does not reach yet are held at today's figure, so they cannot get
-// worse; each says both. The figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0118: met
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.013;         // measured 0.0115
-constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.981: met
-constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.080: met
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.10: met
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.012: met
+// fitted on the brightness, the reference sampled bicubically) does not reach would be held at
+// today's figure, so that they could not get worse; each says both. Today every one is met. The
+// figures: doc/depth.md.
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0101: met
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.01;          // measured 0.0090: met
+constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.983: met
+constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.077: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.68: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.008: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
