@@ -56,11 +56,13 @@ struct PatchPlanes
 };
 
 /// At inverse depth ρ, each pixel's reference position (q + ρ m) / (q₃ + ρ m₃), clamped inside,
-/// its brightness difference e (bicubic, written row after row to `e`), and the rate of e along
-/// the line j = a / (q₃ + ρ m₃)²: the sums Σe, Σj, Σj², Σje written to `sums`. Returns how many
-/// positions were outside.
+/// its brightness difference e (the reference bicubic with kCubic, else bilinear; written row
+/// after row to `e`), and the rate of e along the line j = a / (q₃ + ρ m₃)²: the sums Σe, Σj,
+/// Σj², Σje written to `sums`. Returns how many positions were outside.
+template <bool kCubic>
 int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4]);
 #if defined(HFR_EGOMOTION_X86_KERNELS)
+template <bool kCubic>
 int patchResidualsAvx2(const PatchPlanes& p, float rho, float* e, float sums[4]);  ///< cols == 8
 #endif
 }  // namespace detail

@@ -32,6 +32,7 @@ inline void cubic(__m256 t, __m256 w[4])
 }
 }  // namespace
 
+template <bool kCubic>
 int patchResidualsAvx2(const PatchPlanes& p, float rho, float* e, float sums[4])
 {
   const __m256 r = _mm256_set1_ps(rho), m0 = _mm256_set1_ps(p.m0), m1 = _mm256_set1_ps(p.m1),
@@ -57,22 +58,39 @@ int patchResidualsAvx2(const PatchPlanes& p, float rho, float* e, float sums[4])
     const __m256i xi = _mm256_cvttps_epi32(x), yi = _mm256_cvttps_epi32(y);
     const __m256 fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(xi)), fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(yi));
     const __m256i at = _mm256_add_epi32(_mm256_mullo_epi32(yi, step), xi);
-    // Catmull-Rom's weights (epipolar_kernel.h's cubicWeights), then four bytes from the column
-    // before each position in the row before it, at it and the two after: the 4×4 samples.
-    __m256 wx[4], wy[4];
-    cubic(fx, wx);
-    cubic(fy, wy);
-    const int* base = reinterpret_cast<const int*>(p.ref - p.ref_step - 1);
-    __m256 sample = zero;
-    __m256i off = at;
-    for (int b = 0; b < 4; ++b, off = _mm256_add_epi32(off, step))
+    __m256 sample;
+    if constexpr (kCubic)
     {
-      const __m256i g = _mm256_i32gather_epi32(base, off, 1);
-      __m256 h = _mm256_mul_ps(wx[0], _mm256_cvtepi32_ps(_mm256_and_si256(g, low)));
-      h = _mm256_fmadd_ps(wx[1], _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g, 8), low)), h);
-      h = _mm256_fmadd_ps(wx[2], _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g, 16), low)), h);
-      h = _mm256_fmadd_ps(wx[3], _mm256_cvtepi32_ps(_mm256_srli_epi32(g, 24)), h);
-      sample = _mm256_fmadd_ps(wy[b], h, sample);
+      // Catmull-Rom's weights (epipolar_kernel.h's cubicWeights), then four bytes from the column
+      // before each position in the row before it, at it and the two after: the 4×4 samples.
+      __m256 wx[4], wy[4];
+      cubic(fx, wx);
+      cubic(fy, wy);
+      const int* base = reinterpret_cast<const int*>(p.ref - p.ref_step - 1);
+      sample = zero;
+      __m256i off = at;
+      for (int b = 0; b < 4; ++b, off = _mm256_add_epi32(off, step))
+      {
+        const __m256i g = _mm256_i32gather_epi32(base, off, 1);
+        __m256 h = _mm256_mul_ps(wx[0], _mm256_cvtepi32_ps(_mm256_and_si256(g, low)));
+        h = _mm256_fmadd_ps(wx[1], _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g, 8), low)), h);
+        h = _mm256_fmadd_ps(wx[2], _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g, 16), low)), h);
+        h = _mm256_fmadd_ps(wx[3], _mm256_cvtepi32_ps(_mm256_srli_epi32(g, 24)), h);
+        sample = _mm256_fmadd_ps(wy[b], h, sample);
+      }
+    }
+    else
+    {
+      // Four bytes at each position and one row below: the two neighbours along the row in each.
+      const __m256i g0 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(p.ref), at, 1);
+      const __m256i g1 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(p.ref), _mm256_add_epi32(at, step), 1);
+      const __m256 a00 = _mm256_cvtepi32_ps(_mm256_and_si256(g0, low));
+      const __m256 a01 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g0, 8), low));
+      const __m256 a10 = _mm256_cvtepi32_ps(_mm256_and_si256(g1, low));
+      const __m256 a11 = _mm256_cvtepi32_ps(_mm256_and_si256(_mm256_srli_epi32(g1, 8), low));
+      const __m256 top = _mm256_fmadd_ps(fx, _mm256_sub_ps(a01, a00), a00);
+      const __m256 bottom = _mm256_fmadd_ps(fx, _mm256_sub_ps(a11, a10), a10);
+      sample = _mm256_fmadd_ps(fy, _mm256_sub_ps(bottom, top), top);
     }
     const __m256 d = _mm256_sub_ps(sample, _mm256_loadu_ps(p.ic + o));
     const __m256 j = _mm256_mul_ps(_mm256_loadu_ps(p.a + o), _mm256_mul_ps(inv, inv));
@@ -88,5 +106,7 @@ int patchResidualsAvx2(const PatchPlanes& p, float rho, float* e, float sums[4])
   sums[3] = sum8(s3);
   return outside;
 }
+template int patchResidualsAvx2<false>(const PatchPlanes&, float, float*, float[4]);
+template int patchResidualsAvx2<true>(const PatchPlanes&, float, float*, float[4]);
 }  // namespace detail
 }  // namespace hfr_egomotion

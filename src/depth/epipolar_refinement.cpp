@@ -21,6 +21,7 @@ namespace hfr_egomotion
 {
 namespace detail
 {
+template <bool kCubic>
 int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
 {
   int outside = 0;
@@ -38,7 +39,15 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
       const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);  // ≥ 0: truncation is floor
       const float ax = x - x0, ay = y - y0;
       const uint8_t* at = p.ref + static_cast<ptrdiff_t>(y0) * p.ref_step + x0;
-      const float d = cubicSample(at, p.ref_step, ax, ay) - p.ic[o + i], j = p.a[o + i] * inv * inv;
+      float sample;
+      if constexpr (kCubic)
+        sample = cubicSample(at, p.ref_step, ax, ay);
+      else
+      {
+        const float top = at[0] + ax * (at[1] - at[0]), bottom = at[p.ref_step] + ax * (at[p.ref_step + 1] - at[p.ref_step]);
+        sample = top + ay * (bottom - top);
+      }
+      const float d = sample - p.ic[o + i], j = p.a[o + i] * inv * inv;
       e[row * p.cols + i] = d;
       s0 += d;
       s1 += j;
@@ -52,6 +61,8 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
   sums[3] = s3;
   return outside;
 }
+template int patchResiduals<false>(const PatchPlanes&, float, float*, float[4]);
+template int patchResiduals<true>(const PatchPlanes&, float, float*, float[4]);
 }  // namespace detail
 
 namespace
@@ -347,10 +358,17 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
   cv::integral(R0, sum_r0, CV_64F);
   cv::integral(FIN, sum_fin, CV_64F);
   const std::string target = simdTarget();
-  auto residuals = &detail::patchResiduals;
+  // The steps before the last sample the reference bilinearly (they move ρ from the flow's start,
+  // a tenth of a pixel and more), the last bicubically: it decides where ρ ends, and bilinear
+  // samples would draw it towards whole-pixel shifts (doc/depth.md).
+  auto bilinear = &detail::patchResiduals<false>;
+  auto cubic = &detail::patchResiduals<true>;
 #if defined(HFR_EGOMOTION_X86_KERNELS)
   if (P == 8 && (target == "avx2" || target == "avx512"))
-    residuals = &detail::patchResidualsAvx2;
+  {
+    bilinear = &detail::patchResidualsAvx2<false>;
+    cubic = &detail::patchResidualsAvx2<true>;
+  }
 #endif
   detail::PatchPlanes pp;
   pp.stride = static_cast<size_t>(QX.step1());
@@ -386,7 +404,7 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
       for (int it = 0; it < iterations && ok; ++it)
       {
         float sums[4];
-        ok = residuals(pp, rho, e.data(), sums) == 0;
+        ok = (it + 1 < iterations ? bilinear : cubic)(pp, rho, e.data(), sums) == 0;
         const float h = sums[2] - sums[1] * sums[1] / n, g = sums[3] - sums[1] * sums[0] / n;
         ok = ok && h > 1e-6f;
         rho -= ok ? g / h : 0.f;
