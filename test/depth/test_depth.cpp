@@ -136,12 +136,12 @@ TEST(InverseDepthMeasurement, ExactForExactFlowAnyTranslation)
 // fitted on the brightness, the reference sampled bicubically) does not reach would be held at
 // today's figure, so that they could not get worse; each says both. Today every one is met. The
 // figures: doc/depth.md.
-constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0101: met
-constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.01;          // measured 0.0090: met
+constexpr double kCorridorRelErrorGoal = 0.02, kCorridorRelErrorToday = 0.02;  // measured 0.0099: met
+constexpr double kRoomRelErrorGoal = 0.01, kRoomRelErrorToday = 0.01;          // measured 0.0088: met
 constexpr double kRoomConfidentGoal = 0.97, kRoomConfidentToday = 0.97;         // measured 0.983: met
 constexpr double kRoomEdgesGoal = 0.10, kRoomEdgesToday = 0.10;                 // measured 0.077: met
-constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.68: met
-constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.008: met
+constexpr double kRoomNeesGoal = 3.0, kRoomNeesToday = 3.0;                     // measured 2.66: met
+constexpr double kPillarGoal = 0.05, kPillarToday = 0.05;                       // measured 0.015: met
 
 const std::vector<RenderedFrame>& corridorFrames()
 {
