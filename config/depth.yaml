@@ -3,8 +3,9 @@
 # DIS FAST on the gradient message's level 1 (256x256 for a 512x512 camera) at finest scale 1
 # (patches every 4 px, no variational refinement), each pixel's flow then refined along the
 # motion's epipolar lines (epipolar_iterations: per 8x8 patch every 4 px, one inverse depth by
-# Gauss-Newton on the brightness, the reference sampled bicubically), updated at most 10 times a second (max_update_rate), and
-# then once the median translational flow is predicted to reach 1.2 px, at the latest every 12
+# Gauss-Newton on the brightness, the reference sampled bicubically at the last step), updated
+# at most 10 times a second (max_update_rate), and then once the median translational flow is
+# predicted to reach 1.2 px, at the latest every 12
 # frames (120 Hz corridor: every 12th frame; 30 Hz room: every 3rd). Each update first corrects
 # the motion's rotation from the dense flow itself (the flow onto its epipolar lines), then fits
 # it on the brightness with the inverse depths of patches every 16 px

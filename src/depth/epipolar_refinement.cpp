@@ -44,7 +44,8 @@ int patchResiduals(const PatchPlanes& p, float rho, float* e, float sums[4])
         sample = cubicSample(at, p.ref_step, ax, ay);
       else
       {
-        const float top = at[0] + ax * (at[1] - at[0]), bottom = at[p.ref_step] + ax * (at[p.ref_step + 1] - at[p.ref_step]);
+        const uint8_t* below = at + p.ref_step;
+        const float top = at[0] + ax * (at[1] - at[0]), bottom = below[0] + ax * (below[1] - below[0]);
         sample = top + ay * (bottom - top);
       }
       const float d = sample - p.ic[o + i], j = p.a[o + i] * inv * inv;
@@ -145,8 +146,8 @@ struct JointSetup
   float m0, m1, m2, ifx, ify, cx, cy, xmax, ymax;
 };
 
-bool jointPatch(const JointSetup& s, const cv::Mat& padded, const cv::Mat& cur8, const PyramidLevel& cur, int x0, int y0,
-                int P, float rho, JointPatch& out)
+bool jointPatch(const JointSetup& s, const cv::Mat& padded, const cv::Mat& cur8, const PyramidLevel& cur, int x0,
+                int y0, int P, float rho, JointPatch& out)
 {
   // Float sums over a patch (64 pixels), the patch's reduction in double.
   float se = 0, sj = 0, sjj = 0, sje = 0, see = 0;
@@ -168,7 +169,8 @@ bool jointPatch(const JointSetup& s, const cv::Mat& padded, const cv::Mat& cur8,
         return false;
       const int xi = static_cast<int>(x), yi = static_cast<int>(y);
       const float ax = x - xi, ay = y - yi;
-      const float e = detail::cubicSample(padded.ptr<uchar>(yi + 1) + xi + 1, static_cast<int>(padded.step), ax, ay) - c[u];
+      const uchar* at = padded.ptr<uchar>(yi + 1) + xi + 1;  // (xi, yi) of the reference
+      const float e = detail::cubicSample(at, static_cast<int>(padded.step), ax, ay) - c[u];
       const float g0 = 255.f * gx[u], g1 = 255.f * gy[u];
       // ∂p/∂ρ = (m q₃ − q m₃) / (q₃ + ρ m₃)²; ∂p/∂δθ = [I | −p] / (q₃ + ρ m₃) · (−K R [x̄]×), so
       // that e's rate along δθ is x̄ × Mᵀ r with r = [I | −p]ᵀ ∇I / (q₃ + ρ m₃).
@@ -213,8 +215,9 @@ bool jointPatch(const JointSetup& s, const cv::Mat& padded, const cv::Mat& cur8,
 /// one), by Gauss-Newton on the mean-normalised brightness with the patches' unknowns
 /// eliminated (Schur complement) and each patch weighted by Huber's weight of its RMS residual.
 /// False where it cannot (too few patches, a step that is not finite, a correction over
-/// `max_rad`): T is then left as it was.
-bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const cv::Mat& padded, const PyramidLevel& cur, const cv::Mat& tflow,
+/// `max_rad`): T is then left as it was. `padded`: the reference with a border of one pixel
+/// before and two after, as the kernels read it (sampled bicubically).
+bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& padded, const PyramidLevel& cur, const cv::Mat& tflow,
                             const PinholeCamera& cam, int P, int iterations, double max_rad, Eigen::Isometry3d& T)
 {
   Eigen::Matrix3d K;
@@ -229,8 +232,8 @@ bool fitRotationWithPatches(const cv::Mat& cur8, const cv::Mat& ref, const cv::M
   js.ify = static_cast<float>(1.0 / cam.fy);
   js.cx = static_cast<float>(cam.cx);
   js.cy = static_cast<float>(cam.cy);
-  js.xmax = static_cast<float>(ref.cols - 1);
-  js.ymax = static_cast<float>(ref.rows - 1);
+  js.xmax = static_cast<float>(cur8.cols - 1);  // the reference's size
+  js.ymax = static_cast<float>(cur8.rows - 1);
   struct Patch
   {
     int x0, y0;
@@ -343,7 +346,7 @@ int refineAlongEpipolar(const cv::Mat& cur8, const cv::Mat& ref8, const PyramidL
   // The rotation first, where asked (the flow's inverse depths are then read at the new
   // rotational positions: the correction is a small fraction of a pixel).
   if (fitted && config.epipolar_rotation_iterations > 0 && config.max_rotation_correction_deg > 0.0 &&
-      fitRotationWithPatches(cur8, ref8, ref, cur, tflow, cam, P, config.epipolar_rotation_iterations,
+      fitRotationWithPatches(cur8, ref, cur, tflow, cam, P, config.epipolar_rotation_iterations,
                              config.max_rotation_correction_deg * M_PI / 180.0, T))
   {
     epipolar::setup(cam, T, KRKinv, md);
