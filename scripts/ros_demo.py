@@ -371,6 +371,9 @@ def main():
         images = b.get_message_count(topic_filters=["/camera/image_raw"])
     n = len(twists)
     span = twists[-1][0] - twists[0][0] if n > 1 else 0.0
+    if not span > 0.0:
+        # Nothing to divide by: the rates, errors and CPU share below are NaN, not a number made up.
+        print("[demo] the chain published %d twists for %d images; its figures are NaN" % (n, images), flush=True)
     # Accuracy on the estimated axes, matched to ground truth by stamp.
     se = {"vx": 0.0, "wy": 0.0, "wz": 0.0}
     st = dict(se)
@@ -391,11 +394,12 @@ def main():
         "latency_ms_median": float(ego.get(LATENCY_MEDIAN, "nan")),
         "latency_ms_p99": float(ego.get(LATENCY_P99, "nan")),
         "egomotion_processing_ms_last": float(ego.get("processing time (ms)", "nan")),
-        "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / max(1e-30, st["wy"] + st["wz"])),
-        "forward_velocity_rmse_rel": math.sqrt(se["vx"] / max(1e-30, st["vx"])),
+        "rotation_rate_rmse_rel": math.sqrt((se["wy"] + se["wz"]) / (st["wy"] + st["wz"]))
+        if st["wy"] + st["wz"] > 0 else float("nan"),
+        "forward_velocity_rmse_rel": math.sqrt(se["vx"] / st["vx"]) if st["vx"] > 0 else float("nan"),
         # CPU time of the chain's processes during the replay, per second of 120 Hz output (the
         # span from the first to the last twist; the replay's wall time is a little longer).
-        "chain_cpu_percent_of_one_core": 100.0 * (cpu1 - cpu0) / max(1e-9, span),
+        "chain_cpu_percent_of_one_core": 100.0 * (cpu1 - cpu0) / span if span > 0.0 else float("nan"),
         "replay_wall_s": wall1 - wall0,
         "chain_rss_mib_start": rss0 / 1024.0,
         "chain_rss_mib_after_replay": rss1 / 1024.0,
