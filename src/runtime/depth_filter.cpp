@@ -25,6 +25,8 @@ constexpr double kGroundScaleMin = 0.1, kGroundScaleMax = 10.0;
 constexpr int kGroundVerticalPasses = 2;
 constexpr double kGroundVerticalTolerance = 1e-4;
 constexpr double kGroundVerticalMaxScaleStep = 0.25;
+/// The range of a node's factor: 500 m to 0.5 m from a 10 m start.
+constexpr double kMinFactor = 0.02, kMaxFactor = 20.0;
 
 /// The fewest measured anchors the ground's scale or vertical speed is taken from: 20, or half
 /// of the anchors when there are fewer than 40 (at least 3).
@@ -116,6 +118,8 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   restart_var_.assign(rho_start_.size(), prior2);
   for (size_t n : anchors_)
     restart_var_[n] = std::min(prior2, static_cast<double>(v[n]));
+  splat_.reserve(4 * rho_start_.size());  // each node's point lands on four nodes at most
+  reached_.reserve(rho_start_.size());
   reset();
 }
 
@@ -394,7 +398,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     if (!scalar_kalman::passesGate(f_[n], var_[n], z, R, 3.0))
       continue;  // gate: one pair's measurement far outside the map's uncertainty
     scalar_kalman::update(f_[n], var_[n], z, R);
-    f_[n] = std::min(std::max(f_[n], 0.02), 20.0);
+    f_[n] = std::min(std::max(f_[n], kMinFactor), kMaxFactor);
   }
 }
 
@@ -563,13 +567,17 @@ void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const
 
 void NodeDepthFilter::move(const MotionEstimate& e)
 {
-  // Each node's point, seen from the new camera, splatted bilinearly onto the grid.
+  // Each node's point, seen from the new camera, splatted bilinearly onto the grid; each node
+  // then takes the mean of the points that land on it near their weighted median: within a
+  // factor of 1.5 of it, or within the two points' combined relative std where that is wider (a
+  // map still forming is smoothed as before). A mean of everything that lands on a node mixes
+  // depths across an occluding edge: a facade node 40 m away that a near neighbour's point
+  // reaches with a quarter of its weight came out near 4 m, and the measurements, linearised at
+  // that depth, kept it there (doc/outdoors.md).
   const Eigen::Isometry3d T = cameraMotion(e.y, start_.dofs(), start_.baseToCamera()).inverse();
   const PinholeCamera& cam = start_.camera();
   const int cols = start_.gridCols(), rows = start_.gridRows();
-  wsum_.assign(f_.size(), 0.0);
-  fsum_.assign(f_.size(), 0.0);
-  vsum_.assign(f_.size(), 0.0);
+  splat_.clear();
   for (int j = 0; j < rows; ++j)
     for (int i = 0; i < cols; ++i)
     {
@@ -593,26 +601,53 @@ void NodeDepthFilter::move(const MotionEstimate& e)
         if (ii < 0 || jj < 0 || ii >= cols || jj >= rows || !(wts[k] > 0.0))
           continue;
         const size_t m = static_cast<size_t>(jj) * cols + ii;
-        const double fm = 1.0 / (Xc.z() * rho_start_[m]);
-        wsum_[m] += wts[k];
-        fsum_[m] += wts[k] * fm;
-        vsum_[m] += wts[k] * rel * fm * fm;
+        splat_.push_back({ m, wts[k], 1.0 / (Xc.z() * rho_start_[m]), rel });
       }
     }
+  std::sort(splat_.begin(), splat_.end(),
+            [](const Splat& x, const Splat& y) { return x.node < y.node || (x.node == y.node && x.f < y.f); });
   // Nodes that no point reaches (the part of the scene coming into view) start again.
-  for (size_t m = 0; m < f_.size(); ++m)
+  reached_.assign(f_.size(), false);
+  const double tolerance = std::log(1.5);
+  for (size_t a = 0; a < splat_.size();)
   {
-    if (wsum_[m] > 0.25)
+    const size_t m = splat_[a].node;
+    size_t b = a;
+    double total = 0.0;
+    for (; b < splat_.size() && splat_[b].node == m; ++b)
+      total += splat_[b].w;
+    if (total > 0.25)
     {
-      f_[m] = std::min(std::max(fsum_[m] / wsum_[m], 0.02), 20.0);
-      var_[m] = vsum_[m] / wsum_[m];
+      double median = splat_[b - 1].f, c = 0.0;
+      for (size_t k = a; k < b; ++k)
+        if ((c += splat_[k].w) >= 0.5 * total)
+        {
+          median = splat_[k].f;
+          break;
+        }
+      double w = 0.0, fs = 0.0, vs = 0.0, median_rel = 0.0;
+      for (size_t k = a; k < b; ++k)
+        if (splat_[k].f == median)
+          median_rel = splat_[k].rel;
+      for (size_t k = a; k < b; ++k)
+        if (std::abs(std::log(splat_[k].f / median)) <= std::max(tolerance, std::sqrt(splat_[k].rel + median_rel)))
+        {
+          w += splat_[k].w;
+          fs += splat_[k].w * splat_[k].f;
+          vs += splat_[k].w * splat_[k].rel * splat_[k].f * splat_[k].f;
+        }
+      f_[m] = std::min(std::max(fs / w, kMinFactor), kMaxFactor);
+      var_[m] = vs / w;
+      reached_[m] = true;
     }
-    else
+    a = b;
+  }
+  for (size_t m = 0; m < f_.size(); ++m)
+    if (!reached_[m])
     {
       f_[m] = 1.0;
       var_[m] = config_.depth_filter_prior * config_.depth_filter_prior;
     }
-  }
 }
 
 void NodeDepthFilter::holdMean()

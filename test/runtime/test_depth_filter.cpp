@@ -257,11 +257,13 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
 {
   // The street from the car, the true motion: after 15 frames, every third node that sees a
   // facade more than 15 m away is set five times too near and sure of it (10 %), as a run of bad
-  // moves left facade nodes on a rendered street (doc/outdoors.md). The next update's restart
-  // test, which also scores each node's pixels at the start's depth (10 m there), starts many of
-  // them again; without it the update leaves them nearer (measured: 107 more restarts than the
-  // frames before took on median, and 3.65 against 4.47 times the true inverse depth).
-  const RenderConfig c = streetConfig(17);
+  // moves left facade nodes on a rendered street (doc/outdoors.md). The restart test, which also
+  // scores each node's pixels at the start's depth (10 m there), starts many of them again over
+  // the next six updates, and the measurements take those to their depth; without it the nodes
+  // stay near (measured: 73 more restarts than six updates before took on median, and 1.47
+  // against 4.15 times the true inverse depth). A node started again is at the start's 10 m, 2.8
+  // times too near on median, so the update that starts it does not show it: the six do.
+  const RenderConfig c = streetConfig(22);
   const auto frames = test::render(c, true);
   const BasisFlowField ground = streetStart(c, "ground_plane");
   const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
@@ -281,10 +283,11 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
   std::vector<int> before;  // restarts per update before the nodes are set wrong
   FramePyramid prev, cur;
   buildSchedulePyramid(ec, frames[0].image, prev);
-  const size_t last = frames.size() - 1;
+  const size_t last = frames.size() - 1, set_at = 16;
+  int restarts_after = 0;  // restarts over the updates from the one after the nodes are set
   for (size_t k = 1; k <= last; ++k)
   {
-    if (k == last)
+    if (k == set_at)
     {
       const std::vector<double> map = with.inverseDepth();
       for (size_t n = 0; n < map.size(); ++n)
@@ -303,14 +306,16 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
     with.update(prev, cur, trueMotion(frames[k]));
     without.update(prev, cur, trueMotion(frames[k]));
     EXPECT_EQ(without.restartedNodes(), 0);
-    if (k > 1 && k < last)
+    if (k > 1 && k < set_at)
       before.push_back(with.restartedNodes());
+    if (k >= set_at)
+      restarts_after += with.restartedNodes();
     std::swap(prev, cur);
   }
   ASSERT_GT(far.size(), 50u);
   std::sort(before.begin(), before.end());
-  const int usual = before[before.size() / 2];
-  // After that update: the set nodes' median map over true inverse depth.
+  const int usual = before[before.size() / 2], updates = static_cast<int>(last - set_at + 1);
+  // After those updates: the set nodes' median map over true inverse depth.
   auto ratio = [&](const NodeDepthFilter& f) {
     const std::vector<double> map = f.inverseDepth();
     std::vector<double> r;
@@ -324,12 +329,12 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
     return r.empty() ? 0.0 : r[r.size() / 2];
   };
   const double kept = ratio(without), restarted = ratio(with);
-  std::cerr << far.size() << " far nodes set 5x too near; the next update started " << with.restartedNodes()
-            << " nodes again (" << usual << " on median before); their median map over true inverse depth "
+  std::cerr << far.size() << " far nodes set 5x too near; the next " << updates << " updates started " << restarts_after
+            << " nodes again (" << usual << " per update on median before); their median map over true inverse depth "
             << kept << " without the restart test, " << restarted << " with it\n";
-  EXPECT_GT(with.restartedNodes() - usual, static_cast<int>(far.size() / 3));
+  EXPECT_GT(restarts_after - updates * usual, static_cast<int>(far.size() / 3));
   EXPECT_GT(kept, 3.0);
-  EXPECT_LT(restarted, 0.9 * kept);
+  EXPECT_LT(restarted, 0.6 * kept);
 }
 
 TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)

@@ -162,7 +162,15 @@ private:
   std::vector<double> h_, b_;        ///< per-node accumulation of one measurement
   std::vector<double> loss_cur_, loss_alt_;  ///< per node: its pixels' bounded loss at the map's depth and at the start's
   int restarted_ = 0;                ///< nodes the last update started again
-  std::vector<double> wsum_, fsum_, vsum_;  ///< the move's splat
+  struct Splat
+  {
+    size_t node;  ///< the node a point lands on
+    double w;     ///< its bilinear weight there
+    double f;     ///< its factor there
+    double rel;   ///< its relative variance
+  };
+  std::vector<Splat> splat_;  ///< the move's splat
+  std::vector<bool> reached_; ///< the move's nodes that a point reached
   int level_w_ = 0, level_h_ = 0;
   std::vector<Tap> row_taps_;
   std::vector<int> col_node_, near_begin_;  ///< per column its cell; per node its first nearest column (+ end)
