@@ -98,3 +98,5 @@ depth_filter_pixel_step: 1
 depth_filter_ground_speed: 1
 # [0, 1]: a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded photometric loss) starts again from the start; 0: never
 depth_filter_restart_ratio: 0.0
+# frames; [0, inf): ground-plane start: the body's pitch over the road, the estimated pitch rate integrated and returning to the mounting's with this time constant, pitches the ground that holds the map's scale; 0: the mounting's
+depth_filter_ground_pitch_frames: 0.0

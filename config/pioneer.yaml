@@ -45,5 +45,6 @@ egomotion:
   depth_filter_pixel_step: 1  # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
   depth_filter_ground_speed: true  # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground
   depth_filter_restart_ratio: 0.0  # [0, 1]: a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded photometric loss) starts again from the start; 0: never
+  depth_filter_ground_pitch_frames: 0.0  # frames; [0, inf): ground-plane start: the body's pitch over the road, the estimated pitch rate integrated and returning to the mounting's with this time constant, pitches the ground that holds the map's scale; 0: the mounting's
   expected_min_rate: 100.0  # Hz; (0, inf): diagnostics warn below this input and output rate
   expected_max_rate: 200.0  # Hz; (0, inf): diagnostics warn above this rate (at least expected_min_rate)

@@ -53,7 +53,8 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   if (c.level < 0 || c.level > 8 || c.depth_filter_pixel_step < 1 || c.depth_filter_pixel_step > 8 || !(c.sigma_intensity > 0.0) || !(c.sigma_flow_px >= 0.0) || !(c.loss_scale > 0.0) ||
       !(c.depth_filter_inflation > 0.0) || !(c.depth_filter_process_noise >= 0.0) || !(c.depth_filter_prior > 0.0) ||
       !(c.depth_filter_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum) ||
-      !(c.depth_filter_restart_ratio >= 0.0 && c.depth_filter_restart_ratio <= 1.0))
+      !(c.depth_filter_restart_ratio >= 0.0 && c.depth_filter_restart_ratio <= 1.0) ||
+      !(c.depth_filter_ground_pitch_frames >= 0.0) || !std::isfinite(c.depth_filter_ground_pitch_frames))
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
                                 "depth_filter_inflation and depth_filter_prior > 0; restart_ratio in [0, 1]; the others >= 0; "
                                 "all finite)");
@@ -117,7 +118,13 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   const double prior2 = config_.depth_filter_prior * config_.depth_filter_prior;
   restart_var_.assign(rho_start_.size(), prior2);
   for (size_t n : anchors_)
+  {
     restart_var_[n] = std::min(prior2, static_cast<double>(v[n]));
+    const PinholeCamera& cam = start_.camera();
+    const Eigen::Vector3d ray((start_.nodeX(static_cast<int>(n % cols)) - cam.cx) / cam.fx,
+                              (start_.nodeY(static_cast<int>(n / cols)) - cam.cy) / cam.fy, 1.0);
+    anchor_ray_.push_back(start_.baseToCamera().linear() * ray);
+  }
   splat_.reserve(4 * rho_start_.size());  // each node's point lands on four nodes at most
   reached_.reserve(rho_start_.size());
   reset();
@@ -125,6 +132,7 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
 
 void NodeDepthFilter::reset()
 {
+  pitch_ = 0.0;
   f_.assign(rho_start_.size(), 1.0);
   var_.assign(rho_start_.size(), config_.depth_filter_prior * config_.depth_filter_prior);
 }
@@ -176,7 +184,32 @@ void NodeDepthFilter::update(const FramePyramid& prev, const FramePyramid& cur, 
   for (size_t n = 0; n < f_.size(); ++n)
     var_[n] = scalar_kalman::predictVariance(f_[n], var_[n], config_.depth_filter_process_noise);
   if (usable)
+  {
+    trackPitch(e);
     holdMean();
+  }
+}
+
+void NodeDepthFilter::trackPitch(const MotionEstimate& e)
+{
+  // The body's pitch over the road: a car's nose dives when it brakes and rises when it
+  // accelerates (about 0.4 deg per m/s²), and the road's bumps pitch it by some tenths of a
+  // degree. The road below the camera then lies at another depth than the mounting puts it, by
+  // the pitch over the ray's angle below the horizon: 1 deg is 6-9 % at the anchors' rows, and
+  // the ground's scale carried it into the forward speed. The estimates' pitch rate, integrated,
+  // follows it; returning to the mounting's pitch with the time constant bounds the drift of
+  // the integrated rate's bias. Roll is left out: its effect on the anchors' median cancels
+  // between the image's halves, and the integrated roll rate drifted more than the roll it
+  // would follow (doc/outdoors.md).
+  const double tau = config_.depth_filter_ground_pitch_frames;
+  if (!(tau > 0.0) || anchors_.empty())
+    return;
+  for (int d = 0; d < start_.numDofs(); ++d)
+    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wy)
+      pitch_ += e.y[d];
+  pitch_ -= pitch_ / std::max(tau, 1.0);
+  if (!std::isfinite(pitch_))
+    pitch_ = 0.0;
 }
 
 void NodeDepthFilter::prepareLevel(int w, int h)
@@ -673,9 +706,17 @@ void NodeDepthFilter::holdMean()
   }
   else
   {
+    // The road pitched by the body's pitch (about base_link's origin on the road): each
+    // anchor's inverse depth there over the unpitched plane's, -(n·d)/(n·c) over -d_z/c_z.
     anchor_f_.clear();
-    for (size_t n : anchors_)
-      anchor_f_.push_back(f_[n]);
+    const Eigen::Vector3d c = start_.baseToCamera().translation();
+    const Eigen::Vector3d normal(-std::sin(pitch_), 0.0, std::cos(pitch_));
+    for (size_t k = 0; k < anchors_.size(); ++k)
+    {
+      const Eigen::Vector3d& d = anchor_ray_[k];
+      const double pitched = pitch_ == 0.0 ? 1.0 : (normal.dot(d) / normal.dot(c)) / (d.z() / c.z());
+      anchor_f_.push_back(pitched > 0.0 ? f_[anchors_[k]] / pitched : f_[anchors_[k]]);
+    }
     g = 1.0 / medianInPlace(anchor_f_);
   }
   if (!(g > 0.0) || !std::isfinite(g))

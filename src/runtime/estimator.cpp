@@ -63,6 +63,7 @@ NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
   d.depth_filter_pixel_step = c.depth_filter_pixel_step;
   d.depth_filter_ground_speed = c.depth_filter_ground_speed;
   d.depth_filter_restart_ratio = c.depth_filter_restart_ratio;
+  d.depth_filter_ground_pitch_frames = c.depth_filter_ground_pitch_frames;
   return d;
 }
 
@@ -934,6 +935,10 @@ const std::vector<ConfigField>& estimatorConfigFields()
     real("depth_filter_restart_ratio", &C::depth_filter_restart_ratio, "", 0.0, 1.0, false, false,
          "a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded "
          "photometric loss) starts again from the start; 0: never", true),
+    real("depth_filter_ground_pitch_frames", &C::depth_filter_ground_pitch_frames, "frames", 0.0, inf, false, true,
+         "ground-plane start: the body's pitch over the road, the estimated pitch rate integrated and returning to "
+         "the mounting's with this time constant, pitches the ground that holds the map's scale; 0: the mounting's",
+         true),
   };
   return fields;
 }

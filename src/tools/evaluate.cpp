@@ -291,6 +291,8 @@ int main(int argc, char** argv)
       // The depth feedback's restart test (doc/outdoors.md, "The map's value tested against the
       // start's"): chosen on the street's seeds 1-5, as in config/car_30hz.yaml.
       config.depth_filter_restart_ratio = 0.7;
+      // The body's pitch over the road followed for 2 s (doc/outdoors.md, "The body's pitch").
+      config.depth_filter_ground_pitch_frames = 2.0 * fps;
     }
 
     const Frames frames = readFrames(seq, a, b, dir);

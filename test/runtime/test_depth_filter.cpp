@@ -253,6 +253,58 @@ TEST(DepthFilter, TheGroundGivesTheSpeedOfAnEstimateShortOfIt)
   }
 }
 
+TEST(DepthFilter, TheGroundFollowsTheBodysPitchWhenTheCarBrakes)
+{
+  // The street from the car, the true motion: frames 100-150 of seed 1 brake from 12.9 to 8.7
+  // m/s and the body dives by up to 1.3 deg, so the road below the camera is nearer than the
+  // mounting puts it. Given the true translation, the ground's scale should be 1; with the
+  // mounting's pitch it takes the dive for a speed too low (measured: median |scale - 1| 0.135
+  // there), with the integrated pitch (the car set's 60 frames) half that (0.067). The pitch it
+  // integrates is the body's (0.87 deg on median) within 0.24 deg: the return to the mounting's
+  // pitch lags a dive that lasts.
+  const RenderConfig c = streetConfig(151);
+  const auto frames = test::render(c, false);
+  const BasisFlowField ground = streetStart(c, "ground_plane");
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  NodeDepthFilterConfig on = NodeDepthFilterConfig::from(ec), off = on;
+  ASSERT_EQ(off.depth_filter_ground_pitch_frames, 0.0);  // the default
+  on.depth_filter_ground_pitch_frames = 60.0;
+  NodeDepthFilter with(ground, on), without(ground, off);
+  std::vector<double> err_with, err_without, pitch_err, pitch;
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, frames[0].image, prev);
+  for (size_t k = 1; k < frames.size(); ++k)
+  {
+    buildSchedulePyramid(ec, frames[k].image, cur);
+    with.update(prev, cur, trueMotion(frames[k]));
+    without.update(prev, cur, trueMotion(frames[k]));
+    EXPECT_EQ(without.groundPitch(), 0.0);
+    EXPECT_TRUE(std::isfinite(with.groundPitch()));
+    if (k >= 100)
+    {
+      // The body's pitch over the flat road (nose down positive: about base_link's y).
+      const Eigen::Matrix3d R = frames[k].T_odom_base.linear();
+      const double truth = std::asin(-R(2, 0));
+      pitch.push_back(std::abs(truth) * 180.0 / M_PI);
+      pitch_err.push_back(std::abs(with.groundPitch() - truth) * 180.0 / M_PI);
+      err_with.push_back(std::abs(with.groundScale() - 1.0));
+      err_without.push_back(std::abs(without.groundScale() - 1.0));
+    }
+    std::swap(prev, cur);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  std::cerr << "frames 100-150: the body's pitch " << median(pitch) << " deg on median, integrated within "
+            << median(pitch_err) << " deg; median |ground scale - 1| " << median(err_without)
+            << " with the mounting's pitch, " << median(err_with) << " with the integrated pitch\n";
+  ASSERT_GT(median(pitch), 0.5);  // the car dives there
+  EXPECT_LT(median(pitch_err), 0.5 * median(pitch));
+  EXPECT_GT(median(err_without), 0.05);
+  EXPECT_LT(median(err_with), 0.6 * median(err_without));
+}
+
 TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
 {
   // The street from the car, the true motion: after 15 frames, every third node that sees a

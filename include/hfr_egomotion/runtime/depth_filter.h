@@ -51,6 +51,9 @@ struct NodeDepthFilterConfig
   /// A node whose pixels the start's depth fits better (its loss under this fraction of the
   /// map's) starts again from the start; 0: never.
   double depth_filter_restart_ratio = EstimatorConfig{}.depth_filter_restart_ratio;
+  /// With anchors: the body's pitch over the road, the estimates' pitch rate integrated and
+  /// returning to the mounting's with this time constant (frames); 0: the mounting's always.
+  double depth_filter_ground_pitch_frames = EstimatorConfig{}.depth_filter_ground_pitch_frames;
 
   /// The depth feedback's parameters of an estimator configuration.
   static NodeDepthFilterConfig from(const EstimatorConfig& c);
@@ -101,6 +104,9 @@ public:
   double measuredFraction() const;
   /// Nodes the last update started again from the start (depth_filter_restart_ratio).
   int restartedNodes() const { return restarted_; }
+  /// The body's pitch over the road that the anchors' scale follows (rad, nose down positive;
+  /// depth_filter_ground_pitch_frames; 0 when off).
+  double groundPitch() const { return pitch_; }
   /// Sets node `n`'s factor and its variance (a map carried over from elsewhere; tests).
   void setNode(size_t n, double factor, double variance);
   /// Back to the starting basis's map (after a jump or a lost track).
@@ -130,6 +136,8 @@ private:
   /// The vertical step the anchors' ground_sums_ give (with a scale step, left out), and its
   /// variance; false when too few anchors were measured or the two are not told apart.
   bool solveGroundVertical(double& dz, double& variance);
+  /// The body's pitch over the road, from the estimate's pitch rate.
+  void trackPitch(const MotionEstimate& e);
   void move(const MotionEstimate& e);
   void holdMean();
   void prepareLevel(int w, int h);
@@ -150,6 +158,8 @@ private:
   std::vector<double> restart_var_;  ///< per node, the variance the restart test starts it again with
   std::vector<double> scale_weight_; ///< without anchors: per node, its weight in that mean (empty: 1)
   std::vector<double> anchor_f_;     ///< scratch of holdMean, anchorRatio and solveGroundVertical
+  std::vector<Eigen::Vector3d> anchor_ray_;  ///< per anchor, its node's ray in base_link (z = 1 in the camera)
+  double pitch_ = 0.0;               ///< the body's pitch over the road (rad, nose down positive)
   bool ground_measured_ = false;     ///< the last update measured the ground scale
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
   double ground_vz_ = 0.0, ground_vz_var_ = 0.0;  ///< the vertical speed step from the ground (m per frame)

@@ -104,6 +104,12 @@ struct EstimatorConfig
   /// starts again from the start, as a map value no measurement can correct (doc/outdoors.md).
   /// 0: never (the default); 0.7 in the car set and scripts/evaluate's ground-vehicle defaults.
   double depth_filter_restart_ratio = 0.0;
+  /// With a ground-plane start: the body's pitch over the road (a car dives when it brakes) is
+  /// the estimates' pitch rate integrated, returning to the mounting's with this time constant
+  /// in frames, and the ground's depth that holds the map's scale is the plane pitched so
+  /// (doc/outdoors.md). 0: the mounting's pitch always (the default); 2 s of frames in the car
+  /// set and scripts/evaluate's ground-vehicle defaults.
+  double depth_filter_ground_pitch_frames = 0.0;
 
   /// Built-in defaults for a camera at `fps`: at 90 Hz and above the 120 Hz set (flows of a
   /// few pixels: two iterations at half resolution); below, the set chosen on 30 Hz hand-held
