@@ -175,16 +175,23 @@ class Chain(unittest.TestCase):
             for line in f:
                 row = dict(zip(head, line.strip().split(",")))
                 expected[int(row["frame"])] = [float(row[k]) for k in ("vx", "vy", "vz", "wx", "wy", "wz")]
-        schedule = []
+        schedule, pitch = [], []
 
         def diagnostics(m):
             for st in m.status:
                 if st.name.endswith("egomotion: estimator"):
                     schedule.extend(kv.value for kv in st.values if kv.key == "schedule")
+                    pitch.extend(float(kv.value) for kv in st.values
+                                 if kv.key == "depth feedback: body pitch over the road (deg)")
         image_stamps = self.replay_analytic(bag, frames, "car_30hz.yaml", diagnostics, lambda: schedule)
         g = self.got
         self.assertTrue(schedule)
         self.assertEqual(schedule[-1], ev["schedule"])
+        # The car set follows the body's pitch over the road: finite, a car's few tenths of a degree
+        # (the renderer's dives and bumps), not the mounting's 0 throughout.
+        self.assertTrue(pitch)
+        self.assertTrue(all(abs(p) < 5.0 for p in pitch), pitch)
+        self.assertTrue(any(p != 0.0 for p in pitch), pitch)
         t0 = image_stamps[0]
         worst = 0.0
         for m in g["twist"]:

@@ -508,6 +508,8 @@ void EgomotionRos::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
     {
       stat.add("depth feedback: share of grid nodes measured", e->depthFilter()->measuredFraction());
       stat.add("depth feedback: nodes started again (last frame)", e->depthFilter()->restartedNodes());
+      stat.add("depth feedback: ground scale (last frame)", e->depthFilter()->groundScale());
+      stat.add("depth feedback: body pitch over the road (deg)", e->depthFilter()->groundPitch() * 180.0 / M_PI);
     }
   }
   if (!latencies_ms_.empty())
