@@ -89,6 +89,25 @@ MotionEstimate trueMotion(const RenderedFrame& f)
   e.valid = true;
   return e;
 }
+
+/// The street's first `frames` frames from the car (streetConfig), its ground-plane start, and
+/// the depth feedback's parameters of the 30 Hz set twice, for a test to set one way and the other.
+struct StreetCase
+{
+  std::vector<RenderedFrame> frames;
+  BasisFlowField ground;
+  EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  NodeDepthFilterConfig on = NodeDepthFilterConfig::from(ec), off = on;
+};
+
+StreetCase streetCase(int frames, bool with_depth)
+{
+  const RenderConfig c = streetConfig(frames);
+  StreetCase s;
+  s.frames = test::render(c, with_depth);
+  s.ground = streetStart(c, "ground_plane");
+  return s;
+}
 }  // namespace
 
 TEST(DepthFilter, MapLearnsTheShapeOfTheScenesDepthFromTheTrueMotion)
@@ -262,14 +281,12 @@ TEST(DepthFilter, TheGroundFollowsTheBodysPitchWhenTheCarBrakes)
   // there), with the integrated pitch (the car set's 60 frames) half that (0.067). The pitch it
   // integrates is the body's (0.87 deg on median) within 0.24 deg: the return to the mounting's
   // pitch lags a dive that lasts.
-  const RenderConfig c = streetConfig(151);
-  const auto frames = test::render(c, false);
-  const BasisFlowField ground = streetStart(c, "ground_plane");
-  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
-  NodeDepthFilterConfig on = NodeDepthFilterConfig::from(ec), off = on;
-  ASSERT_EQ(off.depth_filter_ground_pitch_frames, 0.0);  // the default
-  on.depth_filter_ground_pitch_frames = 60.0;
-  NodeDepthFilter with(ground, on), without(ground, off);
+  StreetCase sc = streetCase(151, false);
+  const auto& frames = sc.frames;
+  const EstimatorConfig& ec = sc.ec;
+  ASSERT_EQ(sc.off.depth_filter_ground_pitch_frames, 0.0);  // the default
+  sc.on.depth_filter_ground_pitch_frames = 60.0;
+  NodeDepthFilter with(sc.ground, sc.on), without(sc.ground, sc.off);
   std::vector<double> err_with, err_without, pitch_err, pitch;
   FramePyramid prev, cur;
   buildSchedulePyramid(ec, frames[0].image, prev);
@@ -315,14 +332,13 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
   // stay near (measured: 73 more restarts than six updates before took on median, and 1.47
   // against 4.15 times the true inverse depth). A node started again is at the start's 10 m, 2.8
   // times too near on median, so the update that starts it does not show it: the six do.
-  const RenderConfig c = streetConfig(22);
-  const auto frames = test::render(c, true);
-  const BasisFlowField ground = streetStart(c, "ground_plane");
-  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
-  NodeDepthFilterConfig on = NodeDepthFilterConfig::from(ec), off = on;
-  on.depth_filter_restart_ratio = 0.7;  // the car set's (config/car_30hz.yaml)
-  off.depth_filter_restart_ratio = 0.0;
-  NodeDepthFilter with(ground, on), without(ground, off);
+  StreetCase sc = streetCase(22, true);
+  const auto& frames = sc.frames;
+  const BasisFlowField& ground = sc.ground;
+  const EstimatorConfig& ec = sc.ec;
+  sc.on.depth_filter_restart_ratio = 0.7;  // the car set's (config/car_30hz.yaml)
+  sc.off.depth_filter_restart_ratio = 0.0;
+  NodeDepthFilter with(ground, sc.on), without(ground, sc.off);
   const int cols = ground.gridCols();
   // A node's true inverse depth at frame k (0 where it sees the sky).
   auto truth = [&](size_t k, size_t n) {
