@@ -117,10 +117,10 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
   // knows the depth (the anchors: the ground's spread), the prior elsewhere.
   const double prior2 = config_.depth_filter_prior * config_.depth_filter_prior;
   restart_var_.assign(rho_start_.size(), prior2);
+  const PinholeCamera& cam = start_.camera();
   for (size_t n : anchors_)
   {
     restart_var_[n] = std::min(prior2, static_cast<double>(v[n]));
-    const PinholeCamera& cam = start_.camera();
     const Eigen::Vector3d ray((start_.nodeX(static_cast<int>(n % cols)) - cam.cx) / cam.fx,
                               (start_.nodeY(static_cast<int>(n / cols)) - cam.cy) / cam.fy, 1.0);
     anchor_ray_.push_back(start_.baseToCamera().linear() * ray);
@@ -195,7 +195,7 @@ void NodeDepthFilter::trackPitch(const MotionEstimate& e)
   // The body's pitch over the road: a car's nose dives when it brakes and rises when it
   // accelerates (about 0.4 deg per m/s²), and the road's bumps pitch it by some tenths of a
   // degree. The road below the camera then lies at another depth than the mounting puts it, by
-  // the pitch over the ray's angle below the horizon: 1 deg is 6-9 % at the anchors' rows, and
+  // the pitch over the ray's angle below the horizon: 1 deg is 6-11 % at the anchors' rows, and
   // the ground's scale carried it into the forward speed. The estimates' pitch rate, integrated,
   // follows it; returning to the mounting's pitch with the time constant bounds the drift of
   // the integrated rate's bias. Roll is left out: its effect on the anchors' median cancels
@@ -651,17 +651,16 @@ void NodeDepthFilter::move(const MotionEstimate& e)
       total += splat_[b].w;
     if (total > 0.25)
     {
-      double median = splat_[b - 1].f, c = 0.0;
+      size_t mid = b - 1;  // the weighted median (the points are in order of their factor)
+      double c = 0.0;
       for (size_t k = a; k < b; ++k)
         if ((c += splat_[k].w) >= 0.5 * total)
         {
-          median = splat_[k].f;
+          mid = k;
           break;
         }
-      double w = 0.0, fs = 0.0, vs = 0.0, median_rel = 0.0;
-      for (size_t k = a; k < b; ++k)
-        if (splat_[k].f == median)
-          median_rel = splat_[k].rel;
+      const double median = splat_[mid].f, median_rel = splat_[mid].rel;
+      double w = 0.0, fs = 0.0, vs = 0.0;
       for (size_t k = a; k < b; ++k)
         if (std::abs(std::log(splat_[k].f / median)) <= std::max(tolerance, std::sqrt(splat_[k].rel + median_rel)))
         {
