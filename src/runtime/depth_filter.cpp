@@ -63,6 +63,8 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
     (isTranslation(start_.dofs()[static_cast<size_t>(d)]) ? trans_ : rot_).push_back(d);
     if (start_.dofs()[static_cast<size_t>(d)] == Dof::Vz)
       vz_ = d;
+    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wy)
+      wy_ = d;
   }
   if (trans_.empty())
     throw std::invalid_argument("the depth filter needs a basis with translational DOF");
@@ -202,11 +204,9 @@ void NodeDepthFilter::trackPitch(const MotionEstimate& e)
   // between the image's halves, and the integrated roll rate drifted more than the roll it
   // would follow (doc/outdoors.md).
   const double tau = config_.depth_filter_ground_pitch_frames;
-  if (!(tau > 0.0) || anchors_.empty())
+  if (!(tau > 0.0) || anchors_.empty() || wy_ < 0)
     return;
-  for (int d = 0; d < start_.numDofs(); ++d)
-    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wy)
-      pitch_ += e.y[d];
+  pitch_ += e.y[wy_];
   pitch_ -= pitch_ / std::max(tau, 1.0);
   if (!std::isfinite(pitch_))
     pitch_ = 0.0;

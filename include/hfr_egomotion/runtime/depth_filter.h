@@ -164,6 +164,7 @@ private:
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
   double ground_vz_ = 0.0, ground_vz_var_ = 0.0;  ///< the vertical speed step from the ground (m per frame)
   int vz_ = -1;                      ///< the DOF index of vz, or -1
+  int wy_ = -1;                      ///< the DOF index of wy, or -1
   std::vector<double> ground_sums_;  ///< per node, the ground pass's five sums
   int anchor_row0_ = 0;              ///< the first grid row with an anchor
   std::vector<double> h0_, b0_;      ///< the pair's own accumulation while the ground scale's passes run
