@@ -37,6 +37,7 @@ egomotion:
   process_noise_rotation: 0.0  # rad/s per sqrt(s); [0, inf): constant-velocity prior: random-walk std of the rotation rate (0: off)
   threads: 1  # [0, 16]: row-band threads of each accumulation pass (0: all cores)
   basis_block_px: 8  # px; [0, 64]: basis constant over blocks of at most this many pixels square (0: bilinear per pixel)
+  warp_integration_steps: 0  # steps; [0, 8]: the warp's displacement over a frame: the basis's flow integrated along each point's path in this many midpoint steps (large motion per frame: a car at 10-30 Hz); 0: the flow at the point's start
   depth_filter: false  # true or false: depth feedback: the translational basis follows the scene's filtered inverse depth
   depth_filter_process_noise: 0.1  # relative std per frame; [0, 10]: added to a node's inverse depth every frame
   depth_filter_inflation: 9.0  # (0, inf): measurement variance factor of the depth feedback (correlated pixels)

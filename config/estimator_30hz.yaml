@@ -68,6 +68,12 @@ accumulation: moments
 # 0-349, doc/accuracy.md). 0..64.
 # px; [0, 64]: basis constant over blocks of at most this many pixels square (0: bilinear per pixel)
 basis_block_px: 8
+# The warp's displacement over a frame: the flow integrated along each point's path (a car's
+# frame at 10-30 Hz moves the road's points through rows of other depths); 0: the flow at the
+# point's start, which a high-rate camera's small motion per frame leaves exact enough.
+# x
+# steps; [0, 8]: the warp's displacement over a frame: the basis's flow integrated along each point's path in this many midpoint steps (large motion per frame: a car at 10-30 Hz); 0: the flow at the point's start
+warp_integration_steps: 0
 # Depth feedback: after each estimate the scene's inverse depth per node of the basis grid is
 # measured from the brightness residual at the schedule's finest level and fused over time (a
 # Kalman filter per node; the map moves with the estimated motion), and the next frame's

@@ -65,6 +65,10 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
       vz_ = d;
     if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wy)
       wy_ = d;
+    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wx)
+      wx_ = d;
+    if (start_.dofs()[static_cast<size_t>(d)] == Dof::Wz)
+      wz_ = d;
   }
   if (trans_.empty())
     throw std::invalid_argument("the depth filter needs a basis with translational DOF");
@@ -134,7 +138,7 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
 
 void NodeDepthFilter::reset()
 {
-  pitch_ = 0.0;
+  pitch_ = roll_ = 0.0;
   f_.assign(rho_start_.size(), 1.0);
   var_.assign(rho_start_.size(), config_.depth_filter_prior * config_.depth_filter_prior);
 }
@@ -200,16 +204,22 @@ void NodeDepthFilter::trackPitch(const MotionEstimate& e)
   // the pitch over the ray's angle below the horizon: 1 deg is 6-11 % at the anchors' rows, and
   // the ground's scale carried it into the forward speed. The estimates' pitch rate, integrated,
   // follows it; returning to the mounting's pitch with the time constant bounds the drift of
-  // the integrated rate's bias. Roll is left out: its effect on the anchors' median cancels
-  // between the image's halves, and the integrated roll rate drifted more than the roll it
-  // would follow (doc/outdoors.md).
+  // the integrated rate's bias. The pitch's rate is the body's pitch rate less the yaw rate's
+  // share the roll turns into it (ZYX angles: dθ = ωy cos φ − ωz sin φ): in a turn at 29 deg/s
+  // a car rolls 1.4 deg, and the pitch rate alone, integrated, rose to 1.8 deg over a road the
+  // body did not pitch on. The roll, integrated the same way, serves that only: the ground is
+  // not rolled (its effect on the anchors' median cancels between the image's halves, and the
+  // integrated roll rate drifted more than the roll it would follow; doc/outdoors.md).
   const double tau = config_.depth_filter_ground_pitch_frames;
   if (!(tau > 0.0) || anchors_.empty() || wy_ < 0)
     return;
-  pitch_ += e.y[wy_];
+  const double wx = wx_ >= 0 ? e.y[wx_] : 0.0, wz = wz_ >= 0 ? e.y[wz_] : 0.0;
+  roll_ += wx + wz * std::tan(pitch_) * std::cos(roll_);
+  roll_ -= roll_ / std::max(tau, 1.0);
+  pitch_ += e.y[wy_] * std::cos(roll_) - wz * std::sin(roll_);
   pitch_ -= pitch_ / std::max(tau, 1.0);
-  if (!std::isfinite(pitch_))
-    pitch_ = 0.0;
+  if (!std::isfinite(pitch_) || !std::isfinite(roll_))
+    pitch_ = roll_ = 0.0;
 }
 
 void NodeDepthFilter::prepareLevel(int w, int h)
@@ -295,6 +305,38 @@ void NodeDepthFilter::accumulatePass(const PyramidLevel& prev, const PyramidLeve
         o[5] = static_cast<float>((uw.y() + uv.y()) / s);
       }
     }
+  if (config_.warp_integration_steps > 0)
+  {
+    // The warps follow the field along each point's path (NodeFlowField): the estimate's with the
+    // map (o[0], o[1]) and, scoring the start, the start's (o[4], o[5]).
+    const size_t nodes = static_cast<size_t>(cols) * rows;
+    node_warp_.resize(nodes * 4);
+    NodeFlowField field;
+    field.stride = S;
+    field.cols = cols;
+    field.rows = rows;
+    field.step_x = start_.nodeX(1);
+    field.step_y = start_.nodeY(1);
+    field.scale = s;
+    for (int hyp = 0; hyp < (alt ? 2 : 1); ++hyp)
+    {
+      field.uv = node_uv_.data() + 4 * hyp;
+      for (size_t n = 0; n < nodes; ++n)
+      {
+        double dx, dy;
+        field.displacement(static_cast<double>(n % cols) * field.step_x, static_cast<double>(n / cols) * field.step_y,
+                           config_.warp_integration_steps, dx, dy);
+        node_warp_[n * 4 + 2 * hyp] = static_cast<float>(dx / s);
+        node_warp_[n * 4 + 2 * hyp + 1] = static_cast<float>(dy / s);
+      }
+    }
+    for (size_t n = 0; n < nodes; ++n)
+      for (int hyp = 0; hyp < (alt ? 2 : 1); ++hyp)
+      {
+        node_uv_[n * S + 4 * hyp] = node_warp_[n * 4 + 2 * hyp];
+        node_uv_[n * S + 4 * hyp + 1] = node_warp_[n * 4 + 2 * hyp + 1];
+      }
+  }
   std::vector<double>& sums = kGround ? ground_sums_ : h_;
   sums.assign(f_.size() * (kGround ? M : 1), 0.0);
   if constexpr (!kGround)

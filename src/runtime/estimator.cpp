@@ -64,6 +64,7 @@ NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
   d.depth_filter_ground_speed = c.depth_filter_ground_speed;
   d.depth_filter_restart_ratio = c.depth_filter_restart_ratio;
   d.depth_filter_ground_pitch_frames = c.depth_filter_ground_pitch_frames;
+  d.warp_integration_steps = c.warp_integration_steps;
   return d;
 }
 
@@ -135,6 +136,10 @@ std::string EstimatorConfig::validate() const
     os << "threads must be in [0, 16] (0: all hardware threads); ";
   if (basis_block_px < 0 || basis_block_px > 64)
     os << "basis_block_px must be in [0, 64] (0: bilinear); ";
+  if (warp_integration_steps < 0 || warp_integration_steps > 8)
+    os << "warp_integration_steps must be in [0, 8] (0: the flow at each point's start); ";
+  if (warp_integration_steps > 0 && !moment_accumulation)
+    os << "warp_integration_steps needs accumulation: moments (the direct sum warps by the flow at each pixel); ";
   if (!(loss_scale > 0.0) || !std::isfinite(loss_scale))
     os << "loss_scale must be > 0; ";
   if (!(prior_sigma_gain > 0.0) || !(prior_sigma_offset > 0.0))
@@ -532,13 +537,14 @@ void EgomotionEstimator::accumulate(int level, const PyramidLevel& prev, const P
     yf[d] = static_cast<float>(y[d]);
     warp = warp || yf[d] != 0.f;
   }
+  const int warp_steps = config_.warp_integration_steps;
   if (moments_)
   {
     const detail::MomentLayout& L = moments_->layout[static_cast<size_t>(level)];
     const int nb = forEachBand(threads_, in.r0, in.r1, [&](int t, int r0, int r1) {
       detail::MomentInput mi{ &prev, &cur, &L, in.relvar, in.su2,   in.si2,   in.tex2,  in.border, r0,   r1,
-                              yf,    in.trans, in.ntrans, in.loss, in.inv_c2, in.weights, warp, with_gain, in.gain,
-                              in.offset };
+                              yf,    in.trans, in.ntrans, in.loss, in.inv_c2, in.weights, warp, warp_steps, with_gain,
+                              in.gain, in.offset };
       detail::accumulateMoments(mi, moments_->band[static_cast<size_t>(t)]);
     });
     double Hy[21], by[6], Hg[6], Ho[6];
@@ -917,6 +923,9 @@ const std::vector<ConfigField>& estimatorConfigFields()
     integer("threads", &C::threads, "", 0, 16, "row-band threads of each accumulation pass (0: all cores)"),
     integer("basis_block_px", &C::basis_block_px, "px", 0, 64,
             "basis constant over blocks of at most this many pixels square (0: bilinear per pixel)"),
+    integer("warp_integration_steps", &C::warp_integration_steps, "steps", 0, 8,
+            "the warp's displacement over a frame: the basis's flow integrated along each point's path in this many "
+            "midpoint steps (large motion per frame: a car at 10-30 Hz); 0: the flow at the point's start"),
     flag("depth_filter", &C::depth_filter,
          "depth feedback: the translational basis follows the scene's filtered inverse depth"),
     real("depth_filter_process_noise", &C::depth_filter_process_noise, "relative std per frame", 0.0, 10.0, false,

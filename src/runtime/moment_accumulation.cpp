@@ -125,6 +125,8 @@ void MomentLayout::build(const BasisFlowField& basis, int level, int block_px)
   rows = basis.gridRows();
   k = basis.numDofs();
   const double sx = basis.nodeX(1), sy = basis.nodeY(1);
+  node_sx = sx;
+  node_sy = sy;
   // The same cell and in-cell coordinates as BasisFlowField::sample at the pixel centres.
   auto locate = [](double p, double step, int n, int& cell, float& t) {
     const GridCoordinate q = gridCoordinate(p, step, n);
@@ -269,6 +271,8 @@ void MomentScratch::resize(const MomentLayout& L)
   const size_t flows = std::max(static_cast<size_t>(L.cols) * L.rows, static_cast<size_t>(L.bcols) * L.brows) * 4;
   if (nodeflow.size() < flows)
     nodeflow.assign(flows, 0.f);
+  if (gridflow.size() < static_cast<size_t>(L.cols) * L.rows * 4)
+    gridflow.assign(static_cast<size_t>(L.cols) * L.rows * 4, 0.f);
   // Padded: the cells' sums are added by whole vectors (the last one's lanes past it are zero).
   const size_t cells = L.sums(true) + kMomentPad;
   if (cell.size() < cells)
@@ -306,6 +310,60 @@ void accumulateMoments(const MomentInput& in, MomentScratch& s)
       f[1] = v;
       f[2] = ut;
       f[3] = vt;
+    }
+    if (in.warp_steps > 0)
+    {
+      // The warp follows the field along each point's path (NodeFlowField): each node's
+      // displacement over the frame in place of its flow; a block's is the nodes' displacements
+      // at its centre, bilinearly, as its flow is theirs.
+      const int nodes = L.cols * L.rows, K2 = 2 * K;
+      const double sc = std::ldexp(1.0, L.level);
+      for (int n = 0; n < nodes; ++n)
+      {
+        const float* Wn = &L.nodes[static_cast<size_t>(n) * K2];
+        float u = 0.f, v = 0.f;
+        for (int d = 0; d < K; ++d)
+        {
+          u += Wn[2 * d] * in.y[d];
+          v += Wn[2 * d + 1] * in.y[d];
+        }
+        s.gridflow[4 * static_cast<size_t>(n)] = u;
+        s.gridflow[4 * static_cast<size_t>(n) + 1] = v;
+      }
+      NodeFlowField field;
+      field.uv = s.gridflow.data();
+      field.stride = 4;
+      field.cols = L.cols;
+      field.rows = L.rows;
+      field.step_x = L.node_sx;
+      field.step_y = L.node_sy;
+      field.scale = sc;
+      for (int n = 0; n < nodes; ++n)
+      {
+        double dx, dy;
+        field.displacement((n % L.cols) * L.node_sx, (n / L.cols) * L.node_sy, in.warp_steps, dx, dy);
+        s.gridflow[4 * static_cast<size_t>(n) + 2] = static_cast<float>(dx / sc);
+        s.gridflow[4 * static_cast<size_t>(n) + 3] = static_cast<float>(dy / sc);
+      }
+      if (blocks)
+      {
+        field.uv = s.gridflow.data() + 2;
+        field.scale = 1.0;
+        for (int n = 0; n < L.bcols * L.brows; ++n)
+        {
+          double u, v;
+          field.at((L.block_cx[static_cast<size_t>(n % L.bcols)] + 0.5) * sc - 0.5,
+                   (L.block_cy[static_cast<size_t>(n / L.bcols)] + 0.5) * sc - 0.5, u, v);
+          s.nodeflow[static_cast<size_t>(n) * 4] = static_cast<float>(u);
+          s.nodeflow[static_cast<size_t>(n) * 4 + 1] = static_cast<float>(v);
+        }
+      }
+      else
+        for (int n = 0; n < nodes; ++n)
+        {
+          s.nodeflow[static_cast<size_t>(n) * 4] = s.gridflow[4 * static_cast<size_t>(n) + 2];
+          s.nodeflow[static_cast<size_t>(n) * 4 + 1] = s.gridflow[4 * static_cast<size_t>(n) + 3];
+        }
     }
   }
   for (const PyramidLevel* p : { in.prev, in.cur })

@@ -40,6 +40,7 @@ struct MomentLayout
   int level = 0;
   int w = 0, h = 0;        ///< level image size
   int cols = 0, rows = 0;  ///< grid nodes
+  double node_sx = 1, node_sy = 1;  ///< node spacing, full-resolution pixels
   int k = 0;
   int cw = 0;              ///< stride of the per-column arrays: w + kMomentPad
   std::vector<int> col_cell, row_cell;  ///< cell index of each column and row
@@ -77,6 +78,7 @@ struct MomentScratch
   std::vector<int> vec;         ///< per vector of a row: the blocks' shared sampling offsets
   std::vector<float> cell;      ///< kMomentCell (kMomentCellGain) sums per cell, + kMomentPad
   std::vector<float> nodeflow;  ///< per node (per block): flow and translational flow of the estimate
+  std::vector<float> gridflow;  ///< per node: the estimate's flow and its displacement (warp_steps > 0)
   double pixels = 0, textured = 0, dt2 = 0, wsum = 0;
   double gain_sums[5] = {};     ///< Σ w·{I_prev², I_prev, 1, I_prev·Dt, Dt} (gain compensation)
   void resize(const MomentLayout& L);
@@ -97,6 +99,7 @@ struct MomentInput
   float inv_c2;
   float* weights;       ///< h·w out, or null
   bool warp;
+  int warp_steps;       ///< EstimatorConfig::warp_integration_steps
   bool gain;            ///< gain compensation: Dt = I_cur − (ga·I_prev + gb) and the gain sums
   float ga, gb;
 };

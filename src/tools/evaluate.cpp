@@ -293,6 +293,9 @@ int main(int argc, char** argv)
       config.depth_filter_restart_ratio = 0.7;
       // The body's pitch over the road followed for 2 s (doc/outdoors.md, "The body's pitch").
       config.depth_filter_ground_pitch_frames = 2.0 * fps;
+      // A car's frame moves the road's points through rows of other depths (doc/outdoors.md,
+      // "The warp along the point's path").
+      config.warp_integration_steps = 1;
     }
 
     const Frames frames = readFrames(seq, a, b, dir);

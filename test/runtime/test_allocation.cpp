@@ -122,6 +122,11 @@ TEST(Allocation, ASteadyStateFrameAllocatesNothing)
   EgomotionEstimator ground(makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test"), slow);
   EXPECT_EQ(steadyFrameAllocations(ground, slow), 0) << "30 Hz set, ground-plane start";
   EXPECT_GT(ground.depthFilter()->groundScaleVariance(), 0.0);  // the scale was measured
+  // The car set's warp along the points' paths, in the estimator's passes and the feedback's.
+  EstimatorConfig car = slow;
+  car.warp_integration_steps = 1;
+  EgomotionEstimator integrated(makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test"), car);
+  EXPECT_EQ(steadyFrameAllocations(integrated, car), 0) << "30 Hz set, ground-plane start, integrated warp";
   // The counter works: a vector of a few kilobytes is one allocation.
   allocations = 0;
   counting = true;

@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <random>
 
@@ -268,4 +270,78 @@ TEST(BasisFlow, ResampledFieldPredictsTheSameFlowInSmallImages)
     for (double yy : { 5.0, 60.0, 110.0 })
       EXPECT_LT((h.flow(x, yy, y) - 0.5 * f.flow(2 * x + 0.5, 2 * yy + 0.5, y)).norm(),
                 0.01 * f.flow(2 * x + 0.5, 2 * yy + 0.5, y).norm() + 1e-4);
+}
+
+TEST(BasisFlow, TheWarpIntegratedAlongThePathFollowsAFrameOfLargeMotion)
+{
+  // The street's camera (1024x320, 80 deg wide, 1 m ahead of the axle at 1.6 m) over a frame of
+  // a car at 10 Hz: 1.2 m forward and a 3 deg turn, one constant twist. The road's points, where
+  // the ground-plane basis knows their depth, move by the exact projection's displacement; the
+  // basis's flow at a point's start is first order in the motion; the flow integrated along the
+  // point's path (NodeFlowField) follows the road's rows as the point crosses them.
+  PinholeCamera cam;
+  cam.width = 1024;
+  cam.height = 320;
+  cam.fx = cam.fy = 512.0 / std::tan(40.0 * M_PI / 180.0);
+  cam.cx = 511.5;
+  cam.cy = 159.5;
+  const Eigen::Isometry3d T_bc = cameraMount(1.0, 0.0, 1.6, 0.0);
+  const BasisFlowField f = BasisFlowField::analytic(cam, T_bc, { Dof::Vx, Dof::Wz }, 65, 21,
+                                                    groundPlaneInverseDepth(cam, T_bc, 60.0), "test");
+  Vector6d xi = Vector6d::Zero();
+  xi[0] = 1.2;
+  xi[5] = 3.0 * M_PI / 180.0;
+  Eigen::VectorXd y(2);
+  y << xi[0], xi[5];
+  std::vector<float> uv(static_cast<size_t>(f.gridCols()) * f.gridRows() * 2);
+  for (int j = 0; j < f.gridRows(); ++j)
+    for (int i = 0; i < f.gridCols(); ++i)
+    {
+      const Eigen::Vector2d u = f.flow(f.nodeX(i), f.nodeY(j), y);
+      uv[(static_cast<size_t>(j) * f.gridCols() + i) * 2] = static_cast<float>(u.x());
+      uv[(static_cast<size_t>(j) * f.gridCols() + i) * 2 + 1] = static_cast<float>(u.y());
+    }
+  NodeFlowField field;
+  field.uv = uv.data();
+  field.cols = f.gridCols();
+  field.rows = f.gridRows();
+  field.step_x = f.nodeX(1);
+  field.step_y = f.nodeY(1);
+  std::vector<double> linear, integrated;
+  for (int j = 0; j < f.gridRows(); ++j)
+    for (int i = 0; i < f.gridCols(); ++i)
+    {
+      const double x = f.nodeX(i), yy = f.nodeY(j);
+      if (yy < cam.cy + 40.0)
+        continue;  // the road: 7 deg below the horizon and more (26 m and nearer)
+      const Eigen::Vector3d ray((x - cam.cx) / cam.fx, (yy - cam.cy) / cam.fy, 1.0);
+      const Eigen::Vector3d d = T_bc.linear() * ray;
+      const Eigen::Vector3d Xb = T_bc.translation() - T_bc.translation().z() / d.z() * d;
+      const Eigen::Vector3d Xc = T_bc.inverse() * (expSE3(xi).inverse() * Xb);
+      const Eigen::Vector2d exact(cam.fx * Xc.x() / Xc.z() + cam.cx - x, cam.fy * Xc.y() / Xc.z() + cam.cy - yy);
+      if (!(x + exact.x() >= 0.0 && x + exact.x() <= cam.width - 1 && yy + exact.y() <= cam.height - 1))
+        continue;  // it leaves the image
+      double dx, dy;
+      field.displacement(x, yy, 0, dx, dy);
+      EXPECT_NEAR((Eigen::Vector2d(dx, dy) - f.flow(x, yy, y)).norm(), 0.0, 1e-3);  // 0 steps: the flow
+      linear.push_back((Eigen::Vector2d(dx, dy) - exact).norm());
+      field.displacement(x, yy, 1, dx, dy);
+      integrated.push_back((Eigen::Vector2d(dx, dy) - exact).norm());
+    }
+  ASSERT_GT(linear.size(), 200u);
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double worst_linear = *std::max_element(linear.begin(), linear.end());
+  const double worst_integrated = *std::max_element(integrated.begin(), integrated.end());
+  std::cerr << "the road's displacement error over the frame, px: the flow at the start " << median(linear)
+            << " median, " << worst_linear << " worst; integrated in one midpoint step " << median(integrated)
+            << ", " << worst_integrated << "\n";
+  // Measured: 3.18 px on median and 22.4 worst with the flow at the start, 0.23 and 3.3 px
+  // integrated. The worst are the nearest rows' points on the outer side of the turn, which move
+  // by 80-120 px: one midpoint step follows them to 1.5-3 px.
+  EXPECT_GT(median(linear), 1.0);
+  EXPECT_LT(median(integrated), 0.1 * median(linear));
+  EXPECT_LT(worst_integrated, 0.2 * worst_linear);
 }

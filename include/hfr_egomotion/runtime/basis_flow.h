@@ -187,6 +187,62 @@ inline GridCoordinate gridCoordinate(double p, double step, int nodes)
   return GridCoordinate{ g, cell, g - cell };
 }
 
+/// A flow field given at a grid's nodes (bilinear between them, constant past the last ones,
+/// as BasisFlowField::sample), and the displacement over one frame of the point that follows
+/// it. The basis's flow W(x) y is the velocity of the image point at x; over a frame with large
+/// motion the point moves through pixels of another flow (a wheel's ground row 20 % nearer at
+/// the end of a frame at 12 m/s and 10 Hz; a yaw of 3° a frame turning the rows at the image's
+/// sides), so the frame's displacement is the field integrated along the point's path (midpoint
+/// steps), not W(x) y at its start. It is exact for a constant twist over a static scene whose
+/// inverse depth in the camera's frame the motion leaves unchanged (the ground under a
+/// vehicle's motion along it, rotation's flow for any scene) and first order in the change of
+/// depth otherwise.
+struct NodeFlowField
+{
+  const float* uv = nullptr;  ///< per node (row-major) u, v at `stride` floats apart
+  size_t stride = 2;
+  int cols = 0, rows = 0;
+  double step_x = 1.0, step_y = 1.0;  ///< node spacing, full-resolution pixels
+  double scale = 1.0;                 ///< full-resolution pixels per unit of uv
+
+  /// The field at (x, y), full-resolution pixels.
+  void at(double x, double y, double& u, double& v) const
+  {
+    const GridCoordinate gx = gridCoordinate(x, step_x, cols), gy = gridCoordinate(y, step_y, rows);
+    const float* p00 = uv + (static_cast<size_t>(gy.cell) * cols + gx.cell) * stride;
+    const float* p10 = p00 + stride;
+    const float* p01 = p00 + static_cast<size_t>(cols) * stride;
+    const float* p11 = p01 + stride;
+    const double a = gx.frac, b = gy.frac;
+    const double w00 = (1 - a) * (1 - b), w10 = a * (1 - b), w01 = (1 - a) * b, w11 = a * b;
+    u = scale * (w00 * p00[0] + w10 * p10[0] + w01 * p01[0] + w11 * p11[0]);
+    v = scale * (w00 * p00[1] + w10 * p10[1] + w01 * p01[1] + w11 * p11[1]);
+  }
+
+  /// The displacement over one frame of the point starting at (x, y), full-resolution pixels,
+  /// in `steps` midpoint steps (0: the field at the start, the linear model).
+  void displacement(double x, double y, int steps, double& dx, double& dy) const
+  {
+    if (steps <= 0)
+    {
+      at(x, y, dx, dy);
+      return;
+    }
+    const double h = 1.0 / steps;
+    double px = x, py = y;
+    for (int q = 0; q < steps; ++q)
+    {
+      double u1, v1, u2, v2;
+      at(px, py, u1, v1);
+      at(px + 0.5 * h * u1, py + 0.5 * h * v1, u2, v2);
+      px += h * u2;
+      py += h * v2;
+    }
+    dx = px - x;
+    dy = py - y;
+  }
+};
+
 /// Inverse depth of a constant-depth scene.
 std::function<double(double, double)> constantInverseDepth(double depth_m);
 

@@ -54,6 +54,9 @@ struct NodeDepthFilterConfig
   /// With anchors: the body's pitch over the road, the estimates' pitch rate integrated and
   /// returning to the mounting's with this time constant (frames); 0: the mounting's always.
   double depth_filter_ground_pitch_frames = EstimatorConfig{}.depth_filter_ground_pitch_frames;
+  /// The warp's displacement: the flow integrated along each point's path in this many steps
+  /// (EstimatorConfig::warp_integration_steps).
+  int warp_integration_steps = EstimatorConfig{}.warp_integration_steps;
 
   /// The depth feedback's parameters of an estimator configuration.
   static NodeDepthFilterConfig from(const EstimatorConfig& c);
@@ -160,11 +163,13 @@ private:
   std::vector<double> anchor_f_;     ///< scratch of holdMean, anchorRatio and solveGroundVertical
   std::vector<Eigen::Vector3d> anchor_ray_;  ///< per anchor, its node's ray in base_link (z = 1 in the camera)
   double pitch_ = 0.0;               ///< the body's pitch over the road (rad, nose down positive)
+  double roll_ = 0.0;                ///< its roll (rad), for the pitch's rate in a turn
   bool ground_measured_ = false;     ///< the last update measured the ground scale
   double ground_scale_ = 1.0, ground_scale_var_ = 0.0;
   double ground_vz_ = 0.0, ground_vz_var_ = 0.0;  ///< the vertical speed step from the ground (m per frame)
   int vz_ = -1;                      ///< the DOF index of vz, or -1
   int wy_ = -1;                      ///< the DOF index of wy, or -1
+  int wx_ = -1, wz_ = -1;            ///< the DOF indices of wx and wz, or -1
   std::vector<double> ground_sums_;  ///< per node, the ground pass's five sums
   int anchor_row0_ = 0;              ///< the first grid row with an anchor
   std::vector<double> h0_, b0_;      ///< the pair's own accumulation while the ground scale's passes run
@@ -187,5 +192,6 @@ private:
   std::vector<int> col_node_, near_begin_;  ///< per column its cell; per node its first nearest column (+ end)
   std::vector<float> col_frac_;
   std::vector<float> node_uv_, row_uv_;  ///< per node (per node column of a row): the pass's flows
+  std::vector<float> node_warp_;         ///< per node: the warps' displacements (warp_integration_steps)
 };
 }  // namespace hfr_egomotion

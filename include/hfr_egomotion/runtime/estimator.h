@@ -83,6 +83,10 @@ struct EstimatorConfig
   /// constant per block). Both accumulations honour it. Default 8: as accurate as bilinear on
   /// the demo's training sequence and on 7-Scenes frames 0-349 (doc/accuracy.md), and twice as fast.
   int basis_block_px = 8;
+  /// The warp's displacement over a frame: the basis's flow integrated along each point's path
+  /// in this many midpoint steps (NodeFlowField, basis_flow.h), or, with 0, the flow at the
+  /// point's start (the linear model, first order in the frame's motion).
+  int warp_integration_steps = 0;
   /// Depth feedback (NodeDepthFilter, depth_filter.h): after each estimate, the scene's inverse
   /// depth per node of the basis grid is measured from the brightness residual at the schedule's
   /// finest level and fused over time, and the translational flows of the next frame's basis
