@@ -147,3 +147,16 @@ TEST(Parameters, RangesReadAsTheReadersApplyThem)
   EXPECT_EQ(loss->checkText("tukey"), "");
   EXPECT_NE(loss->checkText("huber").find("one of l2, cauchy, tukey"), std::string::npos);
 }
+
+TEST(Parameters, TheIntegratedWarpNeedsTheMomentAccumulation)
+{
+  // The direct sum warps each pixel by its own flow: it cannot honour the integrated warp, and a
+  // configuration asking for both is refused rather than run with the flow at the start.
+  EstimatorConfig c;
+  c.warp_integration_steps = 1;
+  EXPECT_EQ(c.validate(), "");
+  c.moment_accumulation = false;
+  EXPECT_NE(c.validate().find("warp_integration_steps needs accumulation: moments"), std::string::npos);
+  c.warp_integration_steps = 0;
+  EXPECT_EQ(c.validate(), "");
+}
