@@ -277,7 +277,7 @@ TEST(DepthFilter, TheGroundFollowsTheBodysPitchWhenTheCarBrakes)
   // The street from the car, the true motion: frames 100-150 of seed 1 brake from 12.9 to 8.7
   // m/s and the body dives by up to 1.3 deg, so the road below the camera is nearer than the
   // mounting puts it. Given the true translation, the ground's scale should be 1; with the
-  // mounting's pitch it takes the dive for a speed too low (measured: median |scale - 1| 0.135
+  // mounting's pitch it takes the dive for a speed too low (measured: median |scale - 1| 0.136
   // there), with the integrated pitch (the car set's 60 frames) half that (0.067). The pitch it
   // integrates is the body's (0.87 deg on median) within 0.24 deg: the return to the mounting's
   // pitch lags a dive that lasts.
@@ -329,7 +329,7 @@ TEST(DepthFilter, ANodeTheStartFitsBetterThanItsMapValueStartsAgain)
   // moves left facade nodes on a rendered street (doc/outdoors.md). The restart test, which also
   // scores each node's pixels at the start's depth (10 m there), starts many of them again over
   // the next six updates, and the measurements take those to their depth; without it the nodes
-  // stay near (measured: 73 more restarts than six updates before took on median, and 1.47
+  // stay near (measured: 78 more restarts than six updates before took on median, and 1.42
   // against 4.15 times the true inverse depth). A node started again is at the start's 10 m, 2.8
   // times too near on median, so the update that starts it does not show it: the six do.
   StreetCase sc = streetCase(22, true);
