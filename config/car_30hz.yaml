@@ -4,9 +4,10 @@
 # estimator set (config/6dof_30hz.yaml) with a translation prior of a car's scale (max_speed /
 # 30 Hz / 5), and the schedule started from the motion bounds (15 m/s at 4 m, 30 deg/s) at the
 # camera's size and 30 Hz, within five pyramid levels; the body's pitch over the road followed
-# for 2 s (60 frames). At 10 Hz: expected_rate 10, prior_sigma_translation 0.3 and
-# depth_filter_ground_pitch_frames 20. Loaded by launch/egomotion.launch (config:=...) into the
-# namespaces of the two nodelets. Units and ranges in the comments.
+# for 2 s (60 frames); the warp integrated along each point's path (one step). At 10 Hz:
+# expected_rate 10, prior_sigma_translation 0.3 and depth_filter_ground_pitch_frames 20. Loaded
+# by launch/egomotion.launch (config:=...) into the namespaces of the two nodelets. Units and
+# ranges in the comments.
 gradients:
   downsample: 1  # [1, 8]: integer reduction of the camera image before the pyramid
   pyramid_levels: 5  # levels; [1, 6]: levels built; must cover the estimator's schedule
