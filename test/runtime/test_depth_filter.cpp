@@ -459,6 +459,69 @@ TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
   EXPECT_LT(a.dir[0], b.dir[0]);
 }
 
+TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
+{
+  // The street's camera turning left by 3 deg, one node column's worth: the left column comes
+  // into view. Above the ground the map holds 40 m, four times the start's far bound of 10 m;
+  // the images are blank, so nothing is measured and the update only moves the map. With a
+  // ground-plane start the column's nodes above the ground take their row's 40 m, its ground
+  // nodes the plane's depth; with a constant-depth start every node it brings in takes the
+  // start's depth, the scene's typical one.
+  const RenderConfig c = streetConfig(1);
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  const cv::Mat blank(c.height, c.width, CV_8UC1, cv::Scalar(128));
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, blank, prev);
+  buildSchedulePyramid(ec, blank, cur);
+  for (const std::string model : { "ground_plane", "constant_depth" })
+  {
+    const BasisFlowField start = streetStart(c, model);
+    NodeDepthFilter filter(start, NodeDepthFilterConfig::from(ec));
+    const int cols = start.gridCols(), rows = start.gridRows();
+    // The start's own uncertainty tells the ground (0.1) from the rest (2).
+    std::vector<bool> ground(static_cast<size_t>(cols) * rows, false);
+    for (size_t n = 0; n < ground.size(); ++n)
+    {
+      ground[n] = start.translation_rel_var[n] < 0.1f;
+      if (!ground[n])
+        filter.setNode(n, 0.25, 0.01 * 0.25 * 0.25);
+    }
+    MotionEstimate e;
+    e.y = VectorK::Zero(start.numDofs());
+    for (int d = 0; d < start.numDofs(); ++d)
+      if (start.dofs()[static_cast<size_t>(d)] == Dof::Wz)
+        e.y[d] = 3.0 * M_PI / 180.0;
+    e.valid = true;
+    filter.update(prev, cur, e);
+    // The map's scale is held after the move (a constant-depth start holds its mean factor at
+    // 1, so there every factor is scaled alike): the column's node against the map's 40 m at the
+    // row's middle tells which depth it took.
+    int above = 0, on_ground = 0;
+    for (int j = 0; j < rows; ++j)
+    {
+      const size_t n = static_cast<size_t>(j) * cols;  // the column coming into view
+      const double ratio = filter.factor()[n] / filter.factor()[n + static_cast<size_t>(cols / 2)];
+      const double g = model == "constant_depth" ? filter.factor()[n] : 1.0;  // the held scale
+      EXPECT_NEAR(filter.variance()[n], 4.0 * g * g, 0.02 * g * g) << model << ", row " << j << ": the prior's";
+      if (start.nodeY(j) < c.camera().cy - 10.0)  // above the horizon: none of it is ground
+      {
+        ASSERT_FALSE(ground[n]);
+        const double expected = model == "ground_plane" ? 1.0 : 4.0;
+        EXPECT_NEAR(ratio, expected, 0.05 * expected) << model << ", row " << j;
+        ++above;
+      }
+      else if (ground[n])
+      {
+        EXPECT_NEAR(filter.factor()[n], 1.0, 0.01) << model << ", row " << j << ": the plane's";
+        ++on_ground;
+      }
+    }
+    EXPECT_GT(above, 5);
+    if (model == "ground_plane")
+      EXPECT_GT(on_ground, 3);
+  }
+}
+
 TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
 {
   const RenderConfig c = roomConfig(3);
