@@ -462,8 +462,9 @@ TEST(DepthFilter, FeedbackMakesTheEstimateMoreAccurateThanTheFixedBasis)
 TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
 {
   // The street's camera turning left by 3 deg, one node column's worth: the left column comes
-  // into view. Above the ground the map holds 40 m, four times the start's far bound of 10 m;
-  // the images are blank, so nothing is measured and the update only moves the map. With a
+  // into view. Off the ground the map holds four times the start's depth (40 m against the
+  // ground-plane start's far bound of 10 m; 8 m against the constant-depth start's 2 m); the
+  // images are blank, so nothing is measured and the update only moves the map. With a
   // ground-plane start the column's nodes above the ground take their row's 40 m, its ground
   // nodes the plane's depth; with a constant-depth start every node it brings in takes the
   // start's depth, the scene's typical one.
@@ -494,8 +495,8 @@ TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
     e.valid = true;
     filter.update(prev, cur, e);
     // The map's scale is held after the move (a constant-depth start holds its mean factor at
-    // 1, so there every factor is scaled alike): the column's node against the map's 40 m at the
-    // row's middle tells which depth it took.
+    // 1, so there every factor is scaled alike): the column's node against the map's value at
+    // the row's middle tells which depth it took.
     int above = 0, on_ground = 0;
     for (int j = 0; j < rows; ++j)
     {
