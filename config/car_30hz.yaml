@@ -20,7 +20,8 @@ egomotion:
   # basis_file: set by the launch argument; empty = analytic bases from the parameters below
   translation_model: ground_plane  # one of constant_depth, ground_plane: scene of the analytic translational basis
   assumed_depth: 2.0  # m; (0, inf): depth of the constant_depth scene
-  max_range: 10.0  # m; (0, inf): ground_plane: how far rays above the horizon see
+  max_range: 10.0  # m; (0, inf): ground_plane: how far the ground's depth is known from the mounting
+  far_depth: 20.0  # m; (0, inf): ground_plane: depth of rays above the horizon and of the ground beyond max_range (at least max_range)
   depth_spread: 2.0  # [0, inf): relative std of the analytic scene's inverse depth (a basis uncertainty)
   ground_spread: 0.1  # [0, inf): ground_plane: depth_spread of the nodes that see the ground within max_range
   grid_cols: 33  # nodes; [2, 1024]: columns of the analytic basis grid

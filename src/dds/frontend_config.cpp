@@ -79,6 +79,7 @@ FrontendConfig loadFrontendConfig(const std::string& path)
         else
           *(key == "assumed_depth"          ? &c.analytic.assumed_depth
             : key == "max_range"            ? &c.analytic.max_range
+            : key == "far_depth"            ? &c.analytic.far_depth
             : key == "depth_spread"         ? &c.analytic.depth_spread
             : key == "ground_spread"        ? &c.analytic.ground_spread
             : key == "expected_rate"        ? &c.pipeline.expected_rate
@@ -90,7 +91,7 @@ FrontendConfig loadFrontendConfig(const std::string& path)
     if (!bad.empty())
       throw std::invalid_argument(bad + " in " + path);
   }
-  parseDofs(c.analytic.dofs);  // a bad list is refused here
+  checkAnalyticBasisConfig(c.analytic);  // a bad DOF list is refused here
   for (const std::string& err : { c.estimator.validate(), c.pipeline.validate() })
     if (!err.empty())
       throw std::invalid_argument("invalid parameters in " + path + ": " + err);

@@ -40,6 +40,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "translation_model", analytic_.translation_model);
   readChecked(pnh_, T, "assumed_depth", analytic_.assumed_depth);
   readChecked(pnh_, T, "max_range", analytic_.max_range);
+  readChecked(pnh_, T, "far_depth", analytic_.far_depth);
   readChecked(pnh_, T, "depth_spread", analytic_.depth_spread);
   readChecked(pnh_, T, "ground_spread", analytic_.ground_spread);
   readChecked(pnh_, T, "grid_cols", analytic_.grid_cols);
@@ -75,7 +76,7 @@ EgomotionRos::EgomotionRos(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), p
   readChecked(pnh_, T, "accumulation", accumulation);
   config.moment_accumulation = accumulation == "moments";
   config.loss = parseRobustLoss(loss);
-  parseDofs(analytic_.dofs);  // a bad list is refused here, by name
+  checkAnalyticBasisConfig(analytic_);  // a bad DOF list is refused here, by name
   config.schedule = parseSchedule(schedule);
   base_schedule_ = config.schedule;
   if (!(max_freq_ >= min_freq_))

@@ -1,6 +1,8 @@
 #include "hfr_egomotion/runtime/analytic_basis.h"
 
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 namespace hfr_egomotion
 {
@@ -15,7 +17,10 @@ std::vector<ParameterSpec> analyticBasisParameters(const AnalyticBasisConfig& d)
     numberParameter("assumed_depth", T::Real, d.assumed_depth, "m", 0, kInf, true, true,
                     "depth of the constant_depth scene"),
     numberParameter("max_range", T::Real, d.max_range, "m", 0, kInf, true, true,
-                    "ground_plane: how far rays above the horizon see"),
+                    "ground_plane: how far the ground's depth is known from the mounting"),
+    numberParameter("far_depth", T::Real, d.far_depth, "m", 0, kInf, true, true,
+                    "ground_plane: depth of rays above the horizon and of the ground beyond max_range "
+                    "(at least max_range)"),
     numberParameter("depth_spread", T::Real, d.depth_spread, "", 0, kInf, false, true,
                     "relative std of the analytic scene's inverse depth (a basis uncertainty)"),
     numberParameter("ground_spread", T::Real, d.ground_spread, "", 0, kInf, false, true,
@@ -36,18 +41,30 @@ ParameterSpec cameraMountParameter(const std::string& unset)
   return mount;
 }
 
+void checkAnalyticBasisConfig(const AnalyticBasisConfig& c)
+{
+  parseDofs(c.dofs);
+  if (c.translation_model == "ground_plane" && !(c.far_depth >= c.max_range))
+    throw std::invalid_argument("far_depth (" + std::to_string(c.far_depth) + " m) must be at least max_range (" +
+                                std::to_string(c.max_range) + " m): the ground is known to max_range, the rest "
+                                "of the scene starts farther");
+}
+
 BasisFlowField makeAnalyticBasis(const PinholeCamera& cam, const Eigen::Isometry3d& T_bc, const AnalyticBasisConfig& c,
                                  const std::string& source)
 {
-  const auto rho = c.translation_model == "ground_plane" ? groundPlaneInverseDepth(cam, T_bc, c.max_range)
-                                                         : constantInverseDepth(c.assumed_depth);
+  checkAnalyticBasisConfig(c);
+  const bool ground = c.translation_model == "ground_plane";
+  // The start's scene: the ground to far_depth, the rest of the scene at far_depth. Where the
+  // mounting knows the depth, within max_range, the nodes get ground_spread.
+  const auto rho = ground ? groundPlaneInverseDepth(cam, T_bc, c.far_depth) : constantInverseDepth(c.assumed_depth);
   BasisFlowField basis = BasisFlowField::analytic(cam, T_bc, parseDofs(c.dofs), c.grid_cols, c.grid_rows, rho,
                                                   "analytic, " + c.translation_model + " (" + source + ")");
   if (c.depth_spread > 0.0)  // the scene's depth is not known: its uncertainty weighs the pixels
   {
     basis.translation_rel_var.assign(static_cast<size_t>(c.grid_cols) * c.grid_rows,
                                      static_cast<float>(c.depth_spread * c.depth_spread));
-    if (c.translation_model == "ground_plane")  // but the ground's is, near the robot
+    if (ground)  // but the ground's is, near the robot
       for (int j = 0; j < c.grid_rows; ++j)
         for (int i = 0; i < c.grid_cols; ++i)
           if (rho(basis.nodeX(i), basis.nodeY(j)) > 1.0 / c.max_range)

@@ -57,11 +57,15 @@ const char* const kUsage = R"(usage: evaluate DATASET_DIR --json FILE [options]
   --min-depth Z      motion bound: nearest depth at the image's side edges, m (default 4)
   --translation-model M  constant_depth or ground_plane: the analytic translational basis's
                      scene; ground_plane puts the ground at the mounting's height below the
-                     camera (metric forward speed), rays above the horizon at --max-range, and
+                     camera (metric forward speed), rays above the horizon at --far-depth, and
                      a translation prior of max-speed / fps / 5 per frame (a metric basis).
                      Default: ground_plane when the sequence says its base_link stands on the
                      ground (base_on_ground) with the camera above it, else constant_depth
-  --max-range M      ground_plane: the depth of rays above the horizon, m (default 10)
+  --max-range M      ground_plane: how far the ground's depth is known from the mounting, m
+                     (default 10)
+  --far-depth M      ground_plane: the depth of rays above the horizon and of the ground beyond
+                     --max-range, m (default 20 as in config/car_30hz.yaml, a street's facades,
+                     or --max-range where that is farther)
   --ground-spread S  ground_plane: --depth-spread of the nodes that see the ground within
                      --max-range (default 0.1: the plane is known from the mounting)
   --methods LIST     comma-separated subset of hfr_egomotion,hfr_fixed_basis,orb_essential,
@@ -156,8 +160,8 @@ int main(int argc, char** argv)
   {
     const cli::Args args(argc, argv,
                          { "format", "frames", "fps", "depth", "basis", "config", "schedule", "max-speed",
-                           "max-yaw-rate", "min-depth", "translation-model", "max-range", "methods", "json",
-                           "pairs-csv", "grid", "depth-spread", "ground-spread", "train-frames", "learner",
+                           "max-yaw-rate", "min-depth", "translation-model", "max-range", "far-depth", "methods",
+                           "json", "pairs-csv", "grid", "depth-spread", "ground-spread", "train-frames", "learner",
                            "save-basis", "dof", "calibrate-frames" },
                          {});
     if (args.help() || args.positional().size() != 1 || !args.has("json"))
@@ -260,6 +264,7 @@ int main(int argc, char** argv)
         throw std::invalid_argument("--translation-model must be constant_depth or ground_plane");
       ac.assumed_depth = depth;
       ac.max_range = args.num("max-range", ac.max_range);
+      ac.far_depth = args.num("far-depth", std::max(20.0, ac.max_range));
       ac.grid_cols = cols;
       ac.grid_rows = rows;
       ac.depth_spread = args.num("depth-spread", 2.0);

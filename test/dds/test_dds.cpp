@@ -435,7 +435,8 @@ TEST(FrontendConfig, ReadsByNameAndRefusesBadValues)
   for (const std::pair<const char*, const char*>& bad :
        { std::make_pair("no_such_key: 1\n", "no_such_key"), std::make_pair("grid_cols: 1\n", "grid_cols"),
          std::make_pair("assumed_depth: \"2\"\n", "assumed_depth"), std::make_pair("camera_mount: [1, 2]\n", "camera_mount"),
-         std::make_pair("dofs: \"vq\"\n", "vq"), std::make_pair("sigma_intensity: -1\n", "sigma_intensity") })
+         std::make_pair("dofs: \"vq\"\n", "vq"), std::make_pair("sigma_intensity: -1\n", "sigma_intensity"),
+         std::make_pair("translation_model: \"ground_plane\"\nmax_range: 12\nfar_depth: 8\n", "far_depth") })
   {
     const std::string path = writeFile(std::string("%YAML:1.0\n") + bad.first);
     try

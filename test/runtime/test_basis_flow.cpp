@@ -2,6 +2,8 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -116,6 +118,7 @@ TEST(BasisFlow, TheGroundPlaneBasisIsSureOfTheGroundOnly)
   AnalyticBasisConfig c;
   c.translation_model = "ground_plane";
   c.max_range = 20.0;
+  c.far_depth = 20.0;
   c.depth_spread = 2.0;
   c.ground_spread = 0.1;
   c.grid_cols = 9;
@@ -139,6 +142,60 @@ TEST(BasisFlow, TheGroundPlaneBasisIsSureOfTheGroundOnly)
     EXPECT_FLOAT_EQ(v, 4.0f);
   c.depth_spread = 0.0;
   EXPECT_TRUE(makeAnalyticBasis(cam, T_bc, c, "test").translation_rel_var.empty());
+}
+
+TEST(BasisFlow, TheGroundPlaneBasisPutsTheSceneBeyondTheKnownGroundAtTheFarDepth)
+{
+  // The ground is known to max_range (ground_spread there); beyond it the ground keeps the
+  // plane's depth up to far_depth, and rays above the horizon take far_depth: each node's flow of
+  // a forward step is that of a point at that depth.
+  const PinholeCamera cam = testCamera();
+  const Eigen::Isometry3d T_bc = cameraMount(0.2, 0.0, 0.4, 0.05);
+  AnalyticBasisConfig c;
+  c.translation_model = "ground_plane";
+  c.dofs = "vx,wz";
+  c.max_range = 3.0;
+  c.far_depth = 12.0;
+  c.depth_spread = 2.0;
+  c.grid_cols = 9;
+  c.grid_rows = 13;
+  const BasisFlowField b = makeAnalyticBasis(cam, T_bc, c, "test");
+  const Eigen::Matrix3d R = T_bc.linear();
+  const double eps = 1e-6;
+  Vector6d xi = Vector6d::Zero();
+  xi[0] = eps;
+  int known = 0, far_ground = 0, above = 0;
+  for (int j = 0; j < c.grid_rows; ++j)
+    for (int i = 0; i < c.grid_cols; ++i)
+    {
+      const double x = b.nodeX(i), y = b.nodeY(j);
+      const double down = -(R * Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1.0)).z();
+      const double plane = down > 0.0 ? T_bc.translation().z() / down : 1e9;  // the ground's optical depth
+      const double Z = std::min(plane, c.far_depth);
+      const Eigen::Vector2d want = projectedFlow(cam, T_bc, x, y, Z, xi) / eps;
+      const Eigen::Vector2f got = b.node(i, j).col(0);
+      if (want.norm() > 1e-3)
+        EXPECT_NEAR((got.cast<double>() - want).norm() / want.norm(), 0.0, 1e-4) << "node " << i << "," << j;
+      const float var = b.translation_rel_var[static_cast<size_t>(j) * c.grid_cols + i];
+      EXPECT_FLOAT_EQ(var, plane < c.max_range ? 0.01f : 4.0f) << "node " << i << "," << j;
+      (plane < c.max_range ? known : plane < c.far_depth ? far_ground : above) += 1;
+    }
+  EXPECT_GT(known, 0);
+  EXPECT_GT(far_ground, 0);
+  EXPECT_GT(above, 0);
+  // A far depth nearer than the known ground is refused, by name.
+  c.far_depth = 2.0;
+  try
+  {
+    makeAnalyticBasis(cam, T_bc, c, "test");
+    ADD_FAILURE() << "far_depth below max_range was accepted";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("far_depth"), std::string::npos) << e.what();
+  }
+  c.translation_model = "constant_depth";  // no ground: no far depth to check
+  EXPECT_NO_THROW(makeAnalyticBasis(cam, T_bc, c, "test"));
 }
 
 TEST(BasisFlow, SampleIsExactAtNodesAndBilinearBetween)
