@@ -48,7 +48,7 @@ egomotion:
   basis_block_px: 8  # px; [0, 64]: basis constant over blocks of at most this many pixels square (0: bilinear per pixel)
   warp_integration_steps: 1  # steps; [0, 8]: the warp's displacement over a frame: the basis's flow integrated along each point's path in this many midpoint steps (large motion per frame: a car at 10-30 Hz); 0: the flow at the point's start
   depth_filter: true  # true or false: depth feedback: the translational basis follows the scene's filtered inverse depth
-  depth_filter_process_noise: 0.1  # relative std per frame; [0, 10]: added to a node's inverse depth every frame
+  depth_filter_process_noise: 0.5  # relative std per frame; [0, 10]: added to a node's inverse depth every frame
   depth_filter_inflation: 9.0  # (0, inf): measurement variance factor of the depth feedback (correlated pixels)
   depth_filter_prior: 2.0  # relative std; (0, inf): uncertainty of the starting basis's inverse depth
   depth_filter_floor: 0.3  # relative std; [0, inf): uncertainty of each node's depth that the basis keeps at least

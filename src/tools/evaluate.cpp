@@ -301,6 +301,9 @@ int main(int argc, char** argv)
       // A car's frame moves the road's points through rows of other depths (doc/outdoors.md,
       // "The warp along the point's path").
       config.warp_integration_steps = 1;
+      // The map's prediction from the last frame (the move) is worth little at a car's motion per
+      // frame: each pair measures the nodes afresh (doc/outdoors.md, "The map's process noise").
+      config.depth_filter_process_noise = 0.5;
     }
 
     const Frames frames = readFrames(seq, a, b, dir);
