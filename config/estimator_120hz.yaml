@@ -98,6 +98,8 @@ depth_filter_inflation: 9.0
 depth_filter_prior: 2.0
 # relative std; [0, inf): uncertainty of each node's depth that the basis keeps at least
 depth_filter_floor: 0.3
+# (0, 1]: smallest factor on the start's inverse depth a node reaches (0.02: 50 times the start's depth)
+depth_filter_min_factor: 0.02
 # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
 depth_filter_pixel_step: 1
 # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground

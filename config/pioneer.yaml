@@ -44,6 +44,7 @@ egomotion:
   depth_filter_inflation: 9.0  # (0, inf): measurement variance factor of the depth feedback (correlated pixels)
   depth_filter_prior: 2.0  # relative std; (0, inf): uncertainty of the starting basis's inverse depth
   depth_filter_floor: 0.3  # relative std; [0, inf): uncertainty of each node's depth that the basis keeps at least
+  depth_filter_min_factor: 0.02  # (0, 1]: smallest factor on the start's inverse depth a node reaches (0.02: 50 times the start's depth)
   depth_filter_pixel_step: 1  # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
   depth_filter_ground_speed: true  # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground
   depth_filter_restart_ratio: 0.0  # [0, 1]: a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded photometric loss) starts again from the start; 0: never

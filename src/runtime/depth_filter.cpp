@@ -25,8 +25,9 @@ constexpr double kGroundScaleMin = 0.1, kGroundScaleMax = 10.0;
 constexpr int kGroundVerticalPasses = 2;
 constexpr double kGroundVerticalTolerance = 1e-4;
 constexpr double kGroundVerticalMaxScaleStep = 0.25;
-/// The range of a node's factor: 500 m to 0.5 m from a 10 m start.
-constexpr double kMinFactor = 0.02, kMaxFactor = 20.0;
+/// The largest factor on the start's inverse depth: 0.5 m from a 10 m start (the smallest is
+/// depth_filter_min_factor).
+constexpr double kMaxFactor = 20.0;
 
 /// The fewest measured anchors the ground's scale or vertical speed is taken from: 20, or half
 /// of the anchors when there are fewer than 40 (at least 3).
@@ -54,9 +55,10 @@ NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterCon
       !(c.depth_filter_inflation > 0.0) || !(c.depth_filter_process_noise >= 0.0) || !(c.depth_filter_prior > 0.0) ||
       !(c.depth_filter_floor >= 0.0) || !(c.min_gradient >= 0.0) || !std::isfinite(sum) ||
       !(c.depth_filter_restart_ratio >= 0.0 && c.depth_filter_restart_ratio <= 1.0) ||
+      !(c.depth_filter_min_factor > 0.0 && c.depth_filter_min_factor <= 1.0) ||
       !(c.depth_filter_ground_pitch_frames >= 0.0) || !std::isfinite(c.depth_filter_ground_pitch_frames))
     throw std::invalid_argument("invalid depth filter parameters (level in [0, 8]; pixel_step in [1, 8]; sigma_intensity, loss_scale, "
-                                "depth_filter_inflation and depth_filter_prior > 0; restart_ratio in [0, 1]; the others >= 0; "
+                                "depth_filter_inflation and depth_filter_prior > 0; restart_ratio in [0, 1]; min_factor in (0, 1]; the others >= 0; "
                                 "all finite)");
   for (int d = 0; d < start_.numDofs(); ++d)
   {
@@ -473,7 +475,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     if (!scalar_kalman::passesGate(f_[n], var_[n], z, R, 3.0))
       continue;  // gate: one pair's measurement far outside the map's uncertainty
     scalar_kalman::update(f_[n], var_[n], z, R);
-    f_[n] = std::min(std::max(f_[n], kMinFactor), kMaxFactor);
+    f_[n] = std::min(std::max(f_[n], config_.depth_filter_min_factor), kMaxFactor);
   }
 }
 
@@ -709,7 +711,7 @@ void NodeDepthFilter::move(const MotionEstimate& e)
           fs += splat_[k].w * splat_[k].f;
           vs += splat_[k].w * splat_[k].rel * splat_[k].f * splat_[k].f;
         }
-      f_[m] = std::min(std::max(fs / w, kMinFactor), kMaxFactor);
+      f_[m] = std::min(std::max(fs / w, config_.depth_filter_min_factor), kMaxFactor);
       var_[m] = vs / w;
       reached_[m] = true;
     }
@@ -749,7 +751,7 @@ void NodeDepthFilter::move(const MotionEstimate& e)
         break;
       }
     if (rho > 0.0)
-      f_[m] = std::min(std::max(rho / rho_start_[m], kMinFactor), kMaxFactor);
+      f_[m] = std::min(std::max(rho / rho_start_[m], config_.depth_filter_min_factor), kMaxFactor);
   }
 }
 

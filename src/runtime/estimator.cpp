@@ -60,6 +60,7 @@ NodeDepthFilterConfig NodeDepthFilterConfig::from(const EstimatorConfig& c)
   d.depth_filter_process_noise = c.depth_filter_process_noise;
   d.depth_filter_prior = c.depth_filter_prior;
   d.depth_filter_floor = c.depth_filter_floor;
+  d.depth_filter_min_factor = c.depth_filter_min_factor;
   d.depth_filter_pixel_step = c.depth_filter_pixel_step;
   d.depth_filter_ground_speed = c.depth_filter_ground_speed;
   d.depth_filter_restart_ratio = c.depth_filter_restart_ratio;
@@ -936,6 +937,8 @@ const std::vector<ConfigField>& estimatorConfigFields()
          "uncertainty of the starting basis's inverse depth", false),
     real("depth_filter_floor", &C::depth_filter_floor, "relative std", 0.0, inf, false, true,
          "uncertainty of each node's depth that the basis keeps at least", true),
+    real("depth_filter_min_factor", &C::depth_filter_min_factor, "", 0.0, 1.0, true, false,
+         "smallest factor on the start's inverse depth a node reaches (0.02: 50 times the start's depth)", false),
     integer("depth_filter_pixel_step", &C::depth_filter_pixel_step, "px", 1, 8,
             "every n-th row and column of the level is measured by the depth feedback"),
     flag("depth_filter_ground_speed", &C::depth_filter_ground_speed,

@@ -304,6 +304,9 @@ int main(int argc, char** argv)
       // The map's prediction from the last frame (the move) is worth little at a car's motion per
       // frame: each pair measures the nodes afresh (doc/outdoors.md, "The map's process noise").
       config.depth_filter_process_noise = 0.5;
+      // The far scene's nodes down to 20 km from the 20 m start, as far as no car's parallax
+      // tells from infinity (doc/outdoors.md, "The map's process noise").
+      config.depth_filter_min_factor = 0.001;
     }
 
     const Frames frames = readFrames(seq, a, b, dir);

@@ -523,6 +523,42 @@ TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
   }
 }
 
+TEST(DepthFilter, AFarNodeGoesAsFarAsTheMinFactorLetsIt)
+{
+  // The far scene's nodes at 0.005 of the start's inverse depth (200 times its depth: 2 km from
+  // the street start's 10 m), over blank images and a pair without motion, so that the update
+  // only moves the map onto itself: the factors' floor of 0.02 (the default) takes them to 0.02,
+  // one of 0.001 (the car set's) leaves them where they are.
+  const RenderConfig c = streetConfig(1);
+  const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
+  const cv::Mat blank(c.height, c.width, CV_8UC1, cv::Scalar(128));
+  FramePyramid prev, cur;
+  buildSchedulePyramid(ec, blank, prev);
+  buildSchedulePyramid(ec, blank, cur);
+  const BasisFlowField start = streetStart(c, "ground_plane");
+  for (double floor : { 0.02, 0.001 })
+  {
+    NodeDepthFilterConfig fc = NodeDepthFilterConfig::from(ec);
+    fc.depth_filter_min_factor = floor;
+    NodeDepthFilter filter(start, fc);
+    std::vector<size_t> far;
+    for (size_t n = 0; n < start.translation_rel_var.size(); ++n)
+      if (start.translation_rel_var[n] > 1.0f)  // not the ground the mounting knows
+      {
+        filter.setNode(n, 0.005, 0.01 * 0.005 * 0.005);
+        far.push_back(n);
+      }
+    ASSERT_GT(far.size(), 100u);
+    MotionEstimate e;
+    e.y = VectorK::Zero(start.numDofs());
+    e.valid = true;
+    filter.update(prev, cur, e);
+    const double expected = std::max(floor, 0.005);
+    for (size_t n : far)
+      ASSERT_NEAR(filter.factor()[n], expected, 1e-3 * expected) << "floor " << floor << ", node " << n;
+  }
+}
+
 TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
 {
   const RenderConfig c = roomConfig(3);
@@ -575,6 +611,12 @@ TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
   NodeDepthFilterConfig w = fc;
   w.depth_filter_process_noise = -1.0;
   EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument);
+  for (double m : { 0.0, -0.01, 1.5, std::nan("") })
+  {
+    w = fc;
+    w.depth_filter_min_factor = m;
+    EXPECT_THROW(NodeDepthFilter(start, w), std::invalid_argument) << m;
+  }
   const BasisFlowField rotation = BasisFlowField::analytic(c.camera(), c.baseToCamera(), parseDofs("wx,wy,wz"), 9, 9,
                                                            constantInverseDepth(2.0), "t");
   EXPECT_THROW(NodeDepthFilter(rotation, fc), std::invalid_argument);
@@ -589,6 +631,9 @@ TEST(DepthFilter, BadInputOnlyInflatesTheMapAndBadParametersAreRefused)
   bad = ec;
   bad.depth_filter_process_noise = std::nan("");
   EXPECT_FALSE(bad.validate().empty());
+  bad = ec;
+  bad.depth_filter_min_factor = 0.0;
+  EXPECT_NE(bad.validate().find("depth_filter_min_factor"), std::string::npos) << bad.validate();
 }
 
 TEST(DepthFilter, SetBasisGivesWhatANewEstimatorWithThatBasisGives)

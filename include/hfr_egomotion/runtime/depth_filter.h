@@ -42,6 +42,8 @@ struct NodeDepthFilterConfig
   double depth_filter_prior = EstimatorConfig{}.depth_filter_prior;
   /// Relative std the basis keeps at least per node.
   double depth_filter_floor = EstimatorConfig{}.depth_filter_floor;
+  /// The smallest factor on the start's inverse depth a node reaches, in (0, 1].
+  double depth_filter_min_factor = EstimatorConfig{}.depth_filter_min_factor;
   /// |∇I| below which a pixel is skipped (no depth information): twice texture_gradient.
   double min_gradient = 2.0 * EstimatorConfig{}.texture_gradient;
   /// Every n-th row and column of the level is measured.

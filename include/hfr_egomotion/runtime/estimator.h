@@ -97,6 +97,9 @@ struct EstimatorConfig
   double depth_filter_inflation = 9.0;      ///< measurement variance factor (correlated pixels)
   double depth_filter_prior = 2.0;          ///< relative std of the starting basis's inverse depth
   double depth_filter_floor = 0.3;          ///< relative std of each node's depth the basis keeps at least
+  /// The smallest factor a node's inverse depth may take on the start's: 0.02 is 50 times the
+  /// start's depth (1 km from the car set's 20 m); nearer 0, the far scene's nodes go farther.
+  double depth_filter_min_factor = 0.02;
   int depth_filter_pixel_step = 1;          ///< every n-th row and column of the level is measured
   /// With a start that knows the ground's depth (the ground-plane basis's anchors): each
   /// estimate's translation is scaled by the median, over the ground's nodes, of their measured
