@@ -41,6 +41,19 @@ Eigen::Vector2d projectedFlow(const PinholeCamera& c, const Eigen::Isometry3d& T
   return (project(xi) - project(-xi)) / 2.0;
 }
 
+/// A ground-plane analytic basis known to max_range, the rest at far_depth, spread 2.
+AnalyticBasisConfig groundPlaneConfig(double max_range, double far_depth, int cols, int rows)
+{
+  AnalyticBasisConfig c;
+  c.translation_model = "ground_plane";
+  c.max_range = max_range;
+  c.far_depth = far_depth;
+  c.depth_spread = 2.0;
+  c.grid_cols = cols;
+  c.grid_rows = rows;
+  return c;
+}
+
 std::string tempPath(const std::string& name)
 {
   return testing::TempDir() + "/" + name;
@@ -115,14 +128,8 @@ TEST(BasisFlow, TheGroundPlaneBasisIsSureOfTheGroundOnly)
 {
   const PinholeCamera cam = testCamera();
   const Eigen::Isometry3d T_bc = cameraMount(0.2, 0.0, 0.4, 0.2);
-  AnalyticBasisConfig c;
-  c.translation_model = "ground_plane";
-  c.max_range = 20.0;
-  c.far_depth = 20.0;
-  c.depth_spread = 2.0;
+  AnalyticBasisConfig c = groundPlaneConfig(20.0, 20.0, 9, 7);
   c.ground_spread = 0.1;
-  c.grid_cols = 9;
-  c.grid_rows = 7;
   const BasisFlowField b = makeAnalyticBasis(cam, T_bc, c, "test");
   ASSERT_EQ(b.translation_rel_var.size(), 63u);
   const auto rho = groundPlaneInverseDepth(cam, T_bc, c.max_range);
@@ -151,14 +158,8 @@ TEST(BasisFlow, TheGroundPlaneBasisPutsTheSceneBeyondTheKnownGroundAtTheFarDepth
   // a forward step is that of a point at that depth.
   const PinholeCamera cam = testCamera();
   const Eigen::Isometry3d T_bc = cameraMount(0.2, 0.0, 0.4, 0.05);
-  AnalyticBasisConfig c;
-  c.translation_model = "ground_plane";
+  AnalyticBasisConfig c = groundPlaneConfig(3.0, 12.0, 9, 13);
   c.dofs = "vx,wz";
-  c.max_range = 3.0;
-  c.far_depth = 12.0;
-  c.depth_spread = 2.0;
-  c.grid_cols = 9;
-  c.grid_rows = 13;
   const BasisFlowField b = makeAnalyticBasis(cam, T_bc, c, "test");
   const Eigen::Matrix3d R = T_bc.linear();
   const double eps = 1e-6;

@@ -82,6 +82,15 @@ BasisFlowField streetStart(const RenderConfig& c, const std::string& model)
   return makeAnalyticBasis(c.camera(), c.baseToCamera(), ac, "test");
 }
 
+/// Two blank frames of c's size through ec's pyramid: nothing to measure, so an update only
+/// moves the map.
+void blankPair(const RenderConfig& c, const EstimatorConfig& ec, FramePyramid& prev, FramePyramid& cur)
+{
+  const cv::Mat blank(c.height, c.width, CV_8UC1, cv::Scalar(128));
+  buildSchedulePyramid(ec, blank, prev);
+  buildSchedulePyramid(ec, blank, cur);
+}
+
 MotionEstimate trueMotion(const RenderedFrame& f)
 {
   MotionEstimate e;
@@ -470,10 +479,8 @@ TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
   // start's depth, the scene's typical one.
   const RenderConfig c = streetConfig(1);
   const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
-  const cv::Mat blank(c.height, c.width, CV_8UC1, cv::Scalar(128));
   FramePyramid prev, cur;
-  buildSchedulePyramid(ec, blank, prev);
-  buildSchedulePyramid(ec, blank, cur);
+  blankPair(c, ec, prev, cur);
   for (const std::string model : { "ground_plane", "constant_depth" })
   {
     const BasisFlowField start = streetStart(c, model);
@@ -531,10 +538,8 @@ TEST(DepthFilter, AFarNodeGoesAsFarAsTheMinFactorLetsIt)
   // one of 0.001 (the car set's) leaves them where they are.
   const RenderConfig c = streetConfig(1);
   const EstimatorConfig ec = EstimatorConfig::forFrameRate(30.0);
-  const cv::Mat blank(c.height, c.width, CV_8UC1, cv::Scalar(128));
   FramePyramid prev, cur;
-  buildSchedulePyramid(ec, blank, prev);
-  buildSchedulePyramid(ec, blank, cur);
+  blankPair(c, ec, prev, cur);
   const BasisFlowField start = streetStart(c, "ground_plane");
   for (double floor : { 0.02, 0.001 })
   {
