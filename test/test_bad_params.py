@@ -25,6 +25,10 @@ CASES = [
     ("merge_factor", "2.0", "~merge_factor = 2 is outside [0, 1)"),
     ("accumulation", "sums", "~accumulation = 'sums' is not one of moments, direct"),
 ]
+# What no single entry refuses: the ground-plane start's far depth below its known range.
+PAIRS = [
+    (["_translation_model:=ground_plane", "_far_depth:=5.0"], "far_depth (5 m) must be at least max_range (10 m)"),
+]
 
 
 def output_of(args, wanted, timeout, until_exit=False):
@@ -62,13 +66,13 @@ class BadParams(unittest.TestCase):
     def test_each_bad_parameter_is_refused_by_name(self):
         node = roslib.packages.find_node("hfr_egomotion", "egomotion_node")
         self.assertTrue(node, "egomotion_node not found")
-        for k, (name, value, wanted) in enumerate(CASES):
+        cases = [(["_%s:=%s" % (name, value)], wanted) for name, value, wanted in CASES] + PAIRS
+        for k, (args, wanted) in enumerate(cases):
             # The node says which parameter, and exits 1: a supervisor sees it failed.
-            out, code = output_of([node[0], "__name:=bad_params_%d" % k, "_%s:=%s" % (name, value)], wanted, 20,
-                                  until_exit=True)
-            self.assertIn(wanted, out, "%s:=%s gave: %s" % (name, value, out[-600:]))
+            out, code = output_of([node[0], "__name:=bad_params_%d" % k] + args, wanted, 20, until_exit=True)
+            self.assertIn(wanted, out, "%s gave: %s" % (" ".join(args), out[-600:]))
             self.assertIn("EgomotionNodelet not started", out)
-            self.assertEqual(code, 1, "%s:=%s: the node did not exit 1 (%s): %s" % (name, value, code, out[-600:]))
+            self.assertEqual(code, 1, "%s: the node did not exit 1 (%s): %s" % (" ".join(args), code, out[-600:]))
         # The control: a good value starts the node (no FATAL within its first seconds, still running).
         out, _ = output_of([node[0], "__name:=bad_params_good", "_assumed_depth:=2.5"], "FATAL", 3)
         self.assertNotIn("FATAL", out, out[-600:])

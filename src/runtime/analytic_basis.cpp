@@ -1,8 +1,8 @@
 #include "hfr_egomotion/runtime/analytic_basis.h"
 
 #include <limits>
+#include <sstream>
 #include <stdexcept>
-#include <string>
 
 namespace hfr_egomotion
 {
@@ -45,9 +45,12 @@ void checkAnalyticBasisConfig(const AnalyticBasisConfig& c)
 {
   parseDofs(c.dofs);
   if (c.translation_model == "ground_plane" && !(c.far_depth >= c.max_range))
-    throw std::invalid_argument("far_depth (" + std::to_string(c.far_depth) + " m) must be at least max_range (" +
-                                std::to_string(c.max_range) + " m): the ground is known to max_range, the rest "
-                                "of the scene starts farther");
+  {
+    std::ostringstream os;
+    os << "far_depth (" << c.far_depth << " m) must be at least max_range (" << c.max_range
+       << " m): the ground is known to max_range, the rest of the scene starts farther";
+    throw std::invalid_argument(os.str());
+  }
 }
 
 BasisFlowField makeAnalyticBasis(const PinholeCamera& cam, const Eigen::Isometry3d& T_bc, const AnalyticBasisConfig& c,
