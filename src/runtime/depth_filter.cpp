@@ -29,6 +29,12 @@ constexpr double kGroundVerticalMaxScaleStep = 0.25;
 /// depth_filter_min_factor).
 constexpr double kMaxFactor = 20.0;
 
+/// A node's factor held to [min_factor, kMaxFactor].
+double clampFactor(double f, double min_factor)
+{
+  return std::min(std::max(f, min_factor), kMaxFactor);
+}
+
 /// The fewest measured anchors the ground's scale or vertical speed is taken from: 20, or half
 /// of the anchors when there are fewer than 40 (at least 3).
 size_t minGroundNodes(size_t anchors)
@@ -475,7 +481,7 @@ void NodeDepthFilter::measure(const PyramidLevel& prev, const PyramidLevel& cur,
     if (!scalar_kalman::passesGate(f_[n], var_[n], z, R, 3.0))
       continue;  // gate: one pair's measurement far outside the map's uncertainty
     scalar_kalman::update(f_[n], var_[n], z, R);
-    f_[n] = std::min(std::max(f_[n], config_.depth_filter_min_factor), kMaxFactor);
+    f_[n] = clampFactor(f_[n], config_.depth_filter_min_factor);
   }
 }
 
@@ -711,7 +717,7 @@ void NodeDepthFilter::move(const MotionEstimate& e)
           fs += splat_[k].w * splat_[k].f;
           vs += splat_[k].w * splat_[k].rel * splat_[k].f * splat_[k].f;
         }
-      f_[m] = std::min(std::max(fs / w, config_.depth_filter_min_factor), kMaxFactor);
+      f_[m] = clampFactor(fs / w, config_.depth_filter_min_factor);
       var_[m] = vs / w;
       reached_[m] = true;
     }
@@ -751,7 +757,7 @@ void NodeDepthFilter::move(const MotionEstimate& e)
         break;
       }
     if (rho > 0.0)
-      f_[m] = std::min(std::max(rho / rho_start_[m], config_.depth_filter_min_factor), kMaxFactor);
+      f_[m] = clampFactor(rho / rho_start_[m], config_.depth_filter_min_factor);
   }
 }
 
