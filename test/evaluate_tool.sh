@@ -2,7 +2,8 @@
 # scripts/evaluate as a user runs it, on a sequence the package renders (30 Hz, 6 DOF) with one
 # frame repeated: the JSON must hold the five methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
-# rotation. The plots must be written. The hfr_true_depth reference beats the constant-depth
+# rotation. On the street at 10 Hz: the schedule from the motion bounds, the ground vehicle's
+# defaults, and the forward speed within 4 % while braking to a crossing. The plots must be written. The hfr_true_depth reference beats the constant-depth
 # basis (hfr_fixed_basis) where the scene has depth, goes on over an unreadable depth image, and
 # is refused without depth images. Then --train-frames: learned on other frames, and refused
 # when they overlap the evaluated ones; the saved basis given back with --basis gives the
@@ -116,6 +117,20 @@ print("street at 10 Hz: schedule %s; forward speed relative RMSE %.3f (defaults:
       "%.3f (ground plane, 2:3,1:3), %.3f (constant depth)"
       % (j["schedule"], f, g["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"],
          c["methods"]["hfr_fixed_basis"]["forward_velocity_rmse_rel"]))
+PY
+  # The street at 10 Hz at its own size (1024x320), seed 5's first 6 s: braking from 12 to 5.5 m/s
+  # for the first crossing, where the far scene's map comes out too near and the estimate short
+  # with it. The forward speed from the ground stays within 4 %: the anchors' median scale alone,
+  # without the vertical step's share taken out of it (doc/outdoors.md), gave 0.066 here; with
+  # it 0.022.
+  "$bin/render_sequence" --out "$tmp/crossing" --scene street --fps 10 --frames 60 --no-depth --seed 5 > /dev/null
+  "$root/scripts/evaluate" "$tmp/crossing" --format render --json "$tmp/crossing.json" --methods hfr_egomotion
+  /usr/bin/python3 - "$tmp/crossing.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["methods"]["hfr_egomotion"]
+print("street at 10 Hz, braking to a crossing: forward speed relative RMSE %.4f" % m["forward_velocity_rmse_rel"])
+assert m["forward_velocity_rmse_rel"] <= 0.04, m
+assert m["rotation_fail_fraction"] == 0.0, m
 PY
   # Learning the translational bases on other frames of the same drive first (a corridor: the
   # structure a learned basis captures stays the same along the drive).

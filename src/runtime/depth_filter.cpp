@@ -49,6 +49,18 @@ double medianInPlace(std::vector<double>& v)
   std::nth_element(v.begin(), mid, v.end());
   return *mid;
 }
+
+/// The median of v (non-empty) and its variance from the spread (1.4826 MAD, a normal's σ):
+/// π/2 σ² / n. Reorders v and leaves it overwritten.
+void medianAndVariance(std::vector<double>& v, double& median, double& variance)
+{
+  const size_t n = v.size();
+  median = medianInPlace(v);
+  for (double& r : v)
+    r = std::abs(r - median);
+  const double sigma = 1.4826 * medianInPlace(v);
+  variance = 1.5707963 * sigma * sigma / static_cast<double>(n);
+}
 }  // namespace
 
 NodeDepthFilter::NodeDepthFilter(const BasisFlowField& start, NodeDepthFilterConfig config)
@@ -494,13 +506,7 @@ bool NodeDepthFilter::anchorRatio(double& median, double& variance)
       anchor_f_.push_back(1.0 + b_[n] / (h_[n] * f_[n]));
   if (anchor_f_.size() < minGroundNodes(anchors_.size()))
     return false;  // too little ground seen (occluded, or no texture)
-  const size_t m = anchor_f_.size();
-  median = medianInPlace(anchor_f_);
-  // The median's variance from the spread (1.4826 MAD, a normal's σ): π/2 σ² / m.
-  for (double& r : anchor_f_)
-    r = std::abs(r - median);
-  const double sigma = 1.4826 * medianInPlace(anchor_f_);
-  variance = 1.5707963 * sigma * sigma / static_cast<double>(m);
+  medianAndVariance(anchor_f_, median, variance);
   return median > 0.0 && std::isfinite(median) && std::isfinite(variance);
 }
 
@@ -531,12 +537,17 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
     if (std::abs(ratio - 1.0) < kGroundScaleTolerance)
       break;
   }
-  // The vertical speed from the ground too: the map's ground can tilt (its nodes start as
-  // unsure as the rest), and a tilted ground trades the vertical speed against the forward one.
-  // Solved with a scale step (the two flows are alike on the ground), of which only the
-  // vertical speed is kept: the scale is the median's above. Only where that scale is near 1:
-  // after a larger correction the map's ground, which the step is measured against, was built
-  // with a translation that far off (5.6 mm per frame of vertical error added in the test).
+  // The vertical speed from the ground too, and the scale again with it: the map's ground can
+  // tilt (its nodes start as unsure as the rest), and on the ground a vertical speed and a
+  // scale step of the translation move the pixels nearly alike (vertically; only the scale moves
+  // them sideways). A median ratio of one factor per anchor takes a translation that is short and
+  // climbs for one that is nearly right: at 10 Hz, braking to a crossing, the anchors' ratio
+  // said 1.02-1.05 where the speed was 15-20 % short and the vertical speed 0.2 m/s off. The
+  // joint step (scale and vertical speed, robustly weighted) gives the vertical step, and the
+  // scale is read again as above, each anchor's own step with the vertical step's share taken
+  // out, their median. Only where the median's scale is near 1: after a larger correction the
+  // map's ground, which the step is measured against, was built with a translation that far
+  // off (5.6 mm per frame of vertical error added in the test).
   if (vz_ < 0 || !ground_measured_ || std::abs(ground_scale_ - 1.0) > kGroundVerticalMaxScaleStep)
     return;
   scaled_.y = e.y;
@@ -546,18 +557,23 @@ void NodeDepthFilter::measureGroundScale(const PyramidLevel& prev, const Pyramid
   for (int pass = 0; pass < kGroundVerticalPasses; ++pass)
   {
     accumulatePass<true>(prev, cur, scaled_, anchor_row0_);
-    double dz = 0.0, var = 0.0;
-    if (!solveGroundVertical(dz, var))
+    double ds = 0.0, dz = 0.0, var_s = 0.0, var_z = 0.0;
+    if (!solveGroundVertical(ds, dz, var_s, var_z))
       break;
+    const double before = ground_scale_;
+    ground_scale_ = std::min(std::max(before * (1.0 + ds), kGroundScaleMin), kGroundScaleMax);
+    for (int d : trans_)
+      scaled_.y[d] *= ground_scale_ / before;
     scaled_.y[vz_] += dz;
     ground_vz_ = scaled_.y[vz_] - ground_scale_ * e.y[vz_];
-    ground_vz_var_ = var;
-    if (std::abs(dz) < kGroundVerticalTolerance)
+    ground_scale_var_ = var_s * before * before;
+    ground_vz_var_ = var_z;
+    if (std::abs(dz) < kGroundVerticalTolerance && std::abs(ds) < kGroundScaleTolerance)
       break;
   }
 }
 
-bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
+bool NodeDepthFilter::solveGroundVertical(double& ds, double& dz, double& var_s, double& var_z)
 {
   // Per anchor n, the sums of its pixels for a relative scale step ds and a vertical step dz
   // (a_ss, b_s, a_sz, a_zz, b_z). Weighted least squares over the anchors, each weighted by a
@@ -571,7 +587,7 @@ bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
     const double* g = &ground_sums_[n * M];
     return g[0] > 0.0 && g[3] > 0.0 && std::isfinite(g[1]) && std::isfinite(g[4]);
   };
-  double ds = 0.0;
+  ds = 0.0;
   dz = 0.0;
   // The spread of the anchors' own scale steps around ds (1.4826 MAD), and their count.
   auto spread = [&]() {
@@ -608,9 +624,17 @@ bool NodeDepthFilter::solveGroundVertical(double& dz, double& variance)
     ds = x[0];
     dz = x[1];
   }
-  // The measurement variance convention of the map (inflation over the information).
-  variance = config_.depth_filter_inflation * A.inverse()(1, 1);
-  return std::isfinite(dz) && std::isfinite(variance);
+  // The scale step: the anchors' median of their own, given the vertical step (robust to the
+  // obstacles among them, as anchorRatio's), its variance from their spread as there.
+  anchor_f_.clear();
+  for (size_t n : anchors_)
+    if (measured(n))
+      anchor_f_.push_back(ownScale(n, dz));
+  medianAndVariance(anchor_f_, ds, var_s);
+  // The vertical step's variance in the measurement convention of the map (inflation over the
+  // information).
+  var_z = config_.depth_filter_inflation * A.inverse()(1, 1);
+  return std::isfinite(ds) && std::isfinite(dz) && std::isfinite(var_s) && std::isfinite(var_z);
 }
 
 void NodeDepthFilter::applyGroundScale(MotionEstimate& e) const

@@ -526,7 +526,9 @@ TEST(DepthFilter, ANodeComingIntoViewTakesItsRowsDepthWhereTheStartOnlyBoundsIt)
     }
     EXPECT_GT(above, 5);
     if (model == "ground_plane")
+    {
       EXPECT_GT(on_ground, 3);
+    }
   }
 }
 

@@ -138,9 +138,10 @@ private:
   template <bool kGround>
   void accumulatePass(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e,
                       int first_node_row, bool score_start = false);
-  /// The vertical step the anchors' ground_sums_ give (with a scale step, left out), and its
-  /// variance; false when too few anchors were measured or the two are not told apart.
-  bool solveGroundVertical(double& dz, double& variance);
+  /// The relative scale step and the vertical step (m per frame) the anchors' ground_sums_ give
+  /// together, and their variances; false when too few anchors were measured or the two are not
+  /// told apart.
+  bool solveGroundVertical(double& ds, double& dz, double& var_s, double& var_z);
   /// The body's pitch over the road, from the estimate's pitch rate.
   void trackPitch(const MotionEstimate& e);
   void move(const MotionEstimate& e);
