@@ -102,7 +102,8 @@ public:
   std::vector<double> inverseDepth() const;
   /// The last update's ground scale: the median over the measured anchors of their measured
   /// factor over the map's (the true translation over the estimated, if the ground is where the
-  /// start puts it), and its variance; 1 and 0 when it was not applied.
+  /// start puts it), with a vertical speed among the DOF each factor's share of the vertical
+  /// step taken out first; and its variance; 1 and 0 when it was not applied.
   double groundScale() const { return ground_scale_; }
   double groundScaleVariance() const { return ground_scale_var_; }
   /// Share of the nodes whose factor is known to better than its starting uncertainty / √10.
@@ -122,7 +123,8 @@ public:
 private:
   void measure(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
   /// ground_scale_ and ground_scale_var_ from the anchors' measurements of this pair (h_, b_
-  /// with e's translation, then further passes with it scaled).
+  /// with e's translation, then further passes with it scaled), then with vz the vertical step
+  /// and the scale given it (ground_sums_ passes).
   void measureGroundScale(const PyramidLevel& prev, const PyramidLevel& cur, const MotionEstimate& e);
   /// The anchors' median measured factor over the map's in h_, b_, and its variance; false
   /// when too few anchors were measured.
