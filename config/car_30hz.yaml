@@ -4,8 +4,8 @@
 # estimator set (config/6dof_30hz.yaml) with a translation prior of a car's scale (max_speed /
 # 30 Hz / 5), and the schedule started from the motion bounds (15 m/s at 4 m, 30 deg/s) at the
 # camera's size and 30 Hz, within five pyramid levels; the body's pitch over the road followed
-# for 2 s (60 frames); the warp integrated along each point's path (one step). At 10 Hz:
-# expected_rate 10, prior_sigma_translation 0.3 and depth_filter_ground_pitch_frames 20. Loaded
+# for 3 s (90 frames); the warp integrated along each point's path (one step). At 10 Hz:
+# expected_rate 10, prior_sigma_translation 0.3 and depth_filter_ground_pitch_frames 30. Loaded
 # by launch/egomotion.launch (config:=...) into the namespaces of the two nodelets. Units and
 # ranges in the comments.
 gradients:
@@ -56,7 +56,7 @@ egomotion:
   depth_filter_pixel_step: 1  # px; [1, 8]: every n-th row and column of the level is measured by the depth feedback
   depth_filter_ground_speed: true  # true or false: ground-plane start: each translation scaled by the ground nodes' median measured inverse depth over the map's, and its vertical speed measured on the ground
   depth_filter_restart_ratio: 0.7  # [0, 1]: a node whose pixels the start's depth fits better than this fraction of the map's fit (a bounded photometric loss) starts again from the start; 0: never
-  depth_filter_ground_pitch_frames: 60.0  # frames; [0, inf): ground-plane start: the body's pitch over the road, the estimated pitch rate integrated and returning to the mounting's with this time constant, pitches the ground that holds the map's scale; 0: the mounting's
+  depth_filter_ground_pitch_frames: 90.0  # frames; [0, inf): ground-plane start: the body's pitch over the road, the estimated pitch rate integrated and returning to the mounting's with this time constant, pitches the ground that holds the map's scale; 0: the mounting's
   expected_min_rate: 20.0  # Hz; (0, inf): diagnostics warn below this input and output rate
   expected_max_rate: 40.0  # Hz; (0, inf): diagnostics warn above this rate (at least expected_min_rate)
   expected_rate: 30.0  # Hz; [0, inf): nominal frame rate of the time rules (0: the median of the last 30 frame intervals)

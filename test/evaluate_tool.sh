@@ -121,8 +121,8 @@ PY
   # The street at 10 Hz at its own size (1024x320), seed 5's first 6 s: braking from 12 to 5.5 m/s
   # for the first crossing, where the far scene's map comes out too near and the estimate short
   # with it. The forward speed from the ground stays within 4 %: the anchors' median scale alone,
-  # without the vertical step's share taken out of it (doc/outdoors.md), gave 0.066 here; with
-  # it 0.022.
+  # without the vertical step's share taken out of it (doc/outdoors.md), gave 0.073 here; with
+  # it 0.030 (0.066 and 0.022 with the pitch's 2 s instead of 3 s).
   "$bin/render_sequence" --out "$tmp/crossing" --scene street --fps 10 --frames 60 --no-depth --seed 5 > /dev/null
   "$root/scripts/evaluate" "$tmp/crossing" --format render --json "$tmp/crossing.json" --methods hfr_egomotion
   /usr/bin/python3 - "$tmp/crossing.json" <<'PY'

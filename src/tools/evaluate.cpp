@@ -296,8 +296,9 @@ int main(int argc, char** argv)
       // The depth feedback's restart test (doc/outdoors.md, "The map's value tested against the
       // start's"): chosen on the street's seeds 1-5, as in config/car_30hz.yaml.
       config.depth_filter_restart_ratio = 0.7;
-      // The body's pitch over the road followed for 2 s (doc/outdoors.md, "The body's pitch").
-      config.depth_filter_ground_pitch_frames = 2.0 * fps;
+      // The body's pitch over the road followed for 3 s (doc/outdoors.md, "The body's pitch", and
+      // "The pitch's time constant again").
+      config.depth_filter_ground_pitch_frames = 3.0 * fps;
       // A car's frame moves the road's points through rows of other depths (doc/outdoors.md,
       // "The warp along the point's path").
       config.warp_integration_steps = 1;

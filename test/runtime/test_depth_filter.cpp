@@ -286,15 +286,15 @@ TEST(DepthFilter, TheGroundFollowsTheBodysPitchWhenTheCarBrakes)
   // The street from the car, the true motion: frames 100-150 of seed 1 brake from 12.9 to 8.7
   // m/s and the body dives by up to 1.3 deg, so the road below the camera is nearer than the
   // mounting puts it. Given the true translation, the ground's scale should be 1; with the
-  // mounting's pitch it takes the dive for a speed too low (measured: median |scale - 1| 0.136
-  // there), with the integrated pitch (the car set's 60 frames) half that (0.067). The pitch it
-  // integrates is the body's (0.87 deg on median) within 0.24 deg: the return to the mounting's
-  // pitch lags a dive that lasts.
+  // mounting's pitch it takes the dive for a speed too low (measured: median |scale - 1| 0.132
+  // there), with the integrated pitch (the car set's 90 frames) under half that (0.060). The
+  // pitch it integrates is the body's (0.87 deg on median) within 0.12 deg (0.24 with 60 frames):
+  // the return to the mounting's pitch lags a dive that lasts.
   StreetCase sc = streetCase(151, false);
   const auto& frames = sc.frames;
   const EstimatorConfig& ec = sc.ec;
   ASSERT_EQ(sc.off.depth_filter_ground_pitch_frames, 0.0);  // the default
-  sc.on.depth_filter_ground_pitch_frames = 60.0;
+  sc.on.depth_filter_ground_pitch_frames = 90.0;
   NodeDepthFilter with(sc.ground, sc.on), without(sc.ground, sc.off);
   std::vector<double> err_with, err_without, pitch_err, pitch;
   FramePyramid prev, cur;
