@@ -3,7 +3,8 @@
 # frame repeated: the JSON must hold the five methods with the documented keys, count the
 # duplicate, score the merged interval, and the package's estimator must beat zero motion on
 # rotation. On the street at 10 Hz: the schedule from the motion bounds, the ground vehicle's
-# defaults, and the forward speed within 4 % while braking to a crossing. The plots must be written. The hfr_true_depth reference beats the constant-depth
+# defaults, and the forward speed within 4 % while braking to a crossing. The plots must be
+# written. The hfr_true_depth reference beats the constant-depth
 # basis (hfr_fixed_basis) where the scene has depth, goes on over an unreadable depth image, and
 # is refused without depth images. Then --train-frames: learned on other frames, and refused
 # when they overlap the evaluated ones; the saved basis given back with --basis gives the
