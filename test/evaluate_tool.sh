@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
 # scripts/evaluate as a user runs it, on a sequence the package renders (30 Hz, 6 DOF) with one
-# frame repeated: the JSON must hold the five methods with the documented keys, count the
-# duplicate, score the merged interval, and the package's estimator must beat zero motion on
-# rotation. On the street at 10 Hz: the schedule from the motion bounds, the ground vehicle's
-# defaults, and the forward speed within 4 % while braking to a crossing. The plots must be
-# written. The hfr_true_depth reference beats the constant-depth
-# basis (hfr_fixed_basis) where the scene has depth, goes on over an unreadable depth image, and
-# is refused without depth images. Then --train-frames: learned on other frames, and refused
-# when they overlap the evaluated ones; the saved basis given back with --basis gives the
-# same figures; --calibrate-frames makes the covariance consistent there (NEES) and refuses an
-# overlap. The package's rows report their NEES. Writes a JUnit result for catkin_test_results.
+# frame repeated: the JSON must hold the five methods with the documented keys, count the duplicate,
+# score the merged interval, and the package's estimator must beat zero motion on rotation. On the
+# street at 10 Hz: the schedule from the motion bounds, the ground vehicle's defaults, and the
+# forward speed within 4 % while braking to a crossing. The plots must be written. The
+# hfr_true_depth reference beats the constant-depth basis (hfr_fixed_basis) where the scene has
+# depth, goes on over an unreadable depth image, and is refused without depth images. Then
+# --train-frames: learned on other frames, and refused when they overlap the evaluated ones; the
+# saved basis given back with --basis gives the same figures; --calibrate-frames makes the
+# covariance consistent there (NEES) and refuses an overlap. The package's rows report their NEES.
+# Writes a JUnit result for catkin_test_results.
 # Usage: evaluate_tool.sh REPO_ROOT BIN_DIR RESULT_XML
 set -uo pipefail
 root="$1"

@@ -104,7 +104,8 @@ struct EstimatorConfig
   /// With a start that knows the ground's depth (the ground-plane basis's anchors): each
   /// estimate's translation is scaled by the median, over the ground's nodes, of their measured
   /// inverse depth over the map's (the forward speed from the ground, not from the far scene),
-  /// and, with a vz DOF, its vertical speed is measured on the ground (NodeDepthFilter).
+  /// and, with a vz DOF, its vertical speed is measured on the ground and the scale taken again
+  /// with the vertical step's share out of each node's (NodeDepthFilter).
   bool depth_filter_ground_speed = true;
   /// Each measurement also scores every node's pixels at the start's depth (a bounded
   /// photometric loss); a node whose start fits better than this fraction of its map value's
